@@ -1,0 +1,1 @@
+//! bilevel-opt: the upper level (work in progress, see issue 3).

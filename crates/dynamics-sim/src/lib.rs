@@ -1,0 +1,1 @@
+//! dynamics-sim: the damped Hamiltonian arm (work in progress, see issue 4).

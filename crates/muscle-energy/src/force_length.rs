@@ -1,0 +1,179 @@
+//! The Hill force–length curve `f_l` and its antiderivative `F_l` (Definition 1).
+
+/// Highest polynomial degree a force–length curve may have.
+pub const MAX_DEGREE: usize = 5;
+
+/// A force–length curve: a polynomial `p(z)` on `[lower, upper]`, clipped at zero, and
+/// zero outside. The paper's curve is [`ForceLength::hill_cubic`]; an experimentally
+/// fitted polynomial is another value of this type.
+///
+/// `f_l` jumps from 0 to `p(lower)` at `z = lower`, so `F_l` is continuous with a kink
+/// there; [`ForceLength::kinks`] lists such points for solvers and tests.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ForceLength {
+    /// Coefficients of `p` in ascending powers of `z`.
+    coefficients: [f64; MAX_DEGREE + 1],
+    /// Where the active range begins (fibre stretch, dimensionless).
+    lower: f64,
+    /// Where the active range ends: `upper`, or the first root of `p` before it.
+    upper: f64,
+    /// `∫ p` at `lower`, through the antiderivative polynomial.
+    antiderivative_at_lower: f64,
+}
+
+/// A polynomial force–length curve that is not a single non-negative lobe.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("force–length curve: {0}")]
+pub struct CurveError(pub String);
+
+impl ForceLength {
+    /// The paper's curve (Sec. V-A):
+    /// `f_l(z) = max(0, 3.06 z³ − 13.64 z² + 18.01 z − 6.44)` on `[0.6, 1.6]`, else 0.
+    /// The cubic dips below zero for `z > 1.59597`, where it is clipped.
+    pub fn hill_cubic() -> Self {
+        Self::polynomial(&[-6.44, 18.01, -13.64, 3.06], 0.6, 1.6)
+            .expect("the paper's cubic is a single positive lobe")
+    }
+
+    /// A curve `max(0, Σ_k c_k z^k)` on `[lower, upper]` (zero elsewhere), with
+    /// `coefficients` in ascending powers. The polynomial must be non-negative at `lower`
+    /// and change sign at most once on the range (one active lobe).
+    pub fn polynomial(coefficients: &[f64], lower: f64, upper: f64) -> Result<Self, CurveError> {
+        if coefficients.is_empty() || coefficients.len() > MAX_DEGREE + 1 {
+            return Err(CurveError(format!(
+                "{} coefficients given; allowed 1 to {}",
+                coefficients.len(),
+                MAX_DEGREE + 1
+            )));
+        }
+        if !(lower.is_finite() && upper.is_finite() && 0.0 <= lower && lower < upper) {
+            return Err(CurveError(format!(
+                "range [{lower}, {upper}]; allowed finite 0 ≤ lower < upper"
+            )));
+        }
+        let mut c = [0.0; MAX_DEGREE + 1];
+        c[..coefficients.len()].copy_from_slice(coefficients);
+        let p = |z: f64| horner(&c, z);
+        if p(lower) < 0.0 {
+            return Err(CurveError(format!("p(lower = {lower}) = {} < 0", p(lower))));
+        }
+        // First sign change after `lower`, then check that p stays ≤ 0 beyond it.
+        const SAMPLES: usize = 4096;
+        let dz = (upper - lower) / SAMPLES as f64;
+        let mut end = upper;
+        for i in 1..=SAMPLES {
+            let z = lower + i as f64 * dz;
+            if p(z) < 0.0 {
+                let (mut a, mut b) = (z - dz, z);
+                for _ in 0..200 {
+                    let m = 0.5 * (a + b);
+                    if p(m) >= 0.0 { a = m } else { b = m }
+                }
+                end = a;
+                if (i..=SAMPLES).any(|k| p(lower + k as f64 * dz) > 0.0) {
+                    return Err(CurveError("more than one positive lobe on the range".into()));
+                }
+                break;
+            }
+        }
+        let mut curve = Self { coefficients: c, lower, upper: end, antiderivative_at_lower: 0.0 };
+        curve.antiderivative_at_lower = curve.antiderivative(lower);
+        Ok(curve)
+    }
+
+    fn antiderivative(&self, z: f64) -> f64 {
+        let mut acc = 0.0;
+        for k in (0..=MAX_DEGREE).rev() {
+            acc = acc * z + self.coefficients[k] / (k + 1) as f64;
+        }
+        acc * z
+    }
+
+    /// `f_l(z)`: the active force per unit of maximum force at fibre stretch `z`.
+    #[inline]
+    pub fn force(&self, z: f64) -> f64 {
+        if z >= self.lower && z <= self.upper { horner(&self.coefficients, z) } else { 0.0 }
+    }
+
+    /// `f_l'(z)` (zero outside the active range; undefined at the kinks, where the
+    /// value from inside the range is returned).
+    #[inline]
+    pub fn slope(&self, z: f64) -> f64 {
+        if z >= self.lower && z <= self.upper {
+            let mut acc = 0.0;
+            for k in (1..=MAX_DEGREE).rev() {
+                acc = acc * z + k as f64 * self.coefficients[k];
+            }
+            acc
+        } else {
+            0.0
+        }
+    }
+
+    /// `F_l(z) = ∫_0^z f_l`.
+    #[inline]
+    pub fn integral(&self, z: f64) -> f64 {
+        self.antiderivative(z.clamp(self.lower, self.upper)) - self.antiderivative_at_lower
+    }
+
+    /// The points where `f_l` is discontinuous or clipped (`F_l` has a kink or a
+    /// curvature jump there).
+    pub fn kinks(&self) -> [f64; 2] {
+        [self.lower, self.upper]
+    }
+}
+
+#[inline]
+fn horner(c: &[f64; MAX_DEGREE + 1], z: f64) -> f64 {
+    let mut acc = 0.0;
+    for k in (0..=MAX_DEGREE).rev() {
+        acc = acc * z + c[k];
+    }
+    acc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn hill_cubic_matches_the_paper_and_is_clipped() {
+        let f = ForceLength::hill_cubic();
+        assert_eq!(f.force(0.59), 0.0);
+        assert!((f.force(0.6) - 0.11656).abs() < 1e-12, "jump at the kink: {}", f.force(0.6));
+        assert!((f.force(1.0) - 0.99).abs() < 1e-12);
+        let [lo, hi] = f.kinks();
+        assert_eq!(lo, 0.6);
+        assert!((hi - 1.59597).abs() < 1e-5, "clip root {hi}");
+        assert_eq!(f.force(1.598), 0.0);
+        assert_eq!(f.force(2.0), 0.0);
+        assert_eq!(f.integral(0.3), 0.0);
+        assert!(f.integral(3.0) > 0.0 && f.integral(3.0) == f.integral(1.7));
+        for z in [0.0, 0.6, 0.9, 1.2, 1.59, 1.7, 2.5] {
+            assert!(f.force(z) >= 0.0);
+        }
+    }
+
+    #[test]
+    fn curves_with_two_lobes_or_negative_start_are_refused() {
+        assert!(ForceLength::polynomial(&[-1.0, 1.0], 0.0, 2.0).is_err());
+        // (z − 0.5)² − 0.01: positive, negative, positive on [0, 1].
+        assert!(ForceLength::polynomial(&[0.24, -1.0, 1.0], 0.0, 1.0).is_err());
+        assert!(ForceLength::polynomial(&[1.0], 1.0, 0.5).is_err());
+    }
+
+    proptest! {
+        #[test]
+        fn integral_derivative_is_force(z in 0.0..2.2f64) {
+            let f = ForceLength::hill_cubic();
+            let h = 1e-6;
+            let [lo, hi] = f.kinks();
+            prop_assume!((z - lo).abs() > 2.0 * h && (z - hi).abs() > 2.0 * h);
+            let fd = (f.integral(z + h) - f.integral(z - h)) / (2.0 * h);
+            prop_assert!((fd - f.force(z)).abs() < 1e-8, "z={z} fd={fd} f={}", f.force(z));
+            let fd2 = (f.force(z + h) - f.force(z - h)) / (2.0 * h);
+            prop_assert!((fd2 - f.slope(z)).abs() < 1e-6);
+        }
+    }
+}

@@ -1,0 +1,30 @@
+//! Stored-energy functions of the arm: elastic tissue plus activated muscles.
+//!
+//! Paper (Chang et al., CDC 2021), Sec. III and Table II; MODEL.md §1.
+//!
+//! - Elastic: `W^e(w) = ½ (EA (ν1 − 1)² + GA ν2² + EI κ²)` (eq. (2)).
+//! - Muscle `m`: `W^m(w) = n^m_max A^m F_l(ν^m(w))`, `F_l' = f_l` (Proposition 1, eq. (6)),
+//!   with the Hill force–length curve `f_l` ([`ForceLength`]) and the fibre stretches of
+//!   Table II: `ν^{LM_t} = ν1 − φ_LM κ`, `ν^{LM_b} = ν1 + φ_LM κ`, `ν^{TM} = 2 − ν1`.
+//! - Total: `W(w; u) = W^e(w) + Σ_m u^m W^m(w)` (eq. (7)), its gradient
+//!   `P = ∂W/∂w` (internal force and couple) and Hessian `Q = ∂²W/∂w²` (Definition 2),
+//!   and `∂P/∂u^m = ∂W^m/∂w` for the upper level.
+//!
+//! A muscle is a value implementing [`Muscle`]: it maps a cross-section to a [`Fiber`]
+//! (an affine fibre stretch, a force capacity `n_max A^m` and a force–length curve).
+//! Everything else is generic over the muscles an arm carries.
+
+pub mod activation;
+pub mod elastic;
+pub mod force_length;
+pub mod muscle;
+pub mod stored_energy;
+
+pub use activation::{ActivationError, Activations};
+pub use elastic::ElasticStiffness;
+pub use force_length::{CurveError, ForceLength};
+pub use muscle::{
+    Fiber, Longitudinal, Muscle, MuscleParameters, Side, Transverse, octopus_muscles, LM_BOTTOM,
+    LM_TOP, MUSCLE_NAMES, TM,
+};
+pub use stored_energy::{ElementEnergy, StoredEnergy};

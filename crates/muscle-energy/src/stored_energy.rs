@@ -1,0 +1,159 @@
+//! The total stored energy `W(w; u) = W^e(w) + Σ_m u^m W^m(w)` per element, its
+//! gradient `P`, Hessian `Q` and activation derivative `∂P/∂u`, and the discrete
+//! potential `V_h = Σ_j ℓ W(w_j; u_j)` (MODEL.md §4).
+
+use crate::activation::Activations;
+use crate::elastic::ElasticStiffness;
+use crate::muscle::{Fiber, Muscle, MuscleParameters, octopus_muscles};
+use nalgebra::{Matrix3, Vector3};
+use rod_kinematics::{Arm, ArmError, Section, Strain};
+use std::sync::Arc;
+
+/// The arm's stored energy: its elastic sections and muscle fibres, element by element.
+#[derive(Clone, Debug)]
+pub struct StoredEnergy {
+    arm: Arm,
+    muscles: Vec<Arc<dyn Muscle>>,
+    sections: Vec<Section>,
+    elastic: Vec<ElasticStiffness>,
+    /// Element-major: `fibers[j * M + m]`.
+    fibers: Vec<Fiber>,
+}
+
+/// The stored energy of one element, evaluated at a strain and activations.
+#[derive(Clone, Copy, Debug)]
+pub struct ElementEnergy<'a> {
+    /// The element's midpoint cross-section.
+    pub section: Section,
+    /// Its elastic stiffnesses.
+    pub elastic: ElasticStiffness,
+    /// One fibre per muscle.
+    pub fibers: &'a [Fiber],
+}
+
+impl StoredEnergy {
+    /// The arm `arm` carrying `muscles`. Fails if `arm` is out of range.
+    pub fn new(arm: Arm, muscles: Vec<Box<dyn Muscle>>) -> Result<Self, ArmError> {
+        arm.validate()?;
+        let muscles: Vec<Arc<dyn Muscle>> = muscles.into_iter().map(Arc::from).collect();
+        let sections = arm.sections();
+        let elastic = sections.iter().map(|s| ElasticStiffness::of(&arm, s)).collect();
+        let fibers =
+            sections.iter().flat_map(|s| muscles.iter().map(move |m| m.fiber(s))).collect();
+        Ok(Self { arm, muscles, sections, elastic, fibers })
+    }
+
+    /// The paper's arm: `arm` with the three muscles of Table II.
+    pub fn octopus(arm: Arm, muscles: &MuscleParameters) -> Result<Self, ArmError> {
+        Self::new(arm, octopus_muscles(muscles))
+    }
+
+    /// The arm's parameters.
+    pub fn arm(&self) -> &Arm {
+        &self.arm
+    }
+
+    /// Number of elements N.
+    pub fn elements(&self) -> usize {
+        self.arm.elements
+    }
+
+    /// Number of muscles M.
+    pub fn muscle_count(&self) -> usize {
+        self.muscles.len()
+    }
+
+    /// The muscles, in activation order.
+    pub fn muscles(&self) -> impl Iterator<Item = &dyn Muscle> {
+        self.muscles.iter().map(|m| m.as_ref())
+    }
+
+    /// Element `j`'s stored energy.
+    #[inline]
+    pub fn element(&self, j: usize) -> ElementEnergy<'_> {
+        let m = self.muscles.len();
+        ElementEnergy {
+            section: self.sections[j],
+            elastic: self.elastic[j],
+            fibers: &self.fibers[j * m..(j + 1) * m],
+        }
+    }
+
+    /// The discrete potential `V_h = Σ_j ℓ W(w_j; u_j)`, J.
+    pub fn potential(&self, strains: &[Strain], activations: &Activations) -> f64 {
+        let l = self.arm.element_length();
+        strains
+            .iter()
+            .enumerate()
+            .map(|(j, w)| l * self.element(j).energy(w, activations.element(j)))
+            .sum()
+    }
+}
+
+impl ElementEnergy<'_> {
+    /// `W(w; u)`, J/m.
+    #[inline]
+    pub fn energy(&self, w: &Strain, u: &[f64]) -> f64 {
+        let mut e = self.elastic.energy(w.nu1, w.nu2, w.kappa);
+        for (f, &a) in self.fibers.iter().zip(u) {
+            e += a * f.capacity * f.curve.integral(f.stretch(w));
+        }
+        e
+    }
+
+    /// `P = ∂W/∂w = (n1, n2, m)`: internal force (N) and couple (N·m), eq. (11).
+    #[inline]
+    pub fn stress(&self, w: &Strain, u: &[f64]) -> Vector3<f64> {
+        let k = &self.elastic;
+        let mut p = Vector3::new(k.ea * (w.nu1 - 1.0), k.ga * w.nu2, k.ei * w.kappa);
+        for (f, &a) in self.fibers.iter().zip(u) {
+            p += f.gradient * (a * f.capacity * f.curve.force(f.stretch(w)));
+        }
+        p
+    }
+
+    /// `Q = ∂P/∂w` (Definition 2). At a kink of `f_l` the one-sided value from inside
+    /// the active range is returned.
+    #[inline]
+    pub fn stiffness(&self, w: &Strain, u: &[f64]) -> Matrix3<f64> {
+        self.stress_and_stiffness(w, u).1
+    }
+
+    /// `P` and `Q` together (one evaluation of each fibre).
+    #[inline]
+    pub fn stress_and_stiffness(&self, w: &Strain, u: &[f64]) -> (Vector3<f64>, Matrix3<f64>) {
+        let k = &self.elastic;
+        let mut p = Vector3::new(k.ea * (w.nu1 - 1.0), k.ga * w.nu2, k.ei * w.kappa);
+        let mut q = Matrix3::from_diagonal(&Vector3::new(k.ea, k.ga, k.ei));
+        for (f, &a) in self.fibers.iter().zip(u) {
+            let z = f.stretch(w);
+            let scale = a * f.capacity;
+            p += f.gradient * (scale * f.curve.force(z));
+            q += f.gradient * f.gradient.transpose() * (scale * f.curve.slope(z));
+        }
+        (p, q)
+    }
+
+    /// `W^m(w)` of muscle `m` (J/m), so that `W = W^e + Σ u^m W^m`.
+    #[inline]
+    pub fn muscle_energy(&self, w: &Strain, m: usize) -> f64 {
+        let f = &self.fibers[m];
+        f.capacity * f.curve.integral(f.stretch(w))
+    }
+
+    /// `∂W^m/∂w = ∂P/∂u^m`: the force and couple of muscle `m` at full activation
+    /// (Proposition 1).
+    #[inline]
+    pub fn muscle_stress(&self, w: &Strain, m: usize) -> Vector3<f64> {
+        let f = &self.fibers[m];
+        f.gradient * (f.capacity * f.curve.force(f.stretch(w)))
+    }
+
+    /// Whether some fibre stretch lies within `margin` of a kink of its curve.
+    pub fn near_kink(&self, w: &Strain, margin: f64) -> bool {
+        self.fibers.iter().any(|f| {
+            let z = f.stretch(w);
+            f.curve.kinks().iter().any(|k| (z - k).abs() < margin)
+        })
+    }
+}

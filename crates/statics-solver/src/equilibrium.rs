@@ -1,0 +1,162 @@
+//! The whole arm's equilibrium: every element solved, the shape integrated.
+
+use crate::element::{NewtonOptions, solve_element};
+use muscle_energy::{Activations, StoredEnergy};
+use nalgebra::{Matrix3, Vector3};
+use rod_kinematics::{Pose, Strain, integrate};
+
+/// Why no equilibrium was returned.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum StaticsError {
+    /// The activations do not fit the arm.
+    #[error("activations are {got_muscles} muscles × {got_elements} elements; the arm has {muscles} muscles × {elements} elements")]
+    Shape {
+        /// Muscles of the arm.
+        muscles: usize,
+        /// Elements of the arm.
+        elements: usize,
+        /// Muscles given.
+        got_muscles: usize,
+        /// Elements given.
+        got_elements: usize,
+    },
+    /// An element's Newton solve stopped short of the tolerance.
+    #[error("statics did not converge in element {element} (s = {s:.6} m): scaled residual {residual:.3e} after {iterations} iterations at strain (ν1 = {nu1}, ν2 = {nu2}, κ = {kappa} 1/m)")]
+    NotConverged {
+        /// Element index.
+        element: usize,
+        /// Its midpoint arc length, m.
+        s: f64,
+        /// Largest scaled residual left.
+        residual: f64,
+        /// Iterations used.
+        iterations: usize,
+        /// Last iterate's stretch.
+        nu1: f64,
+        /// Last iterate's shear.
+        nu2: f64,
+        /// Last iterate's curvature, 1/m.
+        kappa: f64,
+    },
+}
+
+/// The static equilibrium of the arm for constant activations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Equilibrium {
+    /// Equilibrium strains `w_α`, one per element.
+    pub strains: Vec<Strain>,
+    /// Nodal poses (N + 1, base first).
+    pub poses: Vec<Pose>,
+    /// `P` left in each element (N, N, N·m).
+    pub residuals: Vec<Vector3<f64>>,
+    /// `Q` in each element at the solution.
+    pub stiffness: Vec<Matrix3<f64>>,
+    /// Elements where `Q` is not positive definite (Proposition 2's condition fails).
+    pub indefinite_elements: Vec<usize>,
+    /// Newton iterations summed over elements.
+    pub iterations: usize,
+}
+
+/// `∂w_j/∂α_{m,j}` for every element and muscle (the strain of element `j` depends only
+/// on its own activations).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sensitivity {
+    muscles: usize,
+    columns: Vec<Vector3<f64>>,
+}
+
+impl Sensitivity {
+    /// `∂w_j/∂α_{m,j}`.
+    #[inline]
+    pub fn get(&self, element: usize, muscle: usize) -> Vector3<f64> {
+        self.columns[element * self.muscles + muscle]
+    }
+
+    /// The columns of element `j`, one per muscle.
+    #[inline]
+    pub fn element(&self, j: usize) -> &[Vector3<f64>] {
+        &self.columns[j * self.muscles..(j + 1) * self.muscles]
+    }
+}
+
+impl Equilibrium {
+    /// The tip pose `q_N`.
+    pub fn tip(&self) -> Pose {
+        *self.poses.last().expect("an equilibrium has N + 1 ≥ 3 poses")
+    }
+
+    /// Largest `|P|` component over all elements (N or N·m), the residual in SI.
+    pub fn max_residual(&self) -> f64 {
+        self.residuals.iter().map(|r| r.amax()).fold(0.0, f64::max)
+    }
+
+    /// Length of the deformed centreline, m.
+    pub fn arm_length(&self) -> f64 {
+        self.poses.windows(2).map(|p| (p[1].position() - p[0].position()).norm()).sum()
+    }
+
+    /// `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j` at this equilibrium.
+    pub fn sensitivity(&self, energy: &StoredEnergy) -> Sensitivity {
+        let m = energy.muscle_count();
+        let mut columns = Vec::with_capacity(m * self.strains.len());
+        for (j, (w, q)) in self.strains.iter().zip(&self.stiffness).enumerate() {
+            let el = energy.element(j);
+            let lu = q.lu();
+            for k in 0..m {
+                let rhs = el.muscle_stress(w, k);
+                columns.push(-lu.solve(&rhs).unwrap_or_else(Vector3::zeros));
+            }
+        }
+        Sensitivity { muscles: m, columns }
+    }
+}
+
+/// The equilibrium for `activations`, with the default Newton options.
+pub fn solve(energy: &StoredEnergy, activations: &Activations) -> Result<Equilibrium, StaticsError> {
+    solve_with(energy, activations, &NewtonOptions::default())
+}
+
+/// The equilibrium for `activations`: every element's `P = 0`, then the shape.
+pub fn solve_with(
+    energy: &StoredEnergy,
+    activations: &Activations,
+    options: &NewtonOptions,
+) -> Result<Equilibrium, StaticsError> {
+    let n = energy.elements();
+    if activations.muscles() != energy.muscle_count() || activations.elements() != n {
+        return Err(StaticsError::Shape {
+            muscles: energy.muscle_count(),
+            elements: n,
+            got_muscles: activations.muscles(),
+            got_elements: activations.elements(),
+        });
+    }
+    let mut strains = Vec::with_capacity(n);
+    let mut residuals = Vec::with_capacity(n);
+    let mut stiffness = Vec::with_capacity(n);
+    let mut indefinite_elements = Vec::new();
+    let mut iterations = 0;
+    for j in 0..n {
+        let el = energy.element(j);
+        let sol = solve_element(&el, activations.element(j), options).map_err(|e| {
+            StaticsError::NotConverged {
+                element: j,
+                s: el.section.s,
+                residual: e.scaled_residual,
+                iterations: e.iterations,
+                nu1: e.strain.nu1,
+                nu2: e.strain.nu2,
+                kappa: e.strain.kappa,
+            }
+        })?;
+        if sol.stiffness.cholesky().is_none() {
+            indefinite_elements.push(j);
+        }
+        iterations += sol.iterations;
+        strains.push(sol.strain);
+        residuals.push(sol.residual);
+        stiffness.push(sol.stiffness);
+    }
+    let poses = integrate(energy.arm().element_length(), &strains);
+    Ok(Equilibrium { strains, poses, residuals, stiffness, indefinite_elements, iterations })
+}

@@ -1,0 +1,18 @@
+//! The lower level: the arm's static equilibrium for given constant activations.
+//!
+//! Paper (Chang et al., CDC 2021), Sec. IV-B.1, Proposition 3; MODEL.md §2 and §4.
+//!
+//! With the base clamped and the tip free, the minimiser of `V(α) = ∫ W(w; α) ds`
+//! (eq. (9)) satisfies `P(w_α(s); α(s)) = 0` pointwise (eq. (11)). In the discrete
+//! model `V_h = Σ_j ℓ W(w_j; α_j)` the map from nodal unknowns to element strains is a
+//! bijection, so `∇V_h = 0` holds exactly when `P(w_j; α_j) = 0` in every element: one
+//! small safeguarded Newton solve per element ([`element`]), then the kinematics
+//! integrated from the base. [`Equilibrium::sensitivity`] gives
+//! `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j` for the upper level, and the equilibrium records
+//! where `Q` fails to be positive definite (the condition of Proposition 2).
+
+pub mod element;
+pub mod equilibrium;
+
+pub use element::{ElementSolution, NewtonOptions, solve_element};
+pub use equilibrium::{Equilibrium, Sensitivity, StaticsError, solve, solve_with};

@@ -1,0 +1,163 @@
+//! The static equilibrium against the paper's propositions and MODEL.md §6.
+
+use muscle_energy::{Activations, LM_BOTTOM, LM_TOP, MuscleParameters, StoredEnergy, TM};
+use proptest::prelude::*;
+use rod_kinematics::{Arm, Strain};
+use statics_solver::solve;
+
+fn arm(n: usize) -> StoredEnergy {
+    StoredEnergy::octopus(Arm { elements: n, ..Arm::default() }, &MuscleParameters::default())
+        .unwrap()
+}
+
+fn uniform(lm_top: f64, lm_bottom: f64, tm: f64, n: usize) -> Activations {
+    Activations::uniform(&[lm_top, lm_bottom, tm], n).unwrap()
+}
+
+#[test]
+fn zero_activation_gives_the_straight_rest_arm_exactly() {
+    let e = arm(100);
+    let eq = solve(&e, &Activations::zeros(3, 100)).unwrap();
+    assert!(eq.strains.iter().all(|w| *w == Strain::REST));
+    assert_eq!(eq.max_residual(), 0.0);
+    for (i, p) in eq.poses.iter().enumerate() {
+        assert_eq!((p.y, p.theta), (0.0, 0.0));
+        assert!((p.x - 0.002 * i as f64).abs() < 1e-15);
+    }
+}
+
+#[test]
+fn uniform_transverse_activation_lengthens_the_arm_to_the_reference() {
+    let eq = solve(&arm(100), &uniform(0.0, 0.0, 1.0, 100)).unwrap();
+    let tip = eq.tip();
+    assert_eq!((tip.y, tip.theta), (0.0, 0.0));
+    // MODEL.md §6: tip x = arm length = 0.22093 m.
+    assert!((tip.x - 0.22093).abs() < 5e-5, "tip x {}", tip.x);
+    assert!((eq.arm_length() - 0.22093).abs() < 5e-5);
+    assert!(eq.indefinite_elements.is_empty());
+}
+
+#[test]
+fn uniform_top_longitudinal_activation_curls_toward_plus_y_to_the_reference() {
+    let eq = solve(&arm(100), &uniform(1.0, 0.0, 0.0, 100)).unwrap();
+    let tip = eq.tip();
+    // MODEL.md §6: a spiral, tip (0.00596, 0.03132) m, θ = 12.6339 rad, within 0.05 mm.
+    println!("LM_t = 1 tip: {tip:?}");
+    assert!((tip.x - 0.00596).abs() < 5e-5 && (tip.y - 0.03132).abs() < 5e-5, "{tip:?}");
+    assert!((tip.theta - 12.6339).abs() < 1e-2, "{tip:?}");
+    assert!(eq.poses[10].y > 0.0 && eq.strains.iter().all(|w| w.kappa > 0.0));
+    assert!(eq.max_residual() < 1e-12);
+}
+
+#[test]
+fn uniform_activation_gives_the_same_stretch_and_scaled_curvature_in_every_element() {
+    // MODEL.md §6: ν1 and φ_LM κ do not depend on s for uniform activation.
+    let e = arm(100);
+    let eq = solve(&e, &uniform(0.7, 0.2, 0.4, 100)).unwrap();
+    let scaled: Vec<(f64, f64)> = eq
+        .strains
+        .iter()
+        .enumerate()
+        .map(|(j, w)| (w.nu1, w.kappa * 2.0 * e.arm().section(j).radius / 3.0))
+        .collect();
+    for s in &scaled {
+        assert!((s.0 - scaled[0].0).abs() < 1e-12 && (s.1 - scaled[0].1).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn refining_the_mesh_converges_the_tip_at_second_order() {
+    let profile = |s: f64| 0.5 + 0.4 * (std::f64::consts::PI * s / 0.2).sin();
+    let tip = |n: usize| {
+        let l = 0.2 / n as f64;
+        let top: Vec<f64> = (0..n).map(|j| profile((j as f64 + 0.5) * l)).collect();
+        let tm: Vec<f64> = top.iter().map(|a| 1.0 - a).collect();
+        let acts = Activations::from_profiles(&[top.clone(), vec![0.1; n], tm]).unwrap();
+        solve(&arm(n), &acts).unwrap().tip().position()
+    };
+    let tips: Vec<_> = [50, 100, 200, 400, 800].iter().map(|&n| tip(n)).collect();
+    let diffs: Vec<f64> = tips.windows(2).map(|p| (p[1] - p[0]).norm()).collect();
+    let orders: Vec<f64> = diffs.windows(2).map(|d| (d[0] / d[1]).log2()).collect();
+    println!("tip differences between N and 2N (m): {diffs:?}; observed orders: {orders:.3?}");
+    for p in &orders {
+        assert!((p - 2.0).abs() < 0.1, "observed order {p}");
+    }
+}
+
+fn profile(n: usize) -> impl Strategy<Value = Vec<f64>> {
+    prop::collection::vec(0.0..=1.0f64, n)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Swapping the LM_t and LM_b activations mirrors the arm: `y → −y`, `θ → −θ`.
+    #[test]
+    fn swapping_top_and_bottom_muscles_mirrors_the_shape(
+        top in profile(40), bottom in profile(40), tm in profile(40)
+    ) {
+        let e = arm(40);
+        let a = Activations::from_profiles(&[top, bottom, tm]).unwrap();
+        let eq = solve(&e, &a).unwrap();
+        let mirrored = solve(&e, &a.swapped(LM_TOP, LM_BOTTOM)).unwrap();
+        for (p, m) in eq.poses.iter().zip(&mirrored.poses) {
+            prop_assert!((p.x - m.x).abs() < 1e-14 && (p.y + m.y).abs() < 1e-14 && (p.theta + m.theta).abs() < 1e-12);
+        }
+    }
+
+    /// Every element's residual is at round-off and the equilibrium minimises `W`.
+    #[test]
+    fn random_activations_reach_a_stable_equilibrium(top in profile(30), bottom in profile(30), tm in profile(30)) {
+        let e = arm(30);
+        let a = Activations::from_profiles(&[top, bottom, tm]).unwrap();
+        let eq = solve(&e, &a).unwrap();
+        for (j, (w, r)) in eq.strains.iter().zip(&eq.residuals).enumerate() {
+            let el = e.element(j);
+            prop_assert!(r.x.abs() <= 1e-12 * el.elastic.ea && r.z.abs() <= 1e-12 * el.elastic.ea * el.section.radius);
+            // A minimum: small perturbations do not lower the energy.
+            let w0 = el.energy(w, a.element(j));
+            for d in [[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 1e-4 / el.section.radius]] {
+                for sgn in [1.0, -1.0] {
+                    let v = w.to_vector() + nalgebra::Vector3::from(d) * sgn;
+                    prop_assert!(el.energy(&Strain::from_vector(&v), a.element(j)) >= w0);
+                }
+            }
+        }
+        prop_assert!(eq.indefinite_elements.is_empty(), "indefinite Q in {:?}", eq.indefinite_elements);
+    }
+
+    /// `∂w/∂α = −Q⁻¹ ∂P/∂α` agrees with central differences of the solve.
+    #[test]
+    fn strain_sensitivity_matches_finite_differences(top in profile(20), bottom in profile(20), tm in profile(20), j in 0usize..20, m in 0usize..3) {
+        let e = arm(20);
+        let a = Activations::from_profiles(&[top, bottom, tm]).unwrap();
+        let eq = solve(&e, &a).unwrap();
+        prop_assume!(!e.element(j).near_kink(&eq.strains[j], 1e-3));
+        let sens = eq.sensitivity(&e).get(j, m);
+        let h = 1e-6;
+        let at = |d: f64| {
+            let mut b = a.clone();
+            let v = (a.get(m, j) + d).clamp(0.0, 1.0);
+            b.set(m, j, v).unwrap();
+            (v, solve(&e, &b).unwrap().strains[j].to_vector())
+        };
+        let ((va, wa), (vb, wb)) = (at(h), at(-h));
+        let fd = (wa - wb) / (va - vb);
+        let r = e.arm().section(j).radius;
+        let scale = nalgebra::Vector3::new(1.0, 1.0, r);
+        prop_assert!(((fd - sens).component_mul(&scale)).amax() < 1e-6, "fd {fd} analytic {sens}");
+    }
+}
+
+#[test]
+fn transverse_muscle_alone_never_bends() {
+    let eq = solve(&arm(50), &uniform(0.0, 0.0, 0.6, 50)).unwrap();
+    assert!(eq.poses.iter().all(|p| p.y == 0.0 && p.theta == 0.0));
+    let _ = TM;
+}
+
+#[test]
+fn activations_of_the_wrong_shape_are_an_error_not_a_panic() {
+    let err = solve(&arm(10), &Activations::zeros(3, 11)).unwrap_err();
+    assert!(err.to_string().contains("11 elements"), "{err}");
+}
