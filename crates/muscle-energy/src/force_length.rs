@@ -19,6 +19,8 @@ pub struct ForceLength {
     upper: f64,
     /// `∫ p` at `lower`, through the antiderivative polynomial.
     antiderivative_at_lower: f64,
+    /// Degree of `p` (index of the last non-zero coefficient).
+    degree: usize,
 }
 
 /// A polynomial force–length curve that is not a single non-negative lobe.
@@ -76,14 +78,16 @@ impl ForceLength {
                 break;
             }
         }
-        let mut curve = Self { coefficients: c, lower, upper: end, antiderivative_at_lower: 0.0 };
+        let degree = (0..=MAX_DEGREE).rev().find(|&k| c[k] != 0.0).unwrap_or(0);
+        let mut curve =
+            Self { coefficients: c, lower, upper: end, antiderivative_at_lower: 0.0, degree };
         curve.antiderivative_at_lower = curve.antiderivative(lower);
         Ok(curve)
     }
 
     fn antiderivative(&self, z: f64) -> f64 {
         let mut acc = 0.0;
-        for k in (0..=MAX_DEGREE).rev() {
+        for k in (0..=self.degree).rev() {
             acc = acc * z + self.coefficients[k] / (k + 1) as f64;
         }
         acc * z
@@ -92,7 +96,20 @@ impl ForceLength {
     /// `f_l(z)`: the active force per unit of maximum force at fibre stretch `z`.
     #[inline]
     pub fn force(&self, z: f64) -> f64 {
-        if z >= self.lower && z <= self.upper { horner(&self.coefficients, z) } else { 0.0 }
+        if z >= self.lower && z <= self.upper { self.horner(z) } else { 0.0 }
+    }
+
+    /// `(f_l(z), f_l'(z))` in one pass.
+    #[inline]
+    pub fn force_and_slope(&self, z: f64) -> (f64, f64) {
+        // Evaluated everywhere, then selected: branch-free, so it can vectorise.
+        let (mut p, mut dp) = (0.0, 0.0);
+        for k in (0..=self.degree).rev() {
+            dp = dp * z + p;
+            p = p * z + self.coefficients[k];
+        }
+        let inside = z >= self.lower && z <= self.upper;
+        (if inside { p } else { 0.0 }, if inside { dp } else { 0.0 })
     }
 
     /// `f_l'(z)` (zero outside the active range; undefined at the kinks, where the
@@ -100,11 +117,7 @@ impl ForceLength {
     #[inline]
     pub fn slope(&self, z: f64) -> f64 {
         if z >= self.lower && z <= self.upper {
-            let mut acc = 0.0;
-            for k in (1..=MAX_DEGREE).rev() {
-                acc = acc * z + k as f64 * self.coefficients[k];
-            }
-            acc
+            self.force_and_slope(z).1
         } else {
             0.0
         }
@@ -123,13 +136,19 @@ impl ForceLength {
     }
 }
 
-#[inline]
-fn horner(c: &[f64; MAX_DEGREE + 1], z: f64) -> f64 {
-    let mut acc = 0.0;
-    for k in (0..=MAX_DEGREE).rev() {
-        acc = acc * z + c[k];
+impl ForceLength {
+    #[inline]
+    fn horner(&self, z: f64) -> f64 {
+        let mut acc = 0.0;
+        for k in (0..=self.degree).rev() {
+            acc = acc * z + self.coefficients[k];
+        }
+        acc
     }
-    acc
+}
+
+fn horner(c: &[f64; MAX_DEGREE + 1], z: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &ck| acc * z + ck)
 }
 
 #[cfg(test)]

@@ -126,10 +126,10 @@ impl ElementEnergy<'_> {
         let mut p = Vector3::new(k.ea * (w.nu1 - 1.0), k.ga * w.nu2, k.ei * w.kappa);
         let mut q = Matrix3::from_diagonal(&Vector3::new(k.ea, k.ga, k.ei));
         for (f, &a) in self.fibers.iter().zip(u) {
-            let z = f.stretch(w);
+            let (force, slope) = f.curve.force_and_slope(f.stretch(w));
             let scale = a * f.capacity;
-            p += f.gradient * (scale * f.curve.force(z));
-            q += f.gradient * f.gradient.transpose() * (scale * f.curve.slope(z));
+            p += f.gradient * (scale * force);
+            q += f.gradient * f.gradient.transpose() * (scale * slope);
         }
         (p, q)
     }

@@ -31,6 +31,8 @@ pub struct ElementSolution {
     pub stiffness: Matrix3<f64>,
     /// Newton iterations used.
     pub iterations: usize,
+    /// Whether `Q` is positive definite there (Proposition 2's condition).
+    pub positive_definite: bool,
 }
 
 /// The solve did not reach the tolerance: where it stopped.
@@ -52,8 +54,9 @@ fn scaled_residual(el: &ElementEnergy<'_>, p: &Vector3<f64>) -> f64 {
 /// Solves `P(w; u) = 0` for one element from the rest strain.
 ///
 /// Newton steps `−Q⁻¹P` where `Q` is positive definite, else steps preconditioned by
-/// the elastic stiffness; each step is backtracked until the energy `W` decreases
-/// (Armijo) or, once energy differences are at round-off, the residual does. The
+/// the elastic stiffness. A full Newton step that halves the residual is accepted;
+/// otherwise the step is backtracked until the energy `W` decreases (Armijo) or, once
+/// energy differences are at round-off, the residual does. The
 /// energy is continuous across the kinks of `F_l`, so this stays robust there.
 pub fn solve_element(
     el: &ElementEnergy<'_>,
@@ -63,21 +66,37 @@ pub fn solve_element(
     let mut w = Strain::REST;
     let (mut p, mut q) = el.stress_and_stiffness(&w, u);
     let mut res = scaled_residual(el, &p);
-    let mut energy = el.energy(&w, u);
     let diag = Vector3::new(el.elastic.ea, el.elastic.ga, el.elastic.ei);
     for iteration in 0..=options.max_iterations {
+        let newton = solve_positive_definite(&q, &p);
         if res <= options.tolerance {
-            return Ok(ElementSolution { strain: w, residual: p, stiffness: q, iterations: iteration });
+            return Ok(ElementSolution {
+                strain: w,
+                residual: p,
+                stiffness: q,
+                iterations: iteration,
+                positive_definite: newton.is_some(),
+            });
         }
         if iteration == options.max_iterations {
             break;
         }
-        let d = match q.cholesky() {
-            Some(c) => -c.solve(&p),
+        let d = match newton {
+            Some(x) => -x,
             None => -p.component_div(&diag),
         };
-        let slope = p.dot(&d);
         let x = w.to_vector();
+        // A full Newton step that halves the residual is taken as it is (the local,
+        // quadratically convergent regime); anything else must pass the energy test.
+        let full = Strain::from_vector(&(x + d));
+        let (p_full, q_full) = el.stress_and_stiffness(&full, u);
+        let res_full = scaled_residual(el, &p_full);
+        if newton.is_some() && res_full <= 0.5 * res {
+            (w, p, q, res) = (full, p_full, q_full, res_full);
+            continue;
+        }
+        let energy = el.energy(&w, u);
+        let slope = p.dot(&d);
         let mut t = 1.0;
         let mut accepted = false;
         for _ in 0..60 {
@@ -86,12 +105,10 @@ pub fn solve_element(
             let (p_trial, q_trial) = el.stress_and_stiffness(&trial, u);
             let res_trial = scaled_residual(el, &p_trial);
             let roundoff = 8.0 * f64::EPSILON * (energy.abs() + e_trial.abs());
-            if e_trial - energy <= 1e-4 * t * slope || (e_trial - energy <= roundoff && res_trial < res) {
-                w = trial;
-                p = p_trial;
-                q = q_trial;
-                res = res_trial;
-                energy = e_trial;
+            if e_trial - energy <= 1e-4 * t * slope
+                || (e_trial - energy <= roundoff && res_trial < res)
+            {
+                (w, p, q, res) = (trial, p_trial, q_trial, res_trial);
                 accepted = true;
                 break;
             }
@@ -102,4 +119,45 @@ pub fn solve_element(
         }
     }
     Err(NotConverged { strain: w, scaled_residual: res, iterations: options.max_iterations })
+}
+
+/// `Q⁻¹ b` by an LDLᵀ factorisation of the symmetric 3×3 `Q`, or `None` if `Q` is not
+/// positive definite.
+#[inline]
+pub fn solve_positive_definite(q: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
+    let d0 = q[(0, 0)];
+    if d0 <= 0.0 {
+        return None;
+    }
+    let (l10, l20) = (q[(1, 0)] / d0, q[(2, 0)] / d0);
+    let d1 = q[(1, 1)] - l10 * l10 * d0;
+    if d1 <= 0.0 {
+        return None;
+    }
+    let l21 = (q[(2, 1)] - l20 * l10 * d0) / d1;
+    let d2 = q[(2, 2)] - l20 * l20 * d0 - l21 * l21 * d1;
+    if d2 <= 0.0 {
+        return None;
+    }
+    let y1 = b.y - l10 * b.x;
+    let y2 = b.z - l20 * b.x - l21 * y1;
+    let x2 = y2 / d2;
+    let x1 = y1 / d1 - l21 * x2;
+    let x0 = b.x / d0 - l10 * x1 - l20 * x2;
+    Some(Vector3::new(x0, x1, x2))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ldlt_solve_inverts_positive_definite_matrices_and_refuses_indefinite_ones() {
+        let q = Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, -0.2, 0.5, -0.2, 2.0);
+        let b = Vector3::new(1.0, -2.0, 0.3);
+        let x = solve_positive_definite(&q, &b).unwrap();
+        assert!((q * x - b).norm() < 1e-14);
+        let indefinite = Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        assert!(solve_positive_definite(&indefinite, &b).is_none());
+    }
 }

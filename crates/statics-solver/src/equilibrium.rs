@@ -149,7 +149,7 @@ pub fn solve_with(
                 kappa: e.strain.kappa,
             }
         })?;
-        if sol.stiffness.cholesky().is_none() {
+        if !sol.positive_definite {
             indefinite_elements.push(j);
         }
         iterations += sol.iterations;

@@ -14,5 +14,5 @@
 pub mod element;
 pub mod equilibrium;
 
-pub use element::{ElementSolution, NewtonOptions, solve_element};
+pub use element::{ElementSolution, NewtonOptions, NotConverged, solve_element, solve_positive_definite};
 pub use equilibrium::{Equilibrium, Sensitivity, StaticsError, solve, solve_with};

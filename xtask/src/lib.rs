@@ -1,0 +1,45 @@
+//! The octoarm pipeline as a library: scenario files in, results out.
+//!
+//! `cargo xtask` (in `main.rs`) only parses arguments and calls these functions, so
+//! tests and other programs run exactly what users run.
+//!
+//! - [`scenario`]: TOML scenarios, checked completely before any work starts.
+//! - [`statics`]: the equilibrium for given activations (Proposition 3).
+//! - [`output`]: result files, written whole or not at all.
+
+pub mod output;
+pub mod paths;
+pub mod scenario;
+pub mod statics;
+
+/// Anything that stops a pipeline run.
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    /// The scenario is unusable.
+    #[error(transparent)]
+    Scenario(#[from] scenario::ScenarioError),
+    /// The scenario's task is not the one this command runs.
+    #[error("scenario {file}: field `task.kind` = {found:?}: allowed {expected:?} for this command")]
+    WrongTask {
+        /// The scenario file.
+        file: std::path::PathBuf,
+        /// The kind this command runs.
+        expected: &'static str,
+        /// The kind in the file.
+        found: &'static str,
+    },
+    /// The arm parameters were refused by the model.
+    #[error("arm: {0}")]
+    Arm(#[from] rod_kinematics::ArmError),
+    /// No static equilibrium.
+    #[error(transparent)]
+    Statics(#[from] statics_solver::StaticsError),
+    /// An output file could not be written.
+    #[error("cannot write {path}: {source}")]
+    Output {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+}
