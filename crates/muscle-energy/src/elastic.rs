@@ -1,4 +1,4 @@
-//! The elastic stored energy `W^e` of eq. (2), rest strains `(1, 0, 0)`.
+//! The elastic stored energy `W^e` (the integrand of eq. (2)), rest strains `(1, 0, 0)`.
 
 use rod_kinematics::{Arm, Section};
 

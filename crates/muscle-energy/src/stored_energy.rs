@@ -101,7 +101,7 @@ impl ElementEnergy<'_> {
         e
     }
 
-    /// `P = ∂W/∂w = (n1, n2, m)`: internal force (N) and couple (N·m), eq. (11).
+    /// `P = ∂W/∂w = (n1, n2, m)`: internal force (N) and couple (N·m), eqs. (8) and (13).
     #[inline]
     pub fn stress(&self, w: &Strain, u: &[f64]) -> Vector3<f64> {
         let k = &self.elastic;

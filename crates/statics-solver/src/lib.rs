@@ -3,7 +3,7 @@
 //! Paper (Chang et al., CDC 2021), Sec. IV-B.1, Proposition 3; MODEL.md §2 and §4.
 //!
 //! With the base clamped and the tip free, the minimiser of `V(α) = ∫ W(w; α) ds`
-//! (eq. (9)) satisfies `P(w_α(s); α(s)) = 0` pointwise (eq. (11)). In the discrete
+//! (eq. (10)) satisfies `P(w_α(s); α(s)) = 0` pointwise (eq. (13)). In the discrete
 //! model `V_h = Σ_j ℓ W(w_j; α_j)` the map from nodal unknowns to element strains is a
 //! bijection, so `∇V_h = 0` holds exactly when `P(w_j; α_j) = 0` in every element: one
 //! small safeguarded Newton solve per element ([`element`]), then the kinematics
