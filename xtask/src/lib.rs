@@ -7,6 +7,8 @@
 //! - [`statics`]: the equilibrium for given activations (Proposition 3).
 //! - [`output`]: result files, written whole or not at all.
 
+pub mod figures;
+pub mod npz;
 pub mod output;
 pub mod paths;
 pub mod scenario;
