@@ -12,15 +12,19 @@
 //!
 //! A muscle is a value implementing [`Muscle`]: it maps a cross-section to a [`Fiber`]
 //! (an affine fibre stretch, a force capacity `n_max A^m` and a force–length curve).
-//! Everything else is generic over the muscles an arm carries.
+//! Everything else is generic over the muscles an arm carries. [`StressBatch`] evaluates
+//! `P` of all elements at once in structure-of-arrays form for the dynamics' hot loop,
+//! with the same arithmetic as [`ElementEnergy::stress`].
 
 pub mod activation;
+pub mod batch;
 pub mod elastic;
 pub mod force_length;
 pub mod muscle;
 pub mod stored_energy;
 
 pub use activation::{ActivationError, Activations};
+pub use batch::{BatchError, StrainColumns, StressBatch, StressColumns};
 pub use elastic::ElasticStiffness;
 pub use force_length::{CurveError, ForceLength};
 pub use muscle::{

@@ -1,0 +1,133 @@
+//! dynamics-sim: one time step (N = 100, all three muscles active), cost against N,
+//! batch throughput on one and two threads, and the measured stable Δt against the
+//! estimate (printed before the benchmarks).
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use dynamics_sim::{
+    Job, Parameters, RecordOptions, Recording, Sampling, Schedule, Simulator, run_batch,
+};
+use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
+use rod_kinematics::Arm;
+use std::hint::black_box;
+use std::time::Duration;
+
+fn energy(n: usize) -> StoredEnergy {
+    StoredEnergy::octopus(Arm { elements: n, ..Arm::default() }, &MuscleParameters::default())
+        .unwrap()
+}
+
+/// All three muscles active, unequally along the arm, so every fibre is in its active
+/// range and the arm bends and stretches.
+fn activations(n: usize) -> Activations {
+    let p = |a: f64, b: f64| (0..n).map(|j| a + b * j as f64 / n as f64).collect::<Vec<_>>();
+    Activations::from_profiles(&[p(0.5, 0.3), p(0.2, -0.1), p(0.4, 0.2)]).unwrap()
+}
+
+/// A simulator already moving (0.02 s into the response), Δt = 1e-5.
+fn moving(n: usize) -> Simulator {
+    let mut sim =
+        Simulator::new(&energy(n), Schedule::constant(activations(n)), Parameters::default())
+            .unwrap();
+    for _ in 0..2000 {
+        sim.step().unwrap();
+    }
+    sim
+}
+
+fn quiet() -> Recording {
+    Recording::new(RecordOptions {
+        sampling: Sampling::EverySteps(u64::MAX),
+        shape: false,
+        probe_times: vec![],
+    })
+}
+
+/// Largest Δt for which 8000 steps from rest under `activations` stay finite and on the
+/// arm's scale, by bisection (relative resolution 1e-4).
+fn measured_stable_step(n: usize) -> f64 {
+    let e = energy(n);
+    let stable = |dt: f64| {
+        let p =
+            Parameters { time_step: dt, allow_unstable_time_step: true, ..Parameters::default() };
+        let mut sim = Simulator::new(&e, Schedule::constant(activations(n)), p).unwrap();
+        (0..8000).all(|_| sim.step().is_ok() && sim.state().tip().x.abs() < 1.0)
+    };
+    let (mut lo, mut hi) = (1e-4 * 100.0 / n as f64, 2e-3 * 100.0 / n as f64);
+    while hi - lo > 1e-4 * lo {
+        let mid = 0.5 * (lo + hi);
+        if stable(mid) { lo = mid } else { hi = mid }
+    }
+    lo
+}
+
+fn report_stability() {
+    for n in [50, 100, 200] {
+        let est =
+            Simulator::new(&energy(n), Schedule::constant(activations(n)), Parameters::default())
+                .unwrap()
+                .stability();
+        let zero = Simulator::new(
+            &energy(n),
+            Schedule::constant(Activations::zeros(3, n)),
+            Parameters::default(),
+        )
+        .unwrap()
+        .stability();
+        let measured = measured_stable_step(n);
+        println!(
+            "N = {n}: estimate 2/ω_max = {:.4e} s (activated), {:.4e} s (zero activation); measured limit {:.4e} s (ratio measured/estimate {:.4})",
+            est.max_time_step,
+            zero.max_time_step,
+            measured,
+            measured / est.max_time_step
+        );
+    }
+}
+
+fn step(c: &mut Criterion) {
+    report_stability();
+    let mut sim = moving(100);
+    c.bench_function("dynamics_step_n100_all_muscles", |b| {
+        b.iter(|| black_box(&mut sim).step().unwrap())
+    });
+    let mut group = c.benchmark_group("dynamics_step_vs_n");
+    for n in [50, 100, 200, 400, 800] {
+        let mut sim = moving(n);
+        group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| black_box(&mut sim).step().unwrap())
+        });
+    }
+    group.finish();
+}
+
+/// 8 arms × 5000 steps each, on a pool of one and of two threads.
+fn batch(c: &mut Criterion) {
+    let jobs: Vec<Job> = (0..8)
+        .map(|k| {
+            let mut sim = moving(100);
+            let _ = k;
+            sim.step().unwrap();
+            Job { end_time: sim.time() + 0.05, simulator: sim, recording: quiet() }
+        })
+        .collect();
+    let mut group = c.benchmark_group("dynamics_batch_8x5000_steps");
+    group.sample_size(10);
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        group.bench_with_input(BenchmarkId::new("threads", threads), &threads, |b, _| {
+            b.iter_batched(
+                || jobs.clone(),
+                |mut jobs| pool.install(|| run_batch(&mut jobs)),
+                criterion::BatchSize::LargeInput,
+            )
+        });
+    }
+    group.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
+    targets = step, batch
+}
+criterion_main!(benches);

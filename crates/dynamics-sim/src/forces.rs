@@ -1,0 +1,139 @@
+//! Nodal forces and couples `−∂V_h/∂q`, `V_h = Σ_j ℓ W(w_j; u_j)` (MODEL.md §4).
+//!
+//! Element `j` joins nodes `j` and `j + 1`, with `θ̄ = (θ_j + θ_{j+1})/2`,
+//! `(ν1, ν2) = R(θ̄)ᵀ (r_{j+1} − r_j)/ℓ`, `κ = (θ_{j+1} − θ_j)/ℓ` and `P = (n1, n2, m)`
+//! from muscle-energy. Differentiating `ℓ W(w_j)`:
+//!
+//! - `∂/∂r_{j+1} = −∂/∂r_j = R(θ̄)(n1, n2) =: F_j` (the internal force in the lab frame),
+//! - `∂/∂θ_{j+1} = τ_j + m_j`, `∂/∂θ_j = τ_j − m_j`, with `τ_j = ℓ/2 (n1 ν2 − n2 ν1)`
+//!   (since `∂ν1/∂θ̄ = ν2`, `∂ν2/∂θ̄ = −ν1`),
+//!
+//! so node `i` feels the force `F_i − F_{i−1}` and the couple
+//! `(m_i − τ_i) − (m_{i−1} + τ_{i−1})`, with the terms of the non-existent element `N`
+//! zero.
+
+use crate::trig::sin_cos;
+use muscle_energy::{StoredEnergy, StrainColumns, StressBatch, StressColumns};
+use rod_kinematics::Strain;
+
+/// The element loop's inputs, outputs and scratch columns.
+#[derive(Clone, Debug)]
+pub(crate) struct Forces {
+    pub(crate) batch: StressBatch,
+    length: f64,
+    inv_length: f64,
+    pub(crate) strains: StrainColumns,
+    pub(crate) stress: StressColumns,
+    sin: Vec<f64>,
+    cos: Vec<f64>,
+    /// `F_j` along `x` and `y` (N), entry `N` zero.
+    pub(crate) fx: Vec<f64>,
+    pub(crate) fy: Vec<f64>,
+    /// `m_j − τ_j` (N), entry `N` zero.
+    pub(crate) couple_tail: Vec<f64>,
+    /// `m_j + τ_j` (N·m).
+    pub(crate) couple_head: Vec<f64>,
+}
+
+impl Forces {
+    pub(crate) fn new(batch: StressBatch, element_length: f64) -> Self {
+        let n = batch.elements();
+        Self {
+            batch,
+            length: element_length,
+            inv_length: 1.0 / element_length,
+            strains: StrainColumns::rest(n),
+            stress: StressColumns::zeros(n),
+            sin: vec![0.0; n],
+            cos: vec![1.0; n],
+            fx: vec![0.0; n + 1],
+            fy: vec![0.0; n + 1],
+            couple_tail: vec![0.0; n + 1],
+            couple_head: vec![0.0; n],
+        }
+    }
+
+    /// Strains of the nodal columns `ux` (`x_i − iℓ`), `y`, `theta` (N + 1 each).
+    pub(crate) fn strains_of(&mut self, ux: &[f64], y: &[f64], theta: &[f64]) {
+        let n = self.sin.len();
+        let inv_l = self.inv_length;
+        let (ux0, ux1) = (&ux[..n], &ux[1..=n]);
+        let (y0, y1) = (&y[..n], &y[1..=n]);
+        let (t0, t1) = (&theta[..n], &theta[1..=n]);
+        let (nu1, nu2, kappa) =
+            (&mut self.strains.nu1[..n], &mut self.strains.nu2[..n], &mut self.strains.kappa[..n]);
+        let (sin, cos) = (&mut self.sin[..n], &mut self.cos[..n]);
+        for j in 0..n {
+            let (s, c) = sin_cos(0.5 * (t0[j] + t1[j]));
+            let ex = 1.0 + (ux1[j] - ux0[j]) * inv_l;
+            let ey = (y1[j] - y0[j]) * inv_l;
+            nu1[j] = c * ex + s * ey;
+            nu2[j] = c * ey - s * ex;
+            kappa[j] = (t1[j] - t0[j]) * inv_l;
+            sin[j] = s;
+            cos[j] = c;
+        }
+    }
+
+    /// Evaluates every element's strain, stress and nodal resultants at the given nodal
+    /// columns; read the nodal forces with [`Forces::node`].
+    pub(crate) fn evaluate(&mut self, ux: &[f64], y: &[f64], theta: &[f64]) {
+        self.strains_of(ux, y, theta);
+        let n = self.sin.len();
+        // The columns are built here with the batch's length, so this cannot fail.
+        let _ = self.batch.stress_into(&self.strains, &mut self.stress);
+        let half_l = 0.5 * self.length;
+        let (n1, n2, m) = (&self.stress.n1[..n], &self.stress.n2[..n], &self.stress.m[..n]);
+        let (nu1, nu2) = (&self.strains.nu1[..n], &self.strains.nu2[..n]);
+        let (sin, cos) = (&self.sin[..n], &self.cos[..n]);
+        let (fx, fy) = (&mut self.fx[..n], &mut self.fy[..n]);
+        let (tail, head) = (&mut self.couple_tail[..n], &mut self.couple_head[..n]);
+        for j in 0..n {
+            fx[j] = cos[j] * n1[j] - sin[j] * n2[j];
+            fy[j] = sin[j] * n1[j] + cos[j] * n2[j];
+            let tau = half_l * (n1[j] * nu2[j] - n2[j] * nu1[j]);
+            tail[j] = m[j] - tau;
+            head[j] = m[j] + tau;
+        }
+    }
+
+    /// The force (N, N) and couple (N·m) on node `i ≥ 1` after [`Forces::evaluate`].
+    #[inline]
+    pub(crate) fn node(&self, i: usize) -> [f64; 3] {
+        [
+            self.fx[i] - self.fx[i - 1],
+            self.fy[i] - self.fy[i - 1],
+            self.couple_tail[i] - self.couple_head[i - 1],
+        ]
+    }
+
+    /// `V_h` (J) and its elastic part `V^e_h` (J) at the strains of the last
+    /// [`Forces::strains_of`] or [`Forces::evaluate`], with element-major activations
+    /// `activations`.
+    pub(crate) fn potential(&self, energy: &StoredEnergy, activations: &[f64]) -> (f64, f64) {
+        let muscles = energy.muscle_count();
+        let mut total = 0.0;
+        let mut elastic = 0.0;
+        for j in 0..self.sin.len() {
+            let w = Strain::new(self.strains.nu1[j], self.strains.nu2[j], self.strains.kappa[j]);
+            let el = energy.element(j);
+            total += self.length * el.energy(&w, &activations[j * muscles..(j + 1) * muscles]);
+            elastic += self.length * el.elastic.energy(w.nu1, w.nu2, w.kappa);
+        }
+        (total, elastic)
+    }
+
+    /// The first element whose strain or stress is not finite, and which.
+    pub(crate) fn first_non_finite(&self) -> Option<(usize, &'static str)> {
+        let finite = |c: [&Vec<f64>; 3], j: usize| c.iter().all(|v| v[j].is_finite());
+        (0..self.sin.len()).find_map(|j| {
+            if !finite([&self.strains.nu1, &self.strains.nu2, &self.strains.kappa], j) {
+                Some((j, "strain"))
+            } else if !finite([&self.stress.n1, &self.stress.n2, &self.stress.m], j) {
+                Some((j, "stress"))
+            } else {
+                None
+            }
+        })
+    }
+}

@@ -1,0 +1,499 @@
+//! The simulator: position Verlet with the exact damped kick (MODEL.md §4–5).
+//!
+//! One step of length `h` from `(q_n, v_n)`:
+//! `q ← q_n + h/2 v_n`; `f = −∂V_h/∂q (q; α(t_n + h/2))`;
+//! `v_{n+1} = e^(−λh) v_n + (1 − e^(−λh))/λ · f/m`; `q_{n+1} = q + h/2 v_{n+1}`.
+
+use crate::damping::{Damping, Kick};
+use crate::error::SimError;
+use crate::forces::Forces;
+use crate::recorder::{Energy, Probe, Recording, Sample, Sampling};
+use crate::schedule::{Schedule, Segment};
+use crate::stability::{StabilityEstimate, max_frequency};
+use crate::state::{LumpedMass, State};
+use muscle_energy::{StoredEnergy, StressBatch};
+use std::ops::ControlFlow;
+
+/// Everything about a run that is not the arm or the activations.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Parameters {
+    /// Time step `Δt`, s (paper: 1e-5).
+    pub time_step: f64,
+    /// Damping model (default: mass-proportional, 6 s⁻¹).
+    pub damping: Damping,
+    /// Density `ρ`, kg/m³, overriding the arm's (Table I: 1050).
+    pub density: Option<f64>,
+    /// Run even with `Δt` above the stability estimate (for experiments only).
+    pub allow_unstable_time_step: bool,
+}
+
+impl Default for Parameters {
+    fn default() -> Self {
+        Self {
+            time_step: 1e-5,
+            damping: Damping::default(),
+            density: None,
+            allow_unstable_time_step: false,
+        }
+    }
+}
+
+/// How a run ended without error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunStatus {
+    /// Reached the end time.
+    Finished,
+    /// The progress callback asked to stop; what was recorded is kept.
+    Stopped,
+}
+
+/// Reported to the progress callback.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Steps taken.
+    pub step: u64,
+    /// Simulated time, s.
+    pub time: f64,
+    /// The run's end time, s.
+    pub end_time: f64,
+}
+
+/// The damped Hamiltonian arm under a schedule of activations.
+#[derive(Clone, Debug)]
+pub struct Simulator {
+    energy: StoredEnergy,
+    schedule: Schedule,
+    parameters: Parameters,
+    mass: LumpedMass,
+    state: State,
+    forces: Forces,
+    /// Per node: translational and rotational kick coefficients.
+    decay_t: Vec<f64>,
+    gain_t: Vec<f64>,
+    decay_r: Vec<f64>,
+    gain_r: Vec<f64>,
+    /// Element-major activations in use, and the held piece they are (if any).
+    activations: Vec<f64>,
+    loaded: Option<usize>,
+    steps: u64,
+    stability: StabilityEstimate,
+    failure: Option<SimError>,
+}
+
+impl Simulator {
+    /// A simulator of the arm of `energy` at rest, driven by `schedule`.
+    ///
+    /// Refuses a time step above the stability estimate (unless
+    /// [`Parameters::allow_unstable_time_step`]).
+    pub fn new(
+        energy: &StoredEnergy,
+        schedule: Schedule,
+        parameters: Parameters,
+    ) -> Result<Self, SimError> {
+        let arm = energy.arm().clone();
+        let h = parameters.time_step;
+        if !(h.is_finite() && h > 0.0) {
+            return Err(SimError::Parameter {
+                field: "time_step",
+                value: h.to_string(),
+                allowed: "a finite time > 0 s",
+            });
+        }
+        let density = parameters.density.unwrap_or(arm.density);
+        if !(density.is_finite() && density > 0.0) {
+            return Err(SimError::Parameter {
+                field: "density",
+                value: density.to_string(),
+                allowed: "a finite density > 0 kg/m³",
+            });
+        }
+        parameters.damping.validate()?;
+        if schedule.muscles() != energy.muscle_count() || schedule.elements() != energy.elements() {
+            return Err(SimError::Shape {
+                what: "schedule activations (muscles × elements)",
+                expected: energy.muscle_count() * energy.elements(),
+                got: schedule.muscles() * schedule.elements(),
+            });
+        }
+        let mass = LumpedMass::of(&arm, density);
+        let (lt, lr) = parameters.damping.decay_rates(&arm, &mass);
+        let kicks = |lambda: &[f64], m: &[f64]| -> (Vec<f64>, Vec<f64>) {
+            lambda
+                .iter()
+                .zip(m)
+                .map(
+                    |(&l, &m)| {
+                        if m > 0.0 { Kick::new(h, l, m) } else { Kick { decay: 0.0, gain: 0.0 } }
+                    },
+                )
+                .map(|k| (k.decay, k.gain))
+                .unzip()
+        };
+        let (decay_t, gain_t) = kicks(&lt, &mass.translational);
+        let (decay_r, gain_r) = kicks(&lr, &mass.rotational);
+        let forces = Forces::new(StressBatch::new(energy)?, arm.element_length());
+        let mut sim = Self {
+            energy: energy.clone(),
+            schedule,
+            parameters,
+            mass,
+            state: State::rest(&arm),
+            forces,
+            decay_t,
+            gain_t,
+            decay_r,
+            gain_r,
+            activations: Vec::new(),
+            loaded: None,
+            steps: 0,
+            stability: StabilityEstimate {
+                max_frequency: 0.0,
+                max_time_step: 0.0,
+                lanczos_steps: 0,
+            },
+            failure: None,
+        };
+        sim.estimate_and_check()?;
+        Ok(sim)
+    }
+
+    /// The same simulator started from `state` (time 0) instead of rest; the stability
+    /// estimate is redone about it.
+    pub fn with_state(mut self, state: State) -> Result<Self, SimError> {
+        if state.elements() != self.energy.elements() {
+            return Err(SimError::Shape {
+                what: "state nodes",
+                expected: self.energy.elements() + 1,
+                got: state.elements() + 1,
+            });
+        }
+        self.state = state;
+        self.steps = 0;
+        self.failure = None;
+        self.estimate_and_check()?;
+        Ok(self)
+    }
+
+    fn estimate_and_check(&mut self) -> Result<(), SimError> {
+        // V_h is affine in α, so ω_max² (convex in α) peaks at one of the pieces.
+        let mut best = (0.0, 0);
+        for k in 0..self.schedule.pieces().len() {
+            let values = self.schedule.pieces()[k].activations.as_slice();
+            self.forces.batch.set_activation_values(values)?;
+            let est = max_frequency(&mut self.forces, &self.state, &self.mass);
+            if est.0 > best.0 {
+                best = est;
+            }
+        }
+        self.loaded = None;
+        self.load_activations(self.midpoint_time(0));
+        let (omega, steps) = best;
+        self.stability = StabilityEstimate {
+            max_frequency: omega,
+            max_time_step: if omega > 0.0 { 2.0 / omega } else { f64::INFINITY },
+            lanczos_steps: steps,
+        };
+        let h = self.parameters.time_step;
+        if h > self.stability.max_time_step && !self.parameters.allow_unstable_time_step {
+            return Err(SimError::UnstableTimeStep {
+                time_step: h,
+                limit: self.stability.max_time_step,
+                max_frequency: omega,
+            });
+        }
+        Ok(())
+    }
+
+    fn midpoint_time(&self, step: u64) -> f64 {
+        (step as f64 + 0.5) * self.parameters.time_step
+    }
+
+    fn load_activations(&mut self, t: f64) {
+        match self.schedule.segment(t) {
+            Segment::Hold(k) if self.loaded == Some(k) => return,
+            Segment::Hold(k) => self.loaded = Some(k),
+            Segment::Ramp { .. } => self.loaded = None,
+        }
+        self.schedule.values_into(t, &mut self.activations);
+        // Same shape as the batch, checked in `new`.
+        let _ = self.forces.batch.set_activation_values(&self.activations);
+    }
+
+    /// The stability estimate for this arm, state and schedule.
+    pub fn stability(&self) -> StabilityEstimate {
+        self.stability
+    }
+
+    /// The run's parameters.
+    pub fn parameters(&self) -> &Parameters {
+        &self.parameters
+    }
+
+    /// The schedule.
+    pub fn schedule(&self) -> &Schedule {
+        &self.schedule
+    }
+
+    /// The stored energy simulated.
+    pub fn energy_model(&self) -> &StoredEnergy {
+        &self.energy
+    }
+
+    /// The lumped masses.
+    pub fn mass(&self) -> &LumpedMass {
+        &self.mass
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.parameters.time_step
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Element-major activations used by the last step (or the first, before any).
+    pub fn activations(&self) -> &[f64] {
+        &self.activations
+    }
+
+    /// The force (N, N) and couple (N·m) on every free node `1..=N` at the current
+    /// state, `−∂V_h/∂q` with the current activations.
+    pub fn forces(&mut self) -> Vec<[f64; 3]> {
+        let s = &self.state;
+        self.forces.evaluate(&s.ux, &s.y, &s.theta);
+        (1..=s.elements()).map(|i| self.forces.node(i)).collect()
+    }
+
+    /// `H = T + V_h(α)` and its parts at the current state, with the current activations.
+    pub fn energy(&mut self) -> Energy {
+        let s = &self.state;
+        self.forces.strains_of(&s.ux, &s.y, &s.theta);
+        let (potential, elastic_potential) = self.forces.potential(&self.energy, &self.activations);
+        let mut translational_kinetic = 0.0;
+        let mut rotational_kinetic = 0.0;
+        for i in 1..=s.elements() {
+            translational_kinetic +=
+                0.5 * self.mass.translational[i] * (s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i]);
+            rotational_kinetic += 0.5 * self.mass.rotational[i] * s.omega[i] * s.omega[i];
+        }
+        Energy { translational_kinetic, rotational_kinetic, potential, elastic_potential }
+    }
+
+    /// Takes one step.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        if let Some(e) = &self.failure {
+            return Err(e.clone());
+        }
+        self.load_activations(self.midpoint_time(self.steps));
+        let bad = self.advance();
+        self.steps += 1;
+        if bad != 0 {
+            let err = self.diagnose();
+            self.failure = Some(err.clone());
+            return Err(err);
+        }
+        Ok(())
+    }
+
+    /// The step itself; returns non-zero when the new state is not finite.
+    #[inline]
+    fn advance(&mut self) -> u64 {
+        let n = self.state.elements();
+        let half = 0.5 * self.parameters.time_step;
+        let s = &mut self.state;
+        {
+            let (ux, y, th) = (&mut s.ux[1..=n], &mut s.y[1..=n], &mut s.theta[1..=n]);
+            let (vx, vy, om) = (&s.vx[1..=n], &s.vy[1..=n], &s.omega[1..=n]);
+            for k in 0..n {
+                ux[k] += half * vx[k];
+                y[k] += half * vy[k];
+                th[k] += half * om[k];
+            }
+        }
+        self.forces.evaluate(&s.ux, &s.y, &s.theta);
+        let f = &self.forces;
+        let (fx1, fx0) = (&f.fx[1..=n], &f.fx[..n]);
+        let (fy1, fy0) = (&f.fy[1..=n], &f.fy[..n]);
+        let (ct, ch) = (&f.couple_tail[1..=n], &f.couple_head[..n]);
+        let (dt, gt) = (&self.decay_t[1..=n], &self.gain_t[1..=n]);
+        let (dr, gr) = (&self.decay_r[1..=n], &self.gain_r[1..=n]);
+        let (ux, y, th) = (&mut s.ux[1..=n], &mut s.y[1..=n], &mut s.theta[1..=n]);
+        let (vx, vy, om) = (&mut s.vx[1..=n], &mut s.vy[1..=n], &mut s.omega[1..=n]);
+        let mut bad = 0u64;
+        for k in 0..n {
+            vx[k] = dt[k] * vx[k] + gt[k] * (fx1[k] - fx0[k]);
+            vy[k] = dt[k] * vy[k] + gt[k] * (fy1[k] - fy0[k]);
+            om[k] = dr[k] * om[k] + gr[k] * (ct[k] - ch[k]);
+            ux[k] += half * vx[k];
+            y[k] += half * vy[k];
+            th[k] += half * om[k];
+            bad |= non_finite(ux[k]) | non_finite(y[k]) | non_finite(th[k]);
+        }
+        bad
+    }
+
+    fn diagnose(&self) -> SimError {
+        let s = &self.state;
+        let n = s.elements();
+        let (element, quantity) = self.forces.first_non_finite().unwrap_or_else(|| {
+            let node = (1..=n)
+                .find(|&i| {
+                    ![s.ux[i], s.y[i], s.theta[i], s.vx[i], s.vy[i], s.omega[i]]
+                        .iter()
+                        .all(|v| v.is_finite())
+                })
+                .unwrap_or(n);
+            (node - 1, "nodal state")
+        });
+        SimError::NonFinite {
+            step: self.steps - 1,
+            time: self.time(),
+            element,
+            s: self.energy.arm().element_s(element),
+            quantity,
+        }
+    }
+
+    /// Runs to `end_time` (s), recording into `recording`. Can be called again to go on.
+    pub fn run_until(
+        &mut self,
+        end_time: f64,
+        recording: &mut Recording,
+    ) -> Result<RunStatus, SimError> {
+        self.run_until_with(end_time, recording, u64::MAX, |_| ControlFlow::Continue(()))
+    }
+
+    /// [`Simulator::run_until`] calling `progress` every `progress_every` steps (and at
+    /// the end); returning `ControlFlow::Break` stops the run, keeping the recording.
+    pub fn run_until_with(
+        &mut self,
+        end_time: f64,
+        recording: &mut Recording,
+        progress_every: u64,
+        mut progress: impl FnMut(&Progress) -> ControlFlow<()>,
+    ) -> Result<RunStatus, SimError> {
+        if let Some(e) = &self.failure {
+            return Err(e.clone());
+        }
+        let h = self.parameters.time_step;
+        if !end_time.is_finite() || end_time < 0.0 {
+            return Err(SimError::Parameter {
+                field: "end_time",
+                value: end_time.to_string(),
+                allowed: "a finite time ≥ 0 s",
+            });
+        }
+        self.prepare(recording)?;
+        let every = recording.every.unwrap_or(u64::MAX);
+        let end_step = (end_time / h).round() as u64;
+        let progress_every = progress_every.max(1);
+        self.record_due(recording, every);
+        while self.steps < end_step {
+            let now = self.steps;
+            recording.pending.retain(|p| p.1 >= now);
+            let next_sample = (self.steps / every + 1).saturating_mul(every);
+            let next_probe = recording.pending.first().map_or(u64::MAX, |p| p.1);
+            let next_progress = (self.steps / progress_every + 1).saturating_mul(progress_every);
+            let stop = end_step.min(next_sample).min(next_probe).min(next_progress);
+            while self.steps < stop {
+                self.step()?;
+            }
+            self.record_due(recording, every);
+            if self.steps.is_multiple_of(progress_every) || self.steps == end_step {
+                let p = Progress { step: self.steps, time: self.time(), end_time };
+                if progress(&p).is_break() {
+                    return Ok(RunStatus::Stopped);
+                }
+            }
+        }
+        Ok(RunStatus::Finished)
+    }
+
+    fn prepare(&self, recording: &mut Recording) -> Result<(), SimError> {
+        let h = self.parameters.time_step;
+        if recording.every.is_none() {
+            let every = match recording.options.sampling {
+                Sampling::EverySteps(k) if k >= 1 => k,
+                Sampling::Rate(hz) if hz.is_finite() && hz > 0.0 => {
+                    ((1.0 / (hz * h)).round() as u64).max(1)
+                }
+                other => {
+                    return Err(SimError::Parameter {
+                        field: "record.sampling",
+                        value: format!("{other:?}"),
+                        allowed: "every k ≥ 1 steps, or a finite rate > 0 Hz",
+                    });
+                }
+            };
+            recording.every = Some(every);
+            recording.radii = self.energy.arm().node_radii();
+            let mut pending = Vec::new();
+            for &t in &recording.options.probe_times {
+                if !(t.is_finite() && t >= 0.0) {
+                    return Err(SimError::Parameter {
+                        field: "record.probe_times",
+                        value: t.to_string(),
+                        allowed: "finite times ≥ 0 s",
+                    });
+                }
+                pending.push((t, (t / h).round() as u64));
+            }
+            pending.sort_by_key(|p| p.1);
+            pending.retain(|p| p.1 >= self.steps);
+            recording.pending = pending;
+        }
+        Ok(())
+    }
+
+    fn record_due(&mut self, recording: &mut Recording, every: u64) {
+        let step = self.steps;
+        let sample_due =
+            step.is_multiple_of(every) && recording.samples.last().is_none_or(|s| s.step != step);
+        let probe_due = recording.pending.first().is_some_and(|p| p.1 == step);
+        if !sample_due && !probe_due {
+            return;
+        }
+        let energy = self.energy();
+        let tip = self.state.tip();
+        if sample_due {
+            recording.samples.push(Sample {
+                step,
+                time: self.time(),
+                piece: self.loaded,
+                energy,
+                tip,
+            });
+            if recording.options.shape {
+                recording.shapes.extend((0..=self.state.elements()).map(|i| self.state.pose(i)));
+            }
+        }
+        while recording.pending.first().is_some_and(|p| p.1 == step) {
+            let (t, _) = recording.pending.remove(0);
+            recording.probes.push(Probe {
+                requested_time: t,
+                step,
+                time: self.time(),
+                tip,
+                energy,
+                poses: self.state.poses(),
+            });
+        }
+    }
+}
+
+/// Non-zero (the sign bit) when `x` is NaN or infinite: its exponent is all ones, and
+/// adding one to the exponent field carries into the sign bit. Integer operations, so the
+/// loop stays vectorised.
+#[inline(always)]
+fn non_finite(x: f64) -> u64 {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    ((x.to_bits() & EXPONENT).wrapping_add(1 << 52)) & (1 << 63)
+}
