@@ -61,6 +61,9 @@ fn measured_stable_step(n: usize) -> f64 {
 }
 
 fn report_stability() {
+    if std::env::var_os("SKIP_STABILITY").is_some() {
+        return;
+    }
     for n in [50, 100, 200] {
         let est =
             Simulator::new(&energy(n), Schedule::constant(activations(n)), Parameters::default())
@@ -75,8 +78,10 @@ fn report_stability() {
         .stability();
         let measured = measured_stable_step(n);
         println!(
-            "N = {n}: estimate 2/ω_max = {:.4e} s (activated), {:.4e} s (zero activation); measured limit {:.4e} s (ratio measured/estimate {:.4})",
+            "N = {n}: estimate 2/ω_max = {:.4e} s (activated; linearised at rest {:.4e} s, stiffest tangent {:.4e} s), {:.4e} s (zero activation); measured limit {:.4e} s (measured/estimate {:.4})",
             est.max_time_step,
+            2.0 / est.linearised_frequency,
+            2.0 / est.stiffest_frequency,
             zero.max_time_step,
             measured,
             measured / est.max_time_step

@@ -24,8 +24,8 @@ pub(crate) struct Forces {
     inv_length: f64,
     pub(crate) strains: StrainColumns,
     pub(crate) stress: StressColumns,
-    sin: Vec<f64>,
-    cos: Vec<f64>,
+    pub(crate) sin: Vec<f64>,
+    pub(crate) cos: Vec<f64>,
     /// `F_j` along `x` and `y` (N), entry `N` zero.
     pub(crate) fx: Vec<f64>,
     pub(crate) fy: Vec<f64>,

@@ -9,7 +9,7 @@ use crate::error::SimError;
 use crate::forces::Forces;
 use crate::recorder::{Energy, Probe, Recording, Sample, Sampling};
 use crate::schedule::{Schedule, Segment};
-use crate::stability::{StabilityEstimate, max_frequency};
+use crate::stability::{StabilityEstimate, linearised_frequency, stiffest_frequency};
 use crate::state::{LumpedMass, State};
 use muscle_energy::{StoredEnergy, StressBatch};
 use std::ops::ControlFlow;
@@ -147,6 +147,8 @@ impl Simulator {
             loaded: None,
             steps: 0,
             stability: StabilityEstimate {
+                linearised_frequency: 0.0,
+                stiffest_frequency: 0.0,
                 max_frequency: 0.0,
                 max_time_step: 0.0,
                 lanczos_steps: 0,
@@ -176,19 +178,21 @@ impl Simulator {
 
     fn estimate_and_check(&mut self) -> Result<(), SimError> {
         // V_h is affine in α, so ω_max² (convex in α) peaks at one of the pieces.
-        let mut best = (0.0, 0);
+        let (mut linear, mut stiffest, mut steps) = (0.0f64, 0.0f64, 0);
         for k in 0..self.schedule.pieces().len() {
             let values = self.schedule.pieces()[k].activations.as_slice();
             self.forces.batch.set_activation_values(values)?;
-            let est = max_frequency(&mut self.forces, &self.state, &self.mass);
-            if est.0 > best.0 {
-                best = est;
-            }
+            let (w, s1) = linearised_frequency(&mut self.forces, &self.state, &self.mass);
+            let (b, s2) =
+                stiffest_frequency(&mut self.forces, &self.energy, &self.state, &self.mass, values);
+            (linear, stiffest, steps) = (linear.max(w), stiffest.max(b), steps.max(s1).max(s2));
         }
         self.loaded = None;
         self.load_activations(self.midpoint_time(0));
-        let (omega, steps) = best;
+        let omega = linear.max(stiffest);
         self.stability = StabilityEstimate {
+            linearised_frequency: linear,
+            stiffest_frequency: stiffest,
             max_frequency: omega,
             max_time_step: if omega > 0.0 { 2.0 / omega } else { f64::INFINITY },
             lanczos_steps: steps,

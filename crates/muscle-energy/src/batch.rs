@@ -94,6 +94,10 @@ struct FiberColumn {
     /// `u · capacity`, N: the activation-scaled capacity, set by
     /// [`StressBatch::set_activations`].
     drive: Vec<f64>,
+    /// Whether `∂ν^m/∂ν2` is non-zero in some element.
+    sees_nu2: bool,
+    /// Whether `∂ν^m/∂κ` is non-zero in some element.
+    sees_kappa: bool,
 }
 
 /// The stored energy's stiffnesses and fibres as columns, with the current activations
@@ -122,6 +126,8 @@ impl StressBatch {
                 g_kappa: Vec::with_capacity(n),
                 capacity: Vec::with_capacity(n),
                 drive: vec![0.0; n],
+                sees_nu2: false,
+                sees_kappa: false,
             };
             for j in 0..n {
                 let f = &energy.element(j).fibers[m];
@@ -134,6 +140,8 @@ impl StressBatch {
                 col.g_kappa.push(f.gradient.z);
                 col.capacity.push(f.capacity);
             }
+            col.sees_nu2 = col.g_nu2.iter().any(|&g| g != 0.0);
+            col.sees_kappa = col.g_kappa.iter().any(|&g| g != 0.0);
             fibers.push(col);
         }
         let el = |j: usize| energy.element(j).elastic;
@@ -207,17 +215,69 @@ impl StressBatch {
             m[j] = self.ei[j] * kappa[j];
         }
         for f in &self.fibers {
-            let (off, gx, gy, gz, drive) =
-                (&f.offset[..n], &f.g_nu1[..n], &f.g_nu2[..n], &f.g_kappa[..n], &f.drive[..n]);
-            for j in 0..n {
-                let z = off[j] + gx[j] * nu1[j] + gy[j] * nu2[j] + gz[j] * kappa[j];
-                let t = drive[j] * f.curve.force(z);
-                n1[j] += gx[j] * t;
-                n2[j] += gy[j] * t;
-                m[j] += gz[j] * t;
+            // Specialised on the curve's degree and on which strains the fibre sees (a
+            // gradient component zero in every element contributes exactly nothing).
+            macro_rules! pass {
+                ($d:expr) => {
+                    match (f.sees_nu2, f.sees_kappa) {
+                        (false, false) => {
+                            fiber_pass::<$d, false, false>(f, nu1, nu2, kappa, n1, n2, m)
+                        }
+                        (false, true) => {
+                            fiber_pass::<$d, false, true>(f, nu1, nu2, kappa, n1, n2, m)
+                        }
+                        (true, false) => {
+                            fiber_pass::<$d, true, false>(f, nu1, nu2, kappa, n1, n2, m)
+                        }
+                        (true, true) => fiber_pass::<$d, true, true>(f, nu1, nu2, kappa, n1, n2, m),
+                    }
+                };
+            }
+            if f.curve.degree() == 3 {
+                pass!(3)
+            } else {
+                pass!({ crate::force_length::MAX_DEGREE })
             }
         }
         Ok(())
+    }
+}
+
+/// One fibre's contribution `g · u cap f_l(z)` added to every element's stress, for a
+/// curve of degree `D`; the same operations, in the same order, as
+/// [`ElementEnergy::stress`](crate::ElementEnergy::stress), less the terms of gradient
+/// components that are zero everywhere (`NU2`, `KAPPA` false): those add `±0`, which
+/// changes no value.
+#[inline(always)]
+fn fiber_pass<const D: usize, const NU2: bool, const KAPPA: bool>(
+    f: &FiberColumn,
+    nu1: &[f64],
+    nu2: &[f64],
+    kappa: &[f64],
+    n1: &mut [f64],
+    n2: &mut [f64],
+    m: &mut [f64],
+) {
+    let n = n1.len();
+    let (nu1, nu2, kappa, n2, m) = (&nu1[..n], &nu2[..n], &kappa[..n], &mut n2[..n], &mut m[..n]);
+    let (off, gx, gy, gz, drive) =
+        (&f.offset[..n], &f.g_nu1[..n], &f.g_nu2[..n], &f.g_kappa[..n], &f.drive[..n]);
+    for j in 0..n {
+        let mut z = off[j] + gx[j] * nu1[j];
+        if NU2 {
+            z += gy[j] * nu2[j];
+        }
+        if KAPPA {
+            z += gz[j] * kappa[j];
+        }
+        let t = drive[j] * f.curve.force_of_degree::<D>(z);
+        n1[j] += gx[j] * t;
+        if NU2 {
+            n2[j] += gy[j] * t;
+        }
+        if KAPPA {
+            m[j] += gz[j] * t;
+        }
     }
 }
 

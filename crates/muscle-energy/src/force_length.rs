@@ -99,6 +99,47 @@ impl ForceLength {
         if z >= self.lower && z <= self.upper { self.horner(z) } else { 0.0 }
     }
 
+    /// Degree of the polynomial `p` (index of its last non-zero coefficient).
+    pub fn degree(&self) -> usize {
+        self.degree
+    }
+
+    /// [`ForceLength::force`] for a curve whose [`degree`](ForceLength::degree) is `D`,
+    /// with the polynomial unrolled and the range test a select instead of a branch, so
+    /// that loops over many fibres vectorise. Equal bit for bit to `force` when `D` is
+    /// the curve's degree.
+    #[inline(always)]
+    pub fn force_of_degree<const D: usize>(&self, z: f64) -> f64 {
+        let mut acc = 0.0;
+        for k in (0..=D.min(MAX_DEGREE)).rev() {
+            acc = acc * z + self.coefficients[k];
+        }
+        if (z >= self.lower) & (z <= self.upper) { acc } else { 0.0 }
+    }
+
+    /// `max(0, max f_l')` over the active range: the steepest rise of the curve (for the
+    /// Hill cubic, 4.95 at `z = 0.6`). `p'` is sampled at 4096 points and both ends, and
+    /// refined by golden-section search around the largest sample.
+    pub fn max_slope(&self) -> f64 {
+        const SAMPLES: usize = 4096;
+        let slope = |z: f64| self.force_and_slope(z).1;
+        let dz = (self.upper - self.lower) / SAMPLES as f64;
+        let (mut best_z, mut best) = (self.lower, slope(self.lower));
+        for i in 1..=SAMPLES {
+            let z = if i == SAMPLES { self.upper } else { self.lower + i as f64 * dz };
+            if slope(z) > best {
+                (best_z, best) = (z, slope(z));
+            }
+        }
+        let (mut a, mut b) = ((best_z - dz).max(self.lower), (best_z + dz).min(self.upper));
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..100 {
+            let (c, d) = (b - g * (b - a), a + g * (b - a));
+            if slope(c) > slope(d) { b = d } else { a = c }
+        }
+        best.max(slope(0.5 * (a + b))).max(0.0)
+    }
+
     /// `(f_l(z), f_l'(z))` in one pass.
     #[inline]
     pub fn force_and_slope(&self, z: f64) -> (f64, f64) {
@@ -172,6 +213,29 @@ mod tests {
         for z in [0.0, 0.6, 0.9, 1.2, 1.59, 1.7, 2.5] {
             assert!(f.force(z) >= 0.0);
         }
+    }
+
+    #[test]
+    fn max_slope_of_the_hill_cubic_is_at_the_lower_end() {
+        // p'(z) = 9.18 z² − 27.28 z + 18.01 falls on [0.6, 1.486]: largest at z = 0.6.
+        let f = ForceLength::hill_cubic();
+        let expect = 9.18 * 0.36 - 27.28 * 0.6 + 18.01;
+        assert!((f.max_slope() - expect).abs() < 1e-12, "{}", f.max_slope());
+        // An interior maximum: p = z − (z − 1)³/3 on [0, 2] has p' = 1 − (z − 1)², max 1 at z = 1.
+        let g = ForceLength::polynomial(&[1.0 / 3.0, 0.0, 1.0, -1.0 / 3.0], 0.0, 2.0).unwrap();
+        assert!((g.max_slope() - 1.0).abs() < 1e-12, "{}", g.max_slope());
+    }
+
+    #[test]
+    fn force_of_degree_equals_force_bit_for_bit() {
+        let f = ForceLength::hill_cubic();
+        assert_eq!(f.degree(), 3);
+        for i in 0..=2200 {
+            let z = i as f64 * 1e-3;
+            assert_eq!(f.force_of_degree::<3>(z).to_bits(), f.force(z).to_bits(), "z = {z}");
+            assert_eq!(f.force_of_degree::<MAX_DEGREE>(z).to_bits(), f.force(z).to_bits());
+        }
+        assert_eq!(f.force_of_degree::<3>(f64::NAN), 0.0);
     }
 
     #[test]

@@ -134,6 +134,19 @@ impl ElementEnergy<'_> {
         (p, q)
     }
 
+    /// An upper bound on `Q` over all strains: every fibre at the steepest rising slope
+    /// of its curve, `Q̂ = diag(EA, GA, EI) + Σ_m u^m cap_m max(0, max f_l') g_m g_mᵀ`
+    /// (so `Q(w; u) ≤ Q̂` for every `w` where `f_l` is differentiable). Used to bound
+    /// the highest vibration frequency of the arm for the dynamics' time step.
+    pub fn stiffness_bound(&self, u: &[f64]) -> Matrix3<f64> {
+        let k = &self.elastic;
+        let mut q = Matrix3::from_diagonal(&Vector3::new(k.ea, k.ga, k.ei));
+        for (f, &a) in self.fibers.iter().zip(u) {
+            q += f.gradient * f.gradient.transpose() * (a * f.capacity * f.curve.max_slope());
+        }
+        q
+    }
+
     /// `W^m(w)` of muscle `m` (J/m), so that `W = W^e + Σ u^m W^m`.
     #[inline]
     pub fn muscle_energy(&self, w: &Strain, m: usize) -> f64 {
