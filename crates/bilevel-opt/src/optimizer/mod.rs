@@ -1,0 +1,271 @@
+//! Optimisers of `J(α)` over `0 ≤ α ≤ 1`, and the first-order stopping rule they share.
+//!
+//! The stopping rule is the projected-gradient (KKT) residual
+//! `r = ‖Π_[0,1](α − ∇_L J) − α‖∞ ≤ tolerance`, where `∇_L J = (∂J/∂α_mj) / ℓ` is the
+//! gradient per unit length — the discrete `L²` gradient `δJ/δα(s)` of eq. (12). It is
+//! dimensionless (a change of activation) and does not depend on the mesh, so one
+//! tolerance (default 1e-8) means the same for every `N`; with the plain per-element
+//! gradient it would shrink with `ℓ`.
+
+mod forward_backward;
+mod newton;
+
+use crate::problem::{Cost, Problem};
+use muscle_energy::Activations;
+use rod_kinematics::Pose;
+use statics_solver::{Equilibrium, StaticsError};
+use std::fmt;
+use std::str::FromStr;
+
+/// Which optimiser.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// Projected Newton with an active set and Levenberg–Marquardt damping (the default),
+    /// on the Hessian of [`Problem::hessian`].
+    #[default]
+    ProjectedNewton,
+    /// The paper's Algorithm 1: projected gradient steps `α ← Π(α − η ∇_L J)`.
+    ForwardBackward,
+}
+
+impl Method {
+    /// The name used in scenario files and reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::ProjectedNewton => "projected-newton",
+            Method::ForwardBackward => "forward-backward",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An optimiser name that is not one of [`Method`]'s.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown optimizer method `{0}`; allowed: `projected-newton` (or `default`), `forward-backward`"
+)]
+pub struct UnknownMethod(pub String);
+
+impl FromStr for Method {
+    type Err = UnknownMethod;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "projected-newton" | "newton" | "default" => Ok(Method::ProjectedNewton),
+            "forward-backward" => Ok(Method::ForwardBackward),
+            other => Err(UnknownMethod(other.to_string())),
+        }
+    }
+}
+
+/// Stopping rule, budget and method parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OptimizerOptions {
+    /// The method.
+    pub method: Method,
+    /// Stop when the KKT residual (module docs; dimensionless) is at most this.
+    pub tolerance: f64,
+    /// Iterations allowed (per start).
+    pub max_iterations: usize,
+    /// Step `η` of forward–backward, m⁻¹·m = per unit of `∇_L J` (dimensionless; the
+    /// paper: 1e-8).
+    pub step: f64,
+    /// Extra starting points tried by [`optimize`] after `α = 0` (see
+    /// [`default_starts`]); the lowest `J` wins. 0 = only `α = 0`.
+    pub extra_starts: usize,
+}
+
+impl OptimizerOptions {
+    /// The defaults of `method`: tolerance 1e-8; 200 iterations for Newton,
+    /// 100,000 for forward–backward; `η = 1e-8`.
+    pub fn new(method: Method) -> Self {
+        let max_iterations = match method {
+            Method::ProjectedNewton => 200,
+            Method::ForwardBackward => 100_000,
+        };
+        Self {
+            method,
+            tolerance: 1e-8,
+            max_iterations,
+            step: 1e-8,
+            extra_starts: 0,
+        }
+    }
+}
+
+impl Default for OptimizerOptions {
+    fn default() -> Self {
+        Self::new(Method::default())
+    }
+}
+
+/// Why no solution was returned.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OptimizeError {
+    /// The statics failed at an accepted iterate (never at a trial step, which is then
+    /// only rejected).
+    #[error("statics failed during optimisation: {0}")]
+    Statics(#[from] StaticsError),
+    /// The options are out of range.
+    #[error("optimizer option `{name}` = {value}: {allowed}")]
+    Options {
+        /// The option's name.
+        name: &'static str,
+        /// The value given, printed.
+        value: String,
+        /// What is allowed.
+        allowed: &'static str,
+    },
+    /// The starting activations do not fit the arm.
+    #[error("start activations are {got} values; the problem has {expected}")]
+    StartShape {
+        /// `M · N`.
+        expected: usize,
+        /// Values given.
+        got: usize,
+    },
+}
+
+/// How an optimisation went.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// The method used.
+    pub method: Method,
+    /// Iterations (accepted steps for Newton, gradient steps for forward–backward),
+    /// summed over starts.
+    pub iterations: usize,
+    /// Statics solves (cost evaluations), summed over starts.
+    pub evaluations: usize,
+    /// Whether the KKT residual reached the tolerance.
+    pub converged: bool,
+    /// The final KKT residual (dimensionless, see module docs).
+    pub kkt_residual: f64,
+    /// Wall time, s.
+    pub seconds: f64,
+    /// Starting points tried.
+    pub starts: usize,
+}
+
+/// The optimal activations and how they were found.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    /// The activations `α`.
+    pub activations: Activations,
+    /// `J(α)` and its parts, m.
+    pub cost: Cost,
+    /// `∂J/∂α` at the solution (element-major, m).
+    pub gradient: Vec<f64>,
+    /// The static equilibrium the activations produce.
+    pub equilibrium: Equilibrium,
+    /// Iterations, residual, time.
+    pub report: Report,
+}
+
+impl Solution {
+    /// The static tip pose `(x, y, θ)` (m, m, rad).
+    pub fn static_tip(&self) -> Pose {
+        self.equilibrium.tip()
+    }
+}
+
+/// The KKT residual `‖Π_[0,1](α − g/ℓ) − α‖∞` of `activations` with per-element gradient
+/// `gradient` (m) and element length `element_length` (m).
+pub fn kkt_residual(activations: &[f64], gradient: &[f64], element_length: f64) -> f64 {
+    activations
+        .iter()
+        .zip(gradient)
+        .map(|(&a, &g)| ((a - g / element_length).clamp(0.0, 1.0) - a).abs())
+        .fold(0.0, f64::max)
+}
+
+fn check(problem: &Problem, options: &OptimizerOptions) -> Result<(), OptimizeError> {
+    let bad = |name, value: f64, allowed| OptimizeError::Options {
+        name,
+        value: value.to_string(),
+        allowed,
+    };
+    if !(options.tolerance.is_finite() && options.tolerance > 0.0) {
+        return Err(bad("tolerance", options.tolerance, "a finite number > 0"));
+    }
+    if options.method == Method::ForwardBackward
+        && !(options.step.is_finite() && options.step > 0.0)
+    {
+        return Err(bad("step", options.step, "a finite number > 0"));
+    }
+    let _ = problem;
+    Ok(())
+}
+
+/// The starting points [`optimize`] tries, in order: `α = 0`, then `extra` principled
+/// starts (both longitudinal muscles' mirror pair of a uniform bend, and a uniform
+/// extension), chosen so that a start lies in each basin of the distinct local minima
+/// found for the paper's targets (docs/verification.md).
+pub fn default_starts(muscles: usize, elements: usize, extra: usize) -> Vec<Activations> {
+    let mut starts = vec![Activations::zeros(muscles, elements)];
+    let shapes: [[f64; 3]; 4] = [
+        [0.3, 0.0, 0.0],
+        [0.0, 0.3, 0.0],
+        [0.0, 0.0, 0.5],
+        [0.6, 0.0, 0.3],
+    ];
+    for shape in shapes.iter().take(extra) {
+        let per: Vec<f64> = (0..muscles)
+            .map(|m| shape.get(m).copied().unwrap_or(0.0))
+            .collect();
+        starts.push(Activations::uniform(&per, elements).expect("values lie in [0, 1]"));
+    }
+    starts
+}
+
+/// Minimises `J` from `α = 0` (and `options.extra_starts` more starts); the lowest `J`
+/// wins. Iterations, evaluations and time are summed over starts.
+pub fn optimize(problem: &Problem, options: &OptimizerOptions) -> Result<Solution, OptimizeError> {
+    let clock = std::time::Instant::now();
+    let starts = default_starts(
+        problem.muscles(),
+        problem.energy().elements(),
+        options.extra_starts,
+    );
+    let mut best: Option<Solution> = None;
+    let (mut iterations, mut evaluations) = (0, 0);
+    for start in &starts {
+        let sol = optimize_from(problem, options, start)?;
+        iterations += sol.report.iterations;
+        evaluations += sol.report.evaluations;
+        if best.as_ref().is_none_or(|b| sol.cost.total < b.cost.total) {
+            best = Some(sol);
+        }
+    }
+    let mut best = best.expect("at least one start");
+    best.report.iterations = iterations;
+    best.report.evaluations = evaluations;
+    best.report.starts = starts.len();
+    best.report.seconds = clock.elapsed().as_secs_f64();
+    Ok(best)
+}
+
+/// Minimises `J` from the activations `start`.
+pub fn optimize_from(
+    problem: &Problem,
+    options: &OptimizerOptions,
+    start: &Activations,
+) -> Result<Solution, OptimizeError> {
+    check(problem, options)?;
+    if start.as_slice().len() != problem.variables() || start.muscles() != problem.muscles() {
+        return Err(OptimizeError::StartShape {
+            expected: problem.variables(),
+            got: start.as_slice().len(),
+        });
+    }
+    let clock = std::time::Instant::now();
+    let mut sol = match options.method {
+        Method::ProjectedNewton => newton::run(problem, options, start)?,
+        Method::ForwardBackward => forward_backward::run(problem, options, start)?,
+    };
+    sol.report.seconds = clock.elapsed().as_secs_f64();
+    Ok(sol)
+}

@@ -1,0 +1,170 @@
+//! The discrete upper-level problem: activations → statics → cost, gradient and
+//! Gauss–Newton model.
+
+use crate::adjoint::{node_row, strain_gradient, to_activations};
+use crate::task::{CurvatureRow, Task, TaskError};
+use muscle_energy::{Activations, StoredEnergy};
+use nalgebra::Vector3;
+use rod_kinematics::Arm;
+use statics_solver::{Equilibrium, Sensitivity, StaticsError, solve};
+
+/// The cost `J(α)` and its parts, all in m (the unit of `½ ∫ α² ds`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Cost {
+    /// `J = activation + task`, m.
+    pub total: f64,
+    /// `½ Σ_j ℓ Σ_m α_mj²`, m.
+    pub activation: f64,
+    /// The task's cost `T(q)`, m.
+    pub task: f64,
+}
+
+/// `min J(α)` over `0 ≤ α ≤ 1` for one arm and one task (eq. (12), discretised).
+#[derive(Debug)]
+pub struct Problem {
+    energy: StoredEnergy,
+    task: Box<dyn Task>,
+}
+
+/// Everything known about `J` at one point.
+#[derive(Clone, Debug)]
+pub struct Evaluation {
+    /// Where: the activations `α`.
+    pub activations: Activations,
+    /// `J(α)` and its parts, m.
+    pub cost: Cost,
+    /// `∂J/∂α_mj`, element-major like [`Activations::as_slice`], m per unit activation.
+    pub gradient: Vec<f64>,
+    /// The arm's static equilibrium for `α`.
+    pub equilibrium: Equilibrium,
+    /// `∂w_j/∂α_j` at the equilibrium.
+    pub sensitivity: Sensitivity,
+    /// `∂T/∂q_i` for every node (N + 1).
+    pub node_gradients: Vec<Vector3<f64>>,
+    /// `∂T/∂w_j` for every element (N): the adjoint sweep's output.
+    pub strain_gradient: Vec<Vector3<f64>>,
+    /// The factor on the task term (1 for the problem as posed).
+    pub task_weight: f64,
+}
+
+impl Problem {
+    /// The problem of driving the arm of `energy` to do `task`; fails if the task does
+    /// not fit the arm (e.g. a NaN target, or a target at the base).
+    pub fn new(energy: StoredEnergy, task: impl Task + 'static) -> Result<Self, TaskError> {
+        Self::boxed(energy, Box::new(task))
+    }
+
+    /// [`Problem::new`] with a boxed task.
+    pub fn boxed(energy: StoredEnergy, task: Box<dyn Task>) -> Result<Self, TaskError> {
+        task.validate(energy.arm())?;
+        Ok(Self { energy, task })
+    }
+
+    /// The arm's stored energy.
+    pub fn energy(&self) -> &StoredEnergy {
+        &self.energy
+    }
+
+    /// The arm.
+    pub fn arm(&self) -> &Arm {
+        self.energy.arm()
+    }
+
+    /// The task.
+    pub fn task(&self) -> &dyn Task {
+        self.task.as_ref()
+    }
+
+    /// Number of muscles M.
+    pub fn muscles(&self) -> usize {
+        self.energy.muscle_count()
+    }
+
+    /// Number of unknowns `M · N`.
+    pub fn variables(&self) -> usize {
+        self.muscles() * self.energy.elements()
+    }
+
+    /// `J(α)` with the equilibrium it comes from.
+    pub fn cost(&self, activations: &Activations) -> Result<(Cost, Equilibrium), StaticsError> {
+        self.weighted_cost(activations, 1.0)
+    }
+
+    /// `J` with the task term scaled by `weight` (the optimiser's continuation).
+    pub(crate) fn weighted_cost(
+        &self,
+        activations: &Activations,
+        weight: f64,
+    ) -> Result<(Cost, Equilibrium), StaticsError> {
+        let eq = solve(&self.energy, activations)?;
+        let l = self.arm().element_length();
+        let activation = 0.5 * l * activations.as_slice().iter().map(|a| a * a).sum::<f64>();
+        let task = weight * self.task.cost(self.arm(), &eq.poses);
+        Ok((
+            Cost {
+                total: activation + task,
+                activation,
+                task,
+            },
+            eq,
+        ))
+    }
+
+    /// `J(α)` and its exact gradient by the adjoint sweep.
+    pub fn evaluate(&self, activations: &Activations) -> Result<Evaluation, StaticsError> {
+        self.weighted_evaluate(activations, 1.0)
+    }
+
+    /// [`Problem::evaluate`] with the task term scaled by `weight`.
+    pub(crate) fn weighted_evaluate(
+        &self,
+        activations: &Activations,
+        weight: f64,
+    ) -> Result<Evaluation, StaticsError> {
+        let (cost, equilibrium) = self.weighted_cost(activations, weight)?;
+        let sensitivity = equilibrium.sensitivity(&self.energy);
+        let mut node_gradients = vec![Vector3::zeros(); equilibrium.poses.len()];
+        self.task
+            .add_gradient(self.arm(), &equilibrium.poses, &mut node_gradients);
+        for g in &mut node_gradients {
+            *g *= weight;
+        }
+        let l = self.arm().element_length();
+        let strain_gradient = strain_gradient(l, &equilibrium, &node_gradients);
+        let mut gradient = to_activations(&sensitivity, &strain_gradient);
+        for (g, a) in gradient.iter_mut().zip(activations.as_slice()) {
+            *g += l * a;
+        }
+        Ok(Evaluation {
+            activations: activations.clone(),
+            cost,
+            gradient,
+            equilibrium,
+            sensitivity,
+            node_gradients,
+            strain_gradient,
+            task_weight: weight,
+        })
+    }
+
+    /// The Gauss–Newton Jacobian of the task at `eval`: one row (length `M · N`,
+    /// element-major) per [`CurvatureRow`] of the task, so that the model Hessian of `J`
+    /// is `ℓ I + Gᵀ G`. Returned row-major with its row count.
+    pub fn curvature_jacobian(&self, eval: &Evaluation) -> (usize, Vec<f64>) {
+        let mut rows: Vec<CurvatureRow> = Vec::new();
+        self.task
+            .add_curvature(self.arm(), &eval.equilibrium.poses, &mut rows);
+        let l = self.arm().element_length();
+        let mut out = Vec::with_capacity(rows.len() * self.variables());
+        for row in &rows {
+            out.extend(node_row(
+                l,
+                &eval.equilibrium,
+                &eval.sensitivity,
+                row.node,
+                &(row.direction * eval.task_weight.sqrt()),
+            ));
+        }
+        (rows.len(), out)
+    }
+}

@@ -1,0 +1,89 @@
+//! Reaching a point with the tip (Sec. V-B.1): `T = μ_tip · ½ |r* − r(L0)|²`.
+
+use crate::task::{CurvatureRow, Task, TaskError, finite, non_negative};
+use nalgebra::{Vector2, Vector3};
+use rod_kinematics::{Arm, Pose};
+
+/// Reach the target `target` (m) with the tip, weight `mu_tip` (1/m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reach {
+    /// Target position `r*`, m.
+    pub target: Vector2<f64>,
+    /// Weight `μ_tip`, 1/m (the paper: 1e5).
+    pub mu_tip: f64,
+}
+
+impl Reach {
+    /// The paper's tip weight `μ_tip = 1e5` 1/m.
+    pub const PAPER_MU_TIP: f64 = 1e5;
+
+    /// Reach `target = [x, y]` (m) with weight `mu_tip` (1/m). NaN or infinite values and
+    /// negative weights are errors; the base check needs the arm ([`Task::validate`]).
+    pub fn new(target: [f64; 2], mu_tip: f64) -> Result<Self, TaskError> {
+        finite("target.x", target[0])?;
+        finite("target.y", target[1])?;
+        non_negative("mu_tip", mu_tip)?;
+        Ok(Self {
+            target: Vector2::new(target[0], target[1]),
+            mu_tip,
+        })
+    }
+
+    /// The paper's reach of `target` (m), `μ_tip = 1e5` 1/m.
+    pub fn paper(target: [f64; 2]) -> Result<Self, TaskError> {
+        Self::new(target, Self::PAPER_MU_TIP)
+    }
+
+    /// Distance from the tip of `poses` to the target, m.
+    pub fn tip_error(&self, poses: &[Pose]) -> f64 {
+        (tip(poses).position() - self.target).norm()
+    }
+}
+
+fn tip(poses: &[Pose]) -> Pose {
+    *poses.last().expect("poses hold N + 1 ≥ 3 nodes")
+}
+
+impl Task for Reach {
+    fn name(&self) -> &str {
+        "reach"
+    }
+
+    fn validate(&self, arm: &Arm) -> Result<(), TaskError> {
+        finite("target.x", self.target.x)?;
+        finite("target.y", self.target.y)?;
+        non_negative("mu_tip", self.mu_tip)?;
+        if self.target.norm() <= arm.radius_base {
+            return Err(TaskError::TargetAtBase {
+                x: self.target.x,
+                y: self.target.y,
+                base_radius: arm.radius_base,
+            });
+        }
+        Ok(())
+    }
+
+    fn cost(&self, _arm: &Arm, poses: &[Pose]) -> f64 {
+        0.5 * self.mu_tip * (tip(poses).position() - self.target).norm_squared()
+    }
+
+    fn add_gradient(&self, _arm: &Arm, poses: &[Pose], gradient: &mut [Vector3<f64>]) {
+        let e = tip(poses).position() - self.target;
+        let n = poses.len() - 1;
+        gradient[n] += Vector3::new(self.mu_tip * e.x, self.mu_tip * e.y, 0.0);
+    }
+
+    fn add_curvature(&self, _arm: &Arm, poses: &[Pose], rows: &mut Vec<CurvatureRow>) {
+        // The tip cost is quadratic in r_N: its Hessian μ diag(1, 1, 0) exactly.
+        let node = poses.len() - 1;
+        let s = self.mu_tip.sqrt();
+        rows.push(CurvatureRow {
+            node,
+            direction: Vector3::new(s, 0.0, 0.0),
+        });
+        rows.push(CurvatureRow {
+            node,
+            direction: Vector3::new(0.0, s, 0.0),
+        });
+    }
+}
