@@ -1,9 +1,8 @@
 //! Figures, SVG and PNG: the arm with its targets and activations (the paper's Fig. 4a
 //! and 4c), activation profiles (Fig. 4b and 4d) and the energy `H(t)`.
 //!
-//! Text in PNGs is rasterised with ab_glyph from the DejaVu Sans font of Debian's
-//! `fonts-dejavu-core` package; without it the PNGs are drawn without text (SVGs always
-//! carry their text).
+//! Text is laid out and rasterised with ab_glyph from the DejaVu Sans font of Debian's
+//! `fonts-dejavu-core` package; without that font the figures are drawn without text.
 
 use crate::PipelineError;
 use plotters::coord::Shift;
@@ -73,10 +72,13 @@ fn fonts_ready() -> bool {
             "/usr/share/fonts/TTF/DejaVuSans.ttf",
             "/usr/share/fonts/dejavu/DejaVuSans.ttf",
         ];
-        candidates.iter().find_map(|p| std::fs::read(p).ok()).is_some_and(|bytes| {
-            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-            plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
-        })
+        candidates
+            .iter()
+            .find_map(|p| std::fs::read(p).ok())
+            .is_some_and(|bytes| {
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
+            })
     })
 }
 
@@ -89,7 +91,11 @@ const TARGET: RGBColor = RGBColor(255, 127, 14);
 const SNAPSHOT: RGBColor = RGBColor(148, 103, 189);
 
 fn style_for(text: bool, size: u32) -> TextStyle<'static> {
-    if text { ("sans-serif", size).into_font().color(&BLACK) } else { ("sans-serif", 0).into_font().color(&TRANSPARENT) }
+    if text {
+        ("sans-serif", size).into_font().color(&BLACK)
+    } else {
+        ("sans-serif", 0).into_font().color(&TRANSPARENT)
+    }
 }
 
 impl ArmFigure {
@@ -117,7 +123,11 @@ impl ArmFigure {
         (x0 - pad, x1 + pad, y0 - pad, y1 + pad)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, text: bool) -> DrawResult<DB> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        text: bool,
+    ) -> DrawResult<DB> {
         root.fill(&WHITE)?;
         let (x0, x1, y0, y1) = self.bounds();
         let mut chart = ChartBuilder::on(root)
@@ -134,7 +144,10 @@ impl ArmFigure {
             .light_line_style(WHITE.mix(0.0))
             .draw()?;
         for snap in &self.snapshots {
-            chart.draw_series(LineSeries::new(snap.iter().map(|p| (p[0], p[1])), SNAPSHOT.mix(0.18).stroke_width(2)))?;
+            chart.draw_series(LineSeries::new(
+                snap.iter().map(|p| (p[0], p[1])),
+                SNAPSHOT.mix(0.18).stroke_width(2),
+            ))?;
         }
         if let Some((c, r)) = self.object {
             let ring: Vec<(f64, f64)> = (0..=120)
@@ -143,25 +156,49 @@ impl ArmFigure {
                     (c[0] + r * a.cos(), c[1] + r * a.sin())
                 })
                 .collect();
-            chart.draw_series(std::iter::once(Polygon::new(ring.clone(), TARGET.mix(0.35).filled())))?;
+            chart.draw_series(std::iter::once(Polygon::new(
+                ring.clone(),
+                TARGET.mix(0.35).filled(),
+            )))?;
             chart.draw_series(LineSeries::new(ring, TARGET.stroke_width(2)))?;
         }
         for shape in &self.shapes {
             draw_shape(&mut chart, shape)?;
         }
         for (i, t) in self.targets.iter().enumerate() {
-            chart.draw_series(std::iter::once(Circle::new((t[0], t[1]), 7, TARGET.filled())))?;
+            chart.draw_series(std::iter::once(Circle::new(
+                (t[0], t[1]),
+                7,
+                TARGET.filled(),
+            )))?;
             if text {
-                chart.draw_series(std::iter::once(Text::new(format!("{}", i + 1), (t[0] + 0.006, t[1] + 0.006), style_for(text, 16))))?;
+                chart.draw_series(std::iter::once(Text::new(
+                    format!("{}", i + 1),
+                    (t[0] + 0.006, t[1] + 0.006),
+                    style_for(text, 16),
+                )))?;
             }
         }
         if text {
-            let legend = [("LM_t activation", TOP), ("LM_b activation", BOTTOM), ("TM activation", TRANSVERSE), ("target / object", TARGET), ("simulated motion", SNAPSHOT)];
+            let legend = [
+                ("LM_t activation", TOP),
+                ("LM_b activation", BOTTOM),
+                ("TM activation", TRANSVERSE),
+                ("target / object", TARGET),
+                ("simulated motion", SNAPSHOT),
+            ];
             for (k, (name, color)) in legend.iter().enumerate() {
                 let y = y1 - (y1 - y0) * (0.04 + 0.05 * k as f64);
                 let x = x0 + (x1 - x0) * 0.03;
-                chart.draw_series(std::iter::once(Rectangle::new([(x, y), (x + (x1 - x0) * 0.03, y - (y1 - y0) * 0.025)], color.filled())))?;
-                chart.draw_series(std::iter::once(Text::new(name.to_string(), (x + (x1 - x0) * 0.045, y), style_for(text, 14))))?;
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(x, y), (x + (x1 - x0) * 0.03, y - (y1 - y0) * 0.025)],
+                    color.filled(),
+                )))?;
+                chart.draw_series(std::iter::once(Text::new(
+                    name.to_string(),
+                    (x + (x1 - x0) * 0.045, y),
+                    style_for(text, 14),
+                )))?;
             }
         }
         root.present()
@@ -169,7 +206,11 @@ impl ArmFigure {
 }
 
 fn draw_shape<DB: DrawingBackend>(
-    chart: &mut ChartContext<'_, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
     shape: &ArmShape,
 ) -> DrawResult<DB> {
     let side = |i: usize, sign: f64, frac: f64| {
@@ -178,30 +219,60 @@ fn draw_shape<DB: DrawingBackend>(
         (x - r * th.sin(), y + r * th.cos())
     };
     for (j, a) in shape.activations.iter().enumerate() {
-        let top = vec![side(j, 0.0, 1.0), side(j, 1.0, 1.0), side(j + 1, 1.0, 1.0), side(j + 1, 0.0, 1.0)];
-        let bottom = vec![side(j, 0.0, 1.0), side(j, -1.0, 1.0), side(j + 1, -1.0, 1.0), side(j + 1, 0.0, 1.0)];
-        chart.draw_series(std::iter::once(Polygon::new(top, TOP.mix(0.12 + 0.88 * a[0]).filled())))?;
-        chart.draw_series(std::iter::once(Polygon::new(bottom, BOTTOM.mix(0.12 + 0.88 * a[1]).filled())))?;
+        let top = vec![
+            side(j, 0.0, 1.0),
+            side(j, 1.0, 1.0),
+            side(j + 1, 1.0, 1.0),
+            side(j + 1, 0.0, 1.0),
+        ];
+        let bottom = vec![
+            side(j, 0.0, 1.0),
+            side(j, -1.0, 1.0),
+            side(j + 1, -1.0, 1.0),
+            side(j + 1, 0.0, 1.0),
+        ];
+        chart.draw_series(std::iter::once(Polygon::new(
+            top,
+            TOP.mix(0.12 + 0.88 * a[0]).filled(),
+        )))?;
+        chart.draw_series(std::iter::once(Polygon::new(
+            bottom,
+            BOTTOM.mix(0.12 + 0.88 * a[1]).filled(),
+        )))?;
     }
     for (j, a) in shape.activations.iter().enumerate() {
         if a[2] > 0.0 {
-            chart.draw_series(LineSeries::new([side(j, 0.0, 1.0), side(j + 1, 0.0, 1.0)], TRANSVERSE.mix(a[2]).stroke_width(3)))?;
+            chart.draw_series(LineSeries::new(
+                [side(j, 0.0, 1.0), side(j + 1, 0.0, 1.0)],
+                TRANSVERSE.mix(a[2]).stroke_width(3),
+            ))?;
         }
     }
     let outline: Vec<(f64, f64)> = (0..shape.nodes.len())
         .map(|i| side(i, 1.0, 1.0))
         .chain((0..shape.nodes.len()).rev().map(|i| side(i, -1.0, 1.0)))
         .collect();
-    chart.draw_series(LineSeries::new(outline.into_iter(), BLACK.mix(0.6).stroke_width(1)))?;
+    chart.draw_series(LineSeries::new(
+        outline.into_iter(),
+        BLACK.mix(0.6).stroke_width(1),
+    ))?;
     Ok(())
 }
 
 impl ActivationFigure {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, text: bool) -> DrawResult<DB> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        text: bool,
+    ) -> DrawResult<DB> {
         root.fill(&WHITE)?;
         let root = root.titled(&self.title, style_for(text, 22))?;
         let panels = root.split_evenly((3, 1));
-        let names = ["LM_t (top longitudinal)", "LM_b (bottom longitudinal)", "TM (transverse)"];
+        let names = [
+            "LM_t (top longitudinal)",
+            "LM_b (bottom longitudinal)",
+            "TM (transverse)",
+        ];
         let colors = [TOP, BOTTOM, TRANSVERSE];
         let s_max = self.s.last().copied().unwrap_or(1.0) * 1.02;
         for (m, panel) in panels.iter().enumerate() {
@@ -211,19 +282,41 @@ impl ActivationFigure {
                 .x_label_area_size(if text { 30 } else { 0 })
                 .y_label_area_size(if text { 40 } else { 0 })
                 .build_cartesian_2d(0.0..s_max, -0.02..1.05)?;
-            chart.configure_mesh().x_desc("s (m)").y_desc("activation").label_style(style_for(text, 12)).draw()?;
+            chart
+                .configure_mesh()
+                .x_desc("s (m)")
+                .y_desc("activation")
+                .label_style(style_for(text, 12))
+                .draw()?;
             for (k, (label, profiles)) in self.sets.iter().enumerate() {
-                let shade = colors[m].mix(1.0 - 0.55 * k as f64 / self.sets.len().max(1) as f64);
-                let series = chart.draw_series(LineSeries::new(
-                    self.s.iter().copied().zip(profiles[m].iter().copied()),
-                    shade.stroke_width(2 + (k % 3) as u32),
-                ))?;
+                // The paper's Fig. 4b: dotted, dashed, then solid lines, one per target.
+                let shade = colors[m]
+                    .mix(1.0 - 0.4 * (self.sets.len() - 1 - k) as f64 / self.sets.len() as f64);
+                let points = self.s.iter().copied().zip(profiles[m].iter().copied());
+                let style = shade.stroke_width(2);
+                let series = match self.sets.len() - 1 - k {
+                    0 => chart.draw_series(LineSeries::new(points, style))?,
+                    1 => chart.draw_series(DashedLineSeries::new(points, 9, 5, style))?,
+                    _ => chart.draw_series(DashedLineSeries::new(points, 2, 4, style))?,
+                };
                 if text {
-                    series.label(label.clone()).legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], shade.stroke_width(3)));
+                    let dash = self.sets.len() - 1 - k;
+                    series.label(label.clone()).legend(move |(x, y)| {
+                        let pts: Vec<(i32, i32)> = match dash {
+                            0 => vec![(x, y), (x + 18, y)],
+                            _ => vec![(x, y), (x + 6, y)],
+                        };
+                        PathElement::new(pts, shade.stroke_width(3))
+                    });
                 }
             }
             if text && !self.sets.is_empty() {
-                chart.configure_series_labels().label_font(style_for(text, 12)).background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+                chart
+                    .configure_series_labels()
+                    .label_font(style_for(text, 12))
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .draw()?;
             }
         }
         root.present()
@@ -231,11 +324,25 @@ impl ActivationFigure {
 }
 
 impl EnergyFigure {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, text: bool) -> DrawResult<DB> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        text: bool,
+    ) -> DrawResult<DB> {
         root.fill(&WHITE)?;
         let t1 = self.t.last().copied().unwrap_or(1.0);
-        let lo = self.h.iter().chain(&self.kinetic).copied().fold(f64::MAX, f64::min);
-        let hi = self.h.iter().chain(&self.kinetic).copied().fold(f64::MIN, f64::max);
+        let lo = self
+            .h
+            .iter()
+            .chain(&self.kinetic)
+            .copied()
+            .fold(f64::MAX, f64::min);
+        let hi = self
+            .h
+            .iter()
+            .chain(&self.kinetic)
+            .copied()
+            .fold(f64::MIN, f64::max);
         let pad = 0.05 * (hi - lo).abs().max(1e-12);
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, style_for(text, 22))
@@ -243,18 +350,39 @@ impl EnergyFigure {
             .x_label_area_size(if text { 36 } else { 0 })
             .y_label_area_size(if text { 70 } else { 0 })
             .build_cartesian_2d(0.0..t1, (lo - pad)..(hi + pad))?;
-        chart.configure_mesh().x_desc("t (s)").y_desc("energy (J)").label_style(style_for(text, 14)).draw()?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("energy (J)")
+            .label_style(style_for(text, 14))
+            .draw()?;
         for &s in &self.switches {
-            chart.draw_series(LineSeries::new([(s, lo - pad), (s, hi + pad)], BLACK.mix(0.4).stroke_width(1)))?;
+            chart.draw_series(LineSeries::new(
+                [(s, lo - pad), (s, hi + pad)],
+                BLACK.mix(0.4).stroke_width(1),
+            ))?;
         }
-        let h = chart.draw_series(LineSeries::new(self.t.iter().copied().zip(self.h.iter().copied()), SNAPSHOT.stroke_width(2)))?;
+        let h = chart.draw_series(LineSeries::new(
+            self.t.iter().copied().zip(self.h.iter().copied()),
+            SNAPSHOT.stroke_width(2),
+        ))?;
         if text {
-            h.label("H = T + V_h(α)").legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], SNAPSHOT.stroke_width(3)));
+            h.label("H = T + V_h(α)")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], SNAPSHOT.stroke_width(3)));
         }
-        let k = chart.draw_series(LineSeries::new(self.t.iter().copied().zip(self.kinetic.iter().copied()), TARGET.stroke_width(1)))?;
+        let k = chart.draw_series(LineSeries::new(
+            self.t.iter().copied().zip(self.kinetic.iter().copied()),
+            TARGET.stroke_width(1),
+        ))?;
         if text {
-            k.label("T (kinetic)").legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], TARGET.stroke_width(3)));
-            chart.configure_series_labels().label_font(style_for(text, 14)).background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+            k.label("T (kinetic)")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], TARGET.stroke_width(3)));
+            chart
+                .configure_series_labels()
+                .label_font(style_for(text, 14))
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
         }
         root.present()
     }
@@ -271,7 +399,11 @@ pub enum Figure<'a> {
 }
 
 impl Figure<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, text: bool) -> DrawResult<DB> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        text: bool,
+    ) -> DrawResult<DB> {
         match self {
             Figure::Arm(f) => f.draw(root, text),
             Figure::Activations(f) => f.draw(root, text),
@@ -297,20 +429,30 @@ impl Figure<'_> {
 pub fn save(figure: &Figure<'_>, dir: &Path, name: &str) -> Result<Vec<PathBuf>, PipelineError> {
     crate::output::ensure_dir(dir)?;
     let size = figure.size();
-    let fail = |path: &Path, e: String| PipelineError::Output { path: path.to_path_buf(), source: std::io::Error::other(e) };
+    let fail = |path: &Path, e: String| PipelineError::Output {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e),
+    };
     let svg_path = dir.join(format!("{name}.svg"));
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        figure.draw(&root, true).map_err(|e| fail(&svg_path, e.to_string()))?;
+        figure
+            .draw(&root, fonts_ready())
+            .map_err(|e| fail(&svg_path, e.to_string()))?;
     }
     crate::output::write_atomic(dir, &format!("{name}.svg"), svg.as_bytes())?;
     let png_path = dir.join(format!("{name}.png"));
     let tmp = dir.join(format!(".{name}.partial.png"));
     {
         let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        figure.draw(&root, fonts_ready()).map_err(|e| fail(&png_path, e.to_string()))?;
+        figure
+            .draw(&root, fonts_ready())
+            .map_err(|e| fail(&png_path, e.to_string()))?;
     }
-    std::fs::rename(&tmp, &png_path).map_err(|source| PipelineError::Output { path: png_path.clone(), source })?;
+    std::fs::rename(&tmp, &png_path).map_err(|source| PipelineError::Output {
+        path: png_path.clone(),
+        source,
+    })?;
     Ok(vec![svg_path, png_path])
 }

@@ -5,12 +5,14 @@
 //!
 //! - [`scenario`]: TOML scenarios, checked completely before any work starts.
 //! - [`statics`]: the equilibrium for given activations (Proposition 3).
+//! - [`pipeline`]: optimise each target, then simulate the energy-shaping control.
 //! - [`output`]: result files, written whole or not at all.
 
 pub mod figures;
 pub mod npz;
 pub mod output;
 pub mod paths;
+pub mod pipeline;
 pub mod scenario;
 pub mod statics;
 
@@ -21,7 +23,9 @@ pub enum PipelineError {
     #[error(transparent)]
     Scenario(#[from] scenario::ScenarioError),
     /// The scenario's task is not the one this command runs.
-    #[error("scenario {file}: field `task.kind` = {found:?}: allowed {expected:?} for this command")]
+    #[error(
+        "scenario {file}: field `task.kind` = {found:?}: allowed {expected:?} for this command"
+    )]
     WrongTask {
         /// The scenario file.
         file: std::path::PathBuf,
@@ -36,6 +40,20 @@ pub enum PipelineError {
     /// No static equilibrium.
     #[error(transparent)]
     Statics(#[from] statics_solver::StaticsError),
+    /// The task does not fit the arm.
+    #[error("task: {0}")]
+    Task(String),
+    /// The optimiser failed on a target.
+    #[error("optimisation of target {} failed: {message}", target + 1)]
+    Optimization {
+        /// Target index (0-based).
+        target: usize,
+        /// Why.
+        message: String,
+    },
+    /// The simulation was refused or failed.
+    #[error("simulation: {0}")]
+    Simulation(String),
     /// An output file could not be written.
     #[error("cannot write {path}: {source}")]
     Output {

@@ -1,43 +1,212 @@
 //! `cargo xtask`: the command line of the octoarm pipeline. Parses arguments, calls
-//! the library (`xtask::*`), prints.
+//! the library (`xtask::*`), shows progress and prints the results.
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use xtask::paths::{default_out, default_scenario};
+use xtask::pipeline::{Observer, Outcome, RunOptions};
 
 #[derive(Parser)]
-#[command(name = "cargo xtask", about = "octoarm: muscle-actuated octopus arm, statics, optimal control and dynamics")]
+#[command(
+    name = "cargo xtask",
+    about = "octoarm: muscle-actuated octopus arm — statics, optimal activations, dynamics"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
 }
 
+#[derive(Args)]
+struct Common {
+    /// Scenario file (TOML; see docs/scenarios.md).
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct TaskArgs {
+    #[command(flatten)]
+    common: Common,
+    /// Optimise only: no simulation.
+    #[arg(long)]
+    statics_only: bool,
+    /// Optimiser: `projected-newton` (default) or `forward-backward` (the paper's Algorithm 1).
+    #[arg(long)]
+    method: Option<bilevel_opt::Method>,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Static equilibrium of the arm for given activations (default scenarios/statics.toml).
-    Statics {
-        /// Scenario file (TOML).
-        #[arg(long)]
-        scenario: Option<PathBuf>,
-        /// Output folder (default out/statics).
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    /// Static equilibrium of the arm for given activations (default scenarios/statics.toml → out/statics).
+    Statics(Common),
+    /// Reach targets in turn: optimise, then simulate (default scenarios/reach.toml → out/reach).
+    Reach(TaskArgs),
+    /// Grasp a sphere: optimise, then simulate (default scenarios/grasp.toml → out/grasp).
+    Grasp(TaskArgs),
+}
+
+struct Bars {
+    bar: Option<ProgressBar>,
+    show: bool,
+    stop: Arc<AtomicBool>,
+}
+
+impl Observer for Bars {
+    fn begin(&mut self, stage: &str, total: u64) {
+        if self.show {
+            let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stdout());
+            let style = ProgressStyle::with_template(
+                "{prefix:>11} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta}",
+            )
+            .expect("a valid template")
+            .progress_chars("=> ");
+            bar.set_style(style);
+            bar.set_prefix(stage.to_string());
+            self.bar = Some(bar);
+        }
+    }
+    fn advance(&mut self, done: u64) {
+        if let Some(b) = &self.bar {
+            b.set_position(done);
+        }
+    }
+    fn end(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+    }
+    fn stop_requested(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+}
+
+fn print_outcome(o: &Outcome, out: &std::path::Path) {
+    let s = &o.summary;
+    println!("{}: {}", s.task, s.status);
+    println!(
+        "{:>6} {:>18} {:>14} {:>14} {:>12} {:>6} {:>10} {:>11}",
+        "target",
+        "position (m)",
+        "static err (m)",
+        "sim. err (m)",
+        "settle (s)",
+        "iters",
+        "opt (ms)",
+        "J (m)"
+    );
+    for (k, sol) in s.solutions.iter().enumerate() {
+        let pos = sol.target.map_or("grasp".to_string(), |t| {
+            format!("({:.3}, {:.3})", t[0], t[1])
+        });
+        let static_err = sol
+            .static_tip_error
+            .map_or("–".to_string(), |e| format!("{e:.3e}"));
+        let (sim_err, settle) = match &s.simulation {
+            Some(sim) => (
+                sim.settled_tip_error
+                    .get(k)
+                    .map_or("–".into(), |e| format!("{e:.3e}")),
+                sim.settling_time
+                    .get(k)
+                    .copied()
+                    .flatten()
+                    .map_or("not settled".into(), |t| format!("{t:.2}")),
+            ),
+            None => ("–".into(), "–".into()),
+        };
+        println!(
+            "{:>6} {:>18} {:>14} {:>14} {:>12} {:>6} {:>10.2} {:>11.4e}{}",
+            k + 1,
+            pos,
+            static_err,
+            sim_err,
+            settle,
+            sol.optimizer.iterations,
+            sol.optimizer.seconds * 1e3,
+            sol.cost.total,
+            if sol.optimizer.converged {
+                ""
+            } else {
+                "  (not converged)"
+            }
+        );
+        if let (Some(c), Some(p)) = (sol.contact_fraction, sol.max_penetration) {
+            println!(
+                "       static grasp: contact fraction {c:.3}, max penetration {p:.2e} m, wrap angle {:.1}°",
+                sol.wrap_angle.unwrap_or(0.0).to_degrees()
+            );
+        }
+    }
+    if let Some(sim) = &s.simulation {
+        println!(
+            "simulation: {} steps of {:.0e} s to t = {:.3} s; H non-increasing in each interval: {:?}",
+            sim.steps, sim.dt, sim.time_reached, sim.energy_monotone
+        );
+        if let (Some(c), Some(p)) = (sim.final_contact_fraction, sim.max_penetration) {
+            println!(
+                "simulated grasp: final contact fraction {c:.3}, max penetration {p:.2e} m (the object is not in the simulation)"
+            );
+        }
+    }
+    let t = &s.timing;
+    println!(
+        "wall time: optimisation {:.3} s, simulation {:.3} s, outputs {:.3} s",
+        t.optimization_seconds, t.simulation_seconds, t.output_seconds
+    );
+    println!("wrote {} files to {}", o.files.len(), out.display());
+}
+
+fn run_task(kind: &'static str, args: TaskArgs) -> Result<(), xtask::PipelineError> {
+    let scenario = args
+        .common
+        .scenario
+        .unwrap_or_else(|| default_scenario(kind));
+    let out = args.common.out.unwrap_or_else(|| default_out(kind));
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    // A second Ctrl-C (or a failure to install the handler) falls back to the default.
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+    });
+    let mut bars = Bars {
+        bar: None,
+        show: !args.quiet && std::io::stdout().is_terminal(),
+        stop,
+    };
+    let options = RunOptions {
+        statics_only: args.statics_only,
+        method: args.method,
+    };
+    let outcome = xtask::pipeline::run_file(kind, &scenario, &out, &options, &mut bars)?;
+    println!("scenario {}", scenario.display());
+    print_outcome(&outcome, &out);
+    Ok(())
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Statics { scenario, out } => {
-            let scenario = scenario.unwrap_or_else(|| default_scenario("statics"));
-            let out = out.unwrap_or_else(|| default_out("statics"));
+        Command::Statics(common) => {
+            let scenario = common
+                .scenario
+                .unwrap_or_else(|| default_scenario("statics"));
+            let out = common.out.unwrap_or_else(|| default_out("statics"));
             xtask::statics::run_file(&scenario, &out).map(|(s, path)| {
                 println!("statics: {}", scenario.display());
-                println!(
-                    "  tip  x = {:.6} m   y = {:.6} m   θ = {:.6} rad",
-                    s.tip[0], s.tip[1], s.tip[2]
-                );
+                println!("  tip  x = {:.6} m   y = {:.6} m   θ = {:.6} rad", s.tip[0], s.tip[1], s.tip[2]);
                 println!("  arm length {:.6} m, max residual |P| = {:.3e} (N, N·m)", s.arm_length, s.max_residual);
                 if !s.indefinite_elements.is_empty() {
                     println!(
@@ -48,6 +217,8 @@ fn main() -> ExitCode {
                 println!("  solved in {:.1} µs; wrote {}", s.seconds * 1e6, path.display());
             })
         }
+        Command::Reach(args) => run_task("reach", args),
+        Command::Grasp(args) => run_task("grasp", args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,7 +7,10 @@ use std::path::{Path, PathBuf};
 
 /// Creates `dir` (and parents) if needed.
 pub fn ensure_dir(dir: &Path) -> Result<(), PipelineError> {
-    std::fs::create_dir_all(dir).map_err(|source| PipelineError::Output { path: dir.to_path_buf(), source })
+    std::fs::create_dir_all(dir).map_err(|source| PipelineError::Output {
+        path: dir.to_path_buf(),
+        source,
+    })
 }
 
 /// Writes `bytes` to `dir/name` atomically (temporary file, then rename).
@@ -15,7 +18,10 @@ pub fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, Pip
     ensure_dir(dir)?;
     let path = dir.join(name);
     let tmp = dir.join(format!(".{name}.partial"));
-    let err = |source| PipelineError::Output { path: path.clone(), source };
+    let err = |source| PipelineError::Output {
+        path: path.clone(),
+        source,
+    };
     let mut f = std::fs::File::create(&tmp).map_err(err)?;
     f.write_all(bytes).map_err(err)?;
     f.sync_all().map_err(err)?;
@@ -25,7 +31,12 @@ pub fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, Pip
 }
 
 /// Writes `value` as pretty JSON to `dir/name` atomically.
-pub fn write_json<T: serde::Serialize>(dir: &Path, name: &str, value: &T) -> Result<PathBuf, PipelineError> {
-    let text = serde_json::to_string_pretty(value).expect("summaries serialise: no maps with non-string keys");
+pub fn write_json<T: serde::Serialize>(
+    dir: &Path,
+    name: &str,
+    value: &T,
+) -> Result<PathBuf, PipelineError> {
+    let text = serde_json::to_string_pretty(value)
+        .expect("summaries serialise: no maps with non-string keys");
     write_atomic(dir, name, text.as_bytes())
 }

@@ -70,13 +70,23 @@ pub fn run(scenario: &Scenario) -> Result<StaticsSummary, PipelineError> {
         indefinite_elements: eq.indefinite_elements.clone(),
         newton_iterations: eq.iterations,
         seconds,
-        activations: MUSCLE_NAMES.iter().enumerate().map(|(m, n)| (*n, activations.profile(m))).collect(),
-        parameters: Parameters { arm: scenario.arm.clone(), muscles: scenario.muscles },
+        activations: MUSCLE_NAMES
+            .iter()
+            .enumerate()
+            .map(|(m, n)| (*n, activations.profile(m)))
+            .collect(),
+        parameters: Parameters {
+            arm: scenario.arm.clone(),
+            muscles: scenario.muscles,
+        },
     })
 }
 
 /// Loads `scenario_path`, solves it and writes `out_dir/summary.json`.
-pub fn run_file(scenario_path: &Path, out_dir: &Path) -> Result<(StaticsSummary, PathBuf), PipelineError> {
+pub fn run_file(
+    scenario_path: &Path,
+    out_dir: &Path,
+) -> Result<(StaticsSummary, PathBuf), PipelineError> {
     let scenario = Scenario::load(scenario_path)?;
     let summary = run(&scenario)?;
     let path = write_json(out_dir, "summary.json", &summary)?;

@@ -14,7 +14,8 @@ fn default_statics_scenario_writes_a_summary_with_the_documented_schema() {
     let out = temp_dir("statics");
     let (summary, path) =
         xtask::statics::run_file(&xtask::paths::default_scenario("statics"), &out).unwrap();
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let nodes = json["nodes"].as_array().unwrap();
     assert_eq!(nodes.len(), 101);
     assert_eq!(nodes[0], serde_json::json!([0.0, 0.0, 0.0]));
@@ -31,12 +32,27 @@ fn default_statics_scenario_writes_a_summary_with_the_documented_schema() {
 fn bad_scenario_names_file_field_value_and_what_is_allowed_and_writes_nothing() {
     let dir = temp_dir("bad");
     let file = dir.join("bad.toml");
-    std::fs::write(&file, "[arm]\nelements = 10\nlength = -0.2\n[activations]\nlm_top = [0.5, 0.5]\ntm = nan\n").unwrap();
+    std::fs::write(
+        &file,
+        "[arm]\nelements = 10\nlength = -0.2\n[activations]\nlm_top = [0.5, 0.5]\ntm = nan\n",
+    )
+    .unwrap();
     let out = dir.join("out");
-    let err = xtask::statics::run_file(&file, &out).unwrap_err().to_string();
+    let err = xtask::statics::run_file(&file, &out)
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("bad.toml"), "{err}");
-    assert!(err.contains("arm.length") && err.contains("-0.2") && err.contains("> 0"), "{err}");
-    assert!(err.contains("activations.lm_top") && err.contains("exactly 10"), "{err}");
-    assert!(err.contains("activations.tm") && err.contains("nan"), "{err}");
+    assert!(
+        err.contains("arm.length") && err.contains("-0.2") && err.contains("> 0"),
+        "{err}"
+    );
+    assert!(
+        err.contains("activations.lm_top") && err.contains("exactly 10"),
+        "{err}"
+    );
+    assert!(
+        err.contains("activations.tm") && err.contains("nan"),
+        "{err}"
+    );
     assert!(!out.exists(), "no output folder for a refused scenario");
 }

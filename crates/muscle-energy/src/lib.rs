@@ -2,7 +2,7 @@
 //!
 //! Paper (Chang et al., CDC 2021), Sec. III and Table II; MODEL.md §1.
 //!
-//! - Elastic: `W^e(w) = ½ (EA (ν1 − 1)² + GA ν2² + EI κ²)` (eq. (2)).
+//! - Elastic: `W^e(w) = ½ (EA (ν1 − 1)² + GA ν2² + EI κ²)` (the integrand of eq. (2)).
 //! - Muscle `m`: `W^m(w) = n^m_max A^m F_l(ν^m(w))`, `F_l' = f_l` (Proposition 1, eq. (6)),
 //!   with the Hill force–length curve `f_l` ([`ForceLength`]) and the fibre stretches of
 //!   Table II: `ν^{LM_t} = ν1 − φ_LM κ`, `ν^{LM_b} = ν1 + φ_LM κ`, `ν^{TM} = 2 − ν1`.

@@ -63,7 +63,7 @@ pub enum Task {
     Reach {
         /// `targets`, m.
         targets: Vec<[f64; 2]>,
-        /// `mu_tip`: weight of `½|r* − r_N|²`, 1/m² (paper: 1e5).
+        /// `mu_tip`: weight of `½|r* − r_N|²`, 1/m (paper: 1e5; J is in m).
         mu_tip: f64,
         /// `switch_times`, s: when each target's activations are applied.
         switch_times: Vec<f64>,
@@ -75,7 +75,7 @@ pub enum Task {
         /// `object_radius`, m.
         object_radius: f64,
         /// `mu_grasp`: weight of the distance to the object's surface on
-        /// `s ∈ [grasp_from · L0, L0]`, 1/m² (paper: 1e5).
+        /// `s ∈ [grasp_from · L0, L0]`, 1/m (paper: 1e5).
         mu_grasp: f64,
         /// `grasp_from`: where the grasping part of the arm begins, fraction of L0.
         grasp_from: f64,
@@ -91,14 +91,16 @@ pub struct Optimizer {
     pub method: String,
     /// `tolerance`: first-order optimality residual to stop at (dimensionless).
     pub tolerance: f64,
-    /// `max_iterations`.
-    pub max_iterations: usize,
+    /// `max_iterations` (absent: the method's own default).
+    pub max_iterations: Option<usize>,
+    /// `extra_starts`: principled starts tried besides α = 0 (0 to 4).
+    pub extra_starts: usize,
     /// `step`: the step η of the forward–backward method (paper: 1e-8).
     pub step: f64,
 }
 
 /// Methods the `[optimizer] method` key accepts.
-pub const METHODS: [&str; 2] = ["trust-region", "forward-backward"];
+pub const METHODS: [&str; 2] = ["projected-newton", "forward-backward"];
 
 /// `[simulation]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -153,17 +155,22 @@ impl ScenarioError {
 impl Scenario {
     /// Reads and checks the scenario in `path`.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ScenarioError::Io { file: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
         Self::parse(&text, path)
     }
 
     /// Checks the scenario text `text`, naming `path` in messages.
     pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
         let file = path.to_path_buf();
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| ScenarioError::Syntax { file: file.clone(), message: e.to_string() })?;
+        let table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| ScenarioError::Syntax {
+                    file: file.clone(),
+                    message: e.to_string(),
+                })?;
         let mut problems = Problems::default();
         let mut root = Section::root(&table);
         let mut section = |name: &str, problems: &mut Problems| root.section(name, problems);
@@ -183,24 +190,50 @@ impl Scenario {
         let simulation = read_simulation(&mut simulation_section, &mut problems);
         simulation_section.finish(&mut problems);
         let mut task_section = root.section("task", &mut problems);
-        let kind = task_section.choice("kind", "statics", &["statics", "reach", "grasp"], &mut problems);
+        let kind = task_section.choice(
+            "kind",
+            "statics",
+            &["statics", "reach", "grasp"],
+            &mut problems,
+        );
         let mut activations_section = root.section("activations", &mut problems);
         let task = match kind {
             "reach" => read_reach(&mut task_section, &arm, &simulation, &mut problems),
             "grasp" => read_grasp(&mut task_section, &arm, &simulation, &mut problems),
-            _ => Task::Statics { activations: read_activations(&mut activations_section, arm.elements, &mut problems) },
+            _ => Task::Statics {
+                activations: read_activations(
+                    &mut activations_section,
+                    arm.elements,
+                    &mut problems,
+                ),
+            },
         };
         if kind != "statics" && activations_section.present() {
-            problems.push("activations", "(a table)", "only with [task] kind = \"statics\" (reach and grasp compute their activations)");
+            problems.push(
+                "activations",
+                "(a table)",
+                "only with [task] kind = \"statics\" (reach and grasp compute their activations)",
+            );
         } else {
             activations_section.finish(&mut problems);
         }
         task_section.finish(&mut problems);
         root.finish(&mut problems);
         if problems.0.is_empty() {
-            Ok(Scenario { source: file, arm, muscles, damping, task, optimizer, simulation })
+            Ok(Scenario {
+                source: file,
+                arm,
+                muscles,
+                damping,
+                task,
+                optimizer,
+                simulation,
+            })
         } else {
-            Err(ScenarioError::Invalid { file, problems: problems.0 })
+            Err(ScenarioError::Invalid {
+                file,
+                problems: problems.0,
+            })
         }
     }
 }
@@ -214,17 +247,55 @@ fn read_arm(s: &mut Section<'_>, p: &mut Problems) -> Arm {
     let arm = Arm {
         elements,
         length: s.number("length", d.length, "a finite number > 0 (m)", pos, p),
-        radius_base: s.number("radius_base", d.radius_base, "a finite number > 0 (m)", pos, p),
-        radius_tip: s.number("radius_tip", d.radius_tip, "a finite number > 0 (m), ≤ radius_base", pos, p),
-        youngs_modulus: s.number("youngs_modulus", d.youngs_modulus, "a finite number > 0 (Pa)", pos, p),
-        shear_modulus: s.number("shear_modulus", d.shear_modulus, "a finite number > 0 (Pa)", pos, p),
+        radius_base: s.number(
+            "radius_base",
+            d.radius_base,
+            "a finite number > 0 (m)",
+            pos,
+            p,
+        ),
+        radius_tip: s.number(
+            "radius_tip",
+            d.radius_tip,
+            "a finite number > 0 (m), ≤ radius_base",
+            pos,
+            p,
+        ),
+        youngs_modulus: s.number(
+            "youngs_modulus",
+            d.youngs_modulus,
+            "a finite number > 0 (Pa)",
+            pos,
+            p,
+        ),
+        shear_modulus: s.number(
+            "shear_modulus",
+            d.shear_modulus,
+            "a finite number > 0 (Pa)",
+            pos,
+            p,
+        ),
         density: s.number("density", d.density, "a finite number > 0 (kg/m³)", pos, p),
     };
     if arm.radius_tip > arm.radius_base {
-        p.push(s.field("radius_tip"), arm.radius_tip.to_string(), format!("a radius ≤ radius_base = {} m (the arm tapers toward the tip)", arm.radius_base));
+        p.push(
+            s.field("radius_tip"),
+            arm.radius_tip.to_string(),
+            format!(
+                "a radius ≤ radius_base = {} m (the arm tapers toward the tip)",
+                arm.radius_base
+            ),
+        );
     }
     if arm.radius_base > 0.5 * arm.length {
-        p.push(s.field("radius_base"), arm.radius_base.to_string(), format!("a radius ≤ length / 2 = {} m (a slender rod)", 0.5 * arm.length));
+        p.push(
+            s.field("radius_base"),
+            arm.radius_base.to_string(),
+            format!(
+                "a radius ≤ length / 2 = {} m (a slender rod)",
+                0.5 * arm.length
+            ),
+        );
     }
     arm
 }
@@ -233,13 +304,30 @@ fn read_muscles(s: &mut Section<'_>, p: &mut Problems) -> MuscleParameters {
     let d = MuscleParameters::default();
     let nonneg = |x: f64| x >= 0.0;
     MuscleParameters {
-        lm_max_stress: s.number("lm_max_stress", d.lm_max_stress, "a finite number ≥ 0 (Pa)", nonneg, p),
-        tm_max_stress: s.number("tm_max_stress", d.tm_max_stress, "a finite number ≥ 0 (Pa)", nonneg, p),
+        lm_max_stress: s.number(
+            "lm_max_stress",
+            d.lm_max_stress,
+            "a finite number ≥ 0 (Pa)",
+            nonneg,
+            p,
+        ),
+        tm_max_stress: s.number(
+            "tm_max_stress",
+            d.tm_max_stress,
+            "a finite number ≥ 0 (Pa)",
+            nonneg,
+            p,
+        ),
     }
 }
 
 fn read_damping(s: &mut Section<'_>, p: &mut Problems) -> Damping {
-    let model = match s.choice("model", "mass-proportional", &["mass-proportional", "per-length"], p) {
+    let model = match s.choice(
+        "model",
+        "mass-proportional",
+        &["mass-proportional", "per-length"],
+        p,
+    ) {
         "per-length" => DampingModel::PerLength,
         _ => DampingModel::MassProportional,
     };
@@ -254,8 +342,17 @@ fn read_damping(s: &mut Section<'_>, p: &mut Problems) -> Damping {
 fn read_optimizer(s: &mut Section<'_>, p: &mut Problems) -> Optimizer {
     Optimizer {
         method: s.choice("method", METHODS[0], &METHODS, p).to_string(),
-        tolerance: s.number("tolerance", 1e-8, "a finite number > 0 and < 1", |x| x > 0.0 && x < 1.0, p),
-        max_iterations: s.integer("max_iterations", 1_000_000, 1, 100_000_000, p) as usize,
+        tolerance: s.number(
+            "tolerance",
+            1e-8,
+            "a finite number > 0 and < 1",
+            |x| x > 0.0 && x < 1.0,
+            p,
+        ),
+        max_iterations: s
+            .raw_present("max_iterations")
+            .then(|| s.integer("max_iterations", 1, 1, 100_000_000, p) as usize),
+        extra_starts: s.integer("extra_starts", 0, 0, 4, p) as usize,
         step: s.number("step", 1e-8, POSITIVE, |x| x > 0.0, p),
     }
 }
@@ -264,28 +361,60 @@ fn read_simulation(s: &mut Section<'_>, p: &mut Problems) -> Simulation {
     let sim = Simulation {
         dt: s.number("dt", 1e-5, "a finite number > 0 (s)", |x| x > 0.0, p),
         final_time: s.number("final_time", 6.0, "a finite number > 0 (s)", |x| x > 0.0, p),
-        record_fps: s.number("record_fps", 100.0, "a finite number > 0 (1/s)", |x| x > 0.0, p),
+        record_fps: s.number(
+            "record_fps",
+            100.0,
+            "a finite number > 0 (1/s)",
+            |x| x > 0.0,
+            p,
+        ),
     };
     if sim.dt >= sim.final_time {
-        p.push(s.field("dt"), sim.dt.to_string(), format!("a time step < final_time = {} s", sim.final_time));
+        p.push(
+            s.field("dt"),
+            sim.dt.to_string(),
+            format!("a time step < final_time = {} s", sim.final_time),
+        );
     }
     sim
 }
 
-fn read_switch_times(s: &mut Section<'_>, count: usize, default_spacing: f64, sim: &Simulation, p: &mut Problems) -> Vec<f64> {
+fn read_switch_times(
+    s: &mut Section<'_>,
+    count: usize,
+    default_spacing: f64,
+    sim: &Simulation,
+    p: &mut Problems,
+) -> Vec<f64> {
     let field = s.field("switch_times");
     let times = match s.numbers("switch_times", p) {
         None => (0..count).map(|i| i as f64 * default_spacing).collect(),
         Some(t) => t,
     };
     if times.len() != count {
-        p.push(&field, format!("{times:?}"), format!("{count} times (s), one per target"));
+        p.push(
+            &field,
+            format!("{times:?}"),
+            format!("{count} times (s), one per target"),
+        );
     } else if times.first().is_some_and(|t| *t != 0.0) {
-        p.push(&field, format!("{times:?}"), "times starting at 0 s (the first activations act from the start)");
+        p.push(
+            &field,
+            format!("{times:?}"),
+            "times starting at 0 s (the first activations act from the start)",
+        );
     } else if times.windows(2).any(|w| w[1] <= w[0]) {
-        p.push(&field, format!("{times:?}"), "strictly increasing times (s)");
+        p.push(
+            &field,
+            format!("{times:?}"),
+            "strictly increasing times (s)",
+        );
     } else if times.last().is_some_and(|t| *t >= sim.final_time) {
-        p.push(&field, format!("{times:?}"), format!("times below simulation.final_time = {} s", sim.final_time));
+        p.push(
+            &field,
+            format!("{times:?}"),
+            format!("times below simulation.final_time = {} s", sim.final_time),
+        );
     }
     times
 }
@@ -295,33 +424,73 @@ fn read_reach(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems
     let field = s.field("targets");
     for (i, t) in targets.iter().enumerate() {
         if t[0].hypot(t[1]) < 1e-3 * arm.length {
-            p.push(format!("{field}[{i}]"), format!("{t:?}"), "a target away from the clamped base at (0, 0)");
+            p.push(
+                format!("{field}[{i}]"),
+                format!("{t:?}"),
+                "a target away from the clamped base at (0, 0)",
+            );
         }
     }
-    let mu_tip = s.number("mu_tip", 1e5, "a finite number > 0 (1/m²)", |x| x > 0.0, p);
+    let mu_tip = s.number("mu_tip", 1e5, "a finite number > 0 (1/m)", |x| x > 0.0, p);
     let count = targets.len().max(1);
     let switch_times = read_switch_times(s, count, sim.final_time / count as f64, sim, p);
-    Task::Reach { targets, mu_tip, switch_times }
+    Task::Reach {
+        targets,
+        mu_tip,
+        switch_times,
+    }
 }
 
 fn read_grasp(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems) -> Task {
     let object_center = s.point("object_center", [0.12, 0.12], p);
-    let object_radius = s.number("object_radius", 0.02, "a finite number > 0 (m)", |x| x > 0.0, p);
-    let mu_grasp = s.number("mu_grasp", 1e5, "a finite number > 0 (1/m²)", |x| x > 0.0, p);
-    let grasp_from = s.number("grasp_from", 0.4, "a fraction of the arm length in [0, 1)", |x| (0.0..1.0).contains(&x), p);
+    let object_radius = s.number(
+        "object_radius",
+        0.02,
+        "a finite number > 0 (m)",
+        |x| x > 0.0,
+        p,
+    );
+    let mu_grasp = s.number("mu_grasp", 1e5, "a finite number > 0 (1/m)", |x| x > 0.0, p);
+    let grasp_from = s.number(
+        "grasp_from",
+        0.4,
+        "a fraction of the arm length in [0, 1)",
+        |x| (0.0..1.0).contains(&x),
+        p,
+    );
     if object_center[0].hypot(object_center[1]) <= object_radius + arm.radius_base {
-        p.push(s.field("object_center"), format!("{object_center:?}"), "an object that does not overlap the arm's base");
+        p.push(
+            s.field("object_center"),
+            format!("{object_center:?}"),
+            "an object that does not overlap the arm's base",
+        );
     }
     let switch_times = read_switch_times(s, 1, 0.0, sim, p);
-    Task::Grasp { object_center, object_radius, mu_grasp, grasp_from, switch_times }
+    Task::Grasp {
+        object_center,
+        object_radius,
+        mu_grasp,
+        grasp_from,
+        switch_times,
+    }
 }
 
 fn read_activations(s: &mut Section<'_>, n: usize, p: &mut Problems) -> Activations {
     let profiles: Vec<Vec<f64>> = MUSCLE_NAMES
         .iter()
-        .map(|name| s.number_or_array(name, 0.0, n, "a number in [0, 1]", |x| (0.0..=1.0).contains(&x), p))
+        .map(|name| {
+            s.number_or_array(
+                name,
+                0.0,
+                n,
+                "a number in [0, 1]",
+                |x| (0.0..=1.0).contains(&x),
+                p,
+            )
+        })
         .collect();
-    Activations::from_profiles(&profiles).unwrap_or_else(|_| Activations::zeros(MUSCLE_NAMES.len(), n))
+    Activations::from_profiles(&profiles)
+        .unwrap_or_else(|_| Activations::zeros(MUSCLE_NAMES.len(), n))
 }
 
 #[cfg(test)]
@@ -336,7 +505,12 @@ mod tests {
     fn empty_scenario_is_the_paper_arm_at_rest() {
         let s = parse("").unwrap();
         assert_eq!(s.arm, Arm::default());
-        assert_eq!(s.task, Task::Statics { activations: Activations::zeros(3, 100) });
+        assert_eq!(
+            s.task,
+            Task::Statics {
+                activations: Activations::zeros(3, 100)
+            }
+        );
         assert_eq!(s.damping.model, DampingModel::MassProportional);
     }
 
@@ -349,7 +523,13 @@ mod tests {
         let msg = err.to_string();
         let fields: Vec<&str> = err.problems().iter().map(|p| p.field.as_str()).collect();
         assert!(msg.starts_with("scenario test.toml"), "{msg}");
-        for f in ["arm.length", "arm.lenght", "activations.lm_top", "activations.tm", "activations.lm_bottom[2]"] {
+        for f in [
+            "arm.length",
+            "arm.lenght",
+            "activations.lm_top",
+            "activations.tm",
+            "activations.lm_bottom[2]",
+        ] {
             assert!(fields.contains(&f), "{f} missing from {fields:?}");
         }
         assert!(msg.contains("-0.2") && msg.contains("> 0 (m)"), "{msg}");
@@ -361,16 +541,31 @@ mod tests {
     fn reach_checks_targets_and_switch_times() {
         let err = parse("[task]\nkind = \"reach\"\ntargets = [[0.0, 0.0], [0.1, 0.1]]\nswitch_times = [0.0, 7.0]\n").unwrap_err();
         let fields: Vec<&str> = err.problems().iter().map(|p| p.field.as_str()).collect();
-        assert!(fields.contains(&"task.targets[0]") && fields.contains(&"task.switch_times"), "{fields:?}");
-        let ok = parse("[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14], [0.16, 0.06]]\n").unwrap();
-        assert!(matches!(ok.task, Task::Reach { ref switch_times, .. } if switch_times == &vec![0.0, 3.0]));
+        assert!(
+            fields.contains(&"task.targets[0]") && fields.contains(&"task.switch_times"),
+            "{fields:?}"
+        );
+        let ok =
+            parse("[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14], [0.16, 0.06]]\n").unwrap();
+        assert!(
+            matches!(ok.task, Task::Reach { ref switch_times, .. } if switch_times == &vec![0.0, 3.0])
+        );
     }
 
     #[test]
     fn wrong_types_and_syntax_errors_are_errors() {
-        assert!(matches!(parse("[arm]\nelements = 10.5\n"), Err(ScenarioError::Invalid { .. })));
+        assert!(matches!(
+            parse("[arm]\nelements = 10.5\n"),
+            Err(ScenarioError::Invalid { .. })
+        ));
         assert!(matches!(parse("[arm\n"), Err(ScenarioError::Syntax { .. })));
-        assert!(matches!(parse("arm = 3\n"), Err(ScenarioError::Invalid { .. })));
-        assert!(matches!(parse("[task]\nkind = \"swim\"\n"), Err(ScenarioError::Invalid { .. })));
+        assert!(matches!(
+            parse("arm = 3\n"),
+            Err(ScenarioError::Invalid { .. })
+        ));
+        assert!(matches!(
+            parse("[task]\nkind = \"swim\"\n"),
+            Err(ScenarioError::Invalid { .. })
+        ));
     }
 }

@@ -18,7 +18,11 @@ pub struct FieldError {
 
 impl std::fmt::Display for FieldError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "field `{}` = {}: allowed {}", self.field, self.value, self.allowed)
+        write!(
+            f,
+            "field `{}` = {}: allowed {}",
+            self.field, self.value, self.allowed
+        )
     }
 }
 
@@ -28,8 +32,17 @@ pub struct Problems(pub Vec<FieldError>);
 
 impl Problems {
     /// Records a problem.
-    pub fn push(&mut self, field: impl Into<String>, value: impl Into<String>, allowed: impl Into<String>) {
-        self.0.push(FieldError { field: field.into(), value: value.into(), allowed: allowed.into() });
+    pub fn push(
+        &mut self,
+        field: impl Into<String>,
+        value: impl Into<String>,
+        allowed: impl Into<String>,
+    ) {
+        self.0.push(FieldError {
+            field: field.into(),
+            value: value.into(),
+            allowed: allowed.into(),
+        });
     }
 }
 
@@ -52,7 +65,11 @@ pub struct Section<'a> {
 impl<'a> Section<'a> {
     /// The root table.
     pub fn root(table: &'a Table) -> Self {
-        Self { path: String::new(), table: Some(table), used: BTreeSet::new() }
+        Self {
+            path: String::new(),
+            table: Some(table),
+            used: BTreeSet::new(),
+        }
     }
 
     /// Sub-table `name` (absent is allowed: every key then takes its default).
@@ -67,7 +84,11 @@ impl<'a> Section<'a> {
                 None
             }
         };
-        Section { path, table, used: BTreeSet::new() }
+        Section {
+            path,
+            table,
+            used: BTreeSet::new(),
+        }
     }
 
     /// Whether the section exists in the file.
@@ -75,8 +96,17 @@ impl<'a> Section<'a> {
         self.table.is_some()
     }
 
+    /// Whether key `name` is present in the file.
+    pub fn raw_present(&self, name: &str) -> bool {
+        self.table.is_some_and(|t| t.contains_key(name))
+    }
+
     fn child(&self, name: &str) -> String {
-        if self.path.is_empty() { name.to_string() } else { format!("{}.{}", self.path, name) }
+        if self.path.is_empty() {
+            name.to_string()
+        } else {
+            format!("{}.{}", self.path, name)
+        }
     }
 
     /// The TOML path of key `name` in this section.
@@ -113,27 +143,50 @@ impl<'a> Section<'a> {
     }
 
     /// An integer in `[min, max]`; `default` when absent.
-    pub fn integer(&mut self, name: &str, default: i64, min: i64, max: i64, problems: &mut Problems) -> i64 {
+    pub fn integer(
+        &mut self,
+        name: &str,
+        default: i64,
+        min: i64,
+        max: i64,
+        problems: &mut Problems,
+    ) -> i64 {
         match self.raw(name) {
             None => default,
             Some(Value::Integer(i)) if (min..=max).contains(i) => *i,
             Some(v) => {
-                problems.push(self.field(name), show(v), format!("an integer from {min} to {max}"));
+                problems.push(
+                    self.field(name),
+                    show(v),
+                    format!("an integer from {min} to {max}"),
+                );
                 default
             }
         }
     }
 
     /// One of the strings in `choices`; `default` when absent.
-    pub fn choice(&mut self, name: &str, default: &'static str, choices: &[&'static str], problems: &mut Problems) -> &'static str {
+    pub fn choice(
+        &mut self,
+        name: &str,
+        default: &'static str,
+        choices: &[&'static str],
+        problems: &mut Problems,
+    ) -> &'static str {
         match self.raw(name) {
             None => default,
-            Some(Value::String(s)) if choices.contains(&s.as_str()) => {
-                choices.iter().find(|c| **c == s.as_str()).copied().unwrap_or(default)
-            }
+            Some(Value::String(s)) if choices.contains(&s.as_str()) => choices
+                .iter()
+                .find(|c| **c == s.as_str())
+                .copied()
+                .unwrap_or(default),
             Some(v) => {
                 let list: Vec<String> = choices.iter().map(|c| format!("{c:?}")).collect();
-                problems.push(self.field(name), show(v), format!("one of {}", list.join(", ")));
+                problems.push(
+                    self.field(name),
+                    show(v),
+                    format!("one of {}", list.join(", ")),
+                );
                 default
             }
         }
@@ -172,7 +225,11 @@ impl<'a> Section<'a> {
             Some(v) => match as_number(v) {
                 Some(x) if x.is_finite() && check(x) => vec![x; len],
                 _ => {
-                    problems.push(field, show(v), format!("{allowed}, or an array of {len} such numbers"));
+                    problems.push(
+                        field,
+                        show(v),
+                        format!("{allowed}, or an array of {len} such numbers"),
+                    );
                     vec![default; len]
                 }
             },
@@ -180,7 +237,12 @@ impl<'a> Section<'a> {
     }
 
     /// An array of points `[[x, y], ...]` with finite coordinates (at least `min_len`).
-    pub fn points(&mut self, name: &str, min_len: usize, problems: &mut Problems) -> Option<Vec<[f64; 2]>> {
+    pub fn points(
+        &mut self,
+        name: &str,
+        min_len: usize,
+        problems: &mut Problems,
+    ) -> Option<Vec<[f64; 2]>> {
         let field = self.field(name);
         let allowed = format!("an array of at least {min_len} points [x, y] (m), finite");
         let Some(v) = self.raw(name) else {
@@ -200,7 +262,11 @@ impl<'a> Section<'a> {
         for (i, p) in a.iter().enumerate() {
             match point(p) {
                 Some(xy) => out.push(xy),
-                None => problems.push(format!("{field}[{i}]"), show(p), "a point [x, y] of two finite numbers (m)"),
+                None => problems.push(
+                    format!("{field}[{i}]"),
+                    show(p),
+                    "a point [x, y] of two finite numbers (m)",
+                ),
             }
         }
         (problems.0.len() == before).then_some(out)
@@ -211,7 +277,11 @@ impl<'a> Section<'a> {
         match self.raw(name) {
             None => default,
             Some(v) => point(v).unwrap_or_else(|| {
-                problems.push(self.field(name), show(v), "a point [x, y] of two finite numbers (m)");
+                problems.push(
+                    self.field(name),
+                    show(v),
+                    "a point [x, y] of two finite numbers (m)",
+                );
                 default
             }),
         }
@@ -225,7 +295,10 @@ impl<'a> Section<'a> {
             problems.push(field, show(v), "an array of finite numbers");
             return None;
         };
-        let xs: Option<Vec<f64>> = a.iter().map(|x| as_number(x).filter(|x| x.is_finite())).collect();
+        let xs: Option<Vec<f64>> = a
+            .iter()
+            .map(|x| as_number(x).filter(|x| x.is_finite()))
+            .collect();
         if xs.is_none() {
             problems.push(field, show(v), "an array of finite numbers");
         }
@@ -239,7 +312,11 @@ impl<'a> Section<'a> {
             known.sort();
             for (k, v) in t {
                 if !self.used.contains(k) {
-                    problems.push(self.child(k), show(v), format!("no such key here; known keys: {}", known.join(", ")));
+                    problems.push(
+                        self.child(k),
+                        show(v),
+                        format!("no such key here; known keys: {}", known.join(", ")),
+                    );
                 }
             }
         }
