@@ -12,6 +12,7 @@
 //! `(m_i − τ_i) − (m_{i−1} + τ_{i−1})`, with the terms of the non-existent element `N`
 //! zero.
 
+use crate::contact::Contact;
 use crate::trig::sin_cos;
 use muscle_energy::{StoredEnergy, StrainColumns, StressBatch, StressColumns};
 use rod_kinematics::Strain;
@@ -33,6 +34,10 @@ pub(crate) struct Forces {
     pub(crate) couple_tail: Vec<f64>,
     /// `m_j + τ_j` (N·m).
     pub(crate) couple_head: Vec<f64>,
+    /// The obstacle, if any, and its nodal forces.
+    pub(crate) contact: Option<Contact>,
+    /// `V_c` at the last evaluation, J.
+    pub(crate) contact_energy: f64,
 }
 
 impl Forces {
@@ -50,6 +55,8 @@ impl Forces {
             fy: vec![0.0; n + 1],
             couple_tail: vec![0.0; n + 1],
             couple_head: vec![0.0; n],
+            contact: None,
+            contact_energy: 0.0,
         }
     }
 
@@ -95,16 +102,27 @@ impl Forces {
             tail[j] = m[j] - tau;
             head[j] = m[j] + tau;
         }
+        if let Some(c) = &mut self.contact {
+            let l = self.length;
+            self.contact_energy = c.evaluate(|i| i as f64 * l + ux[i], y);
+        }
     }
 
     /// The force (N, N) and couple (N·m) on node `i ≥ 1` after [`Forces::evaluate`].
     #[inline]
     pub(crate) fn node(&self, i: usize) -> [f64; 3] {
+        let (cx, cy) = self.contact.as_ref().map_or((0.0, 0.0), |c| (c.fx[i], c.fy[i]));
         [
-            self.fx[i] - self.fx[i - 1],
-            self.fy[i] - self.fy[i - 1],
+            self.fx[i] - self.fx[i - 1] + cx,
+            self.fy[i] - self.fy[i - 1] + cy,
             self.couple_tail[i] - self.couple_head[i - 1],
         ]
+    }
+
+    /// `V_c` (J) at the nodal columns `ux`, `y` (0 without an obstacle).
+    pub(crate) fn contact_energy_at(&mut self, ux: &[f64], y: &[f64]) -> f64 {
+        let l = self.length;
+        self.contact.as_mut().map_or(0.0, |c| c.evaluate(|i| i as f64 * l + ux[i], y))
     }
 
     /// `V_h` (J) and its elastic part `V^e_h` (J) at the strains of the last

@@ -4,6 +4,7 @@
 //! `q ← q_n + h/2 v_n`; `f = −∂V_h/∂q (q; α(t_n + h/2))`;
 //! `v_{n+1} = e^(−λh) v_n + (1 − e^(−λh))/λ · f/m`; `q_{n+1} = q + h/2 v_{n+1}`.
 
+use crate::contact::{Contact, Obstacle};
 use crate::damping::{Damping, Kick};
 use crate::error::SimError;
 use crate::forces::Forces;
@@ -25,6 +26,8 @@ pub struct Parameters {
     pub density: Option<f64>,
     /// Run even with `Δt` above the stability estimate (for experiments only).
     pub allow_unstable_time_step: bool,
+    /// A rigid disc the arm pushes against (the grasp), through a penalty potential.
+    pub obstacle: Option<Obstacle>,
 }
 
 impl Default for Parameters {
@@ -34,6 +37,7 @@ impl Default for Parameters {
             damping: Damping::default(),
             density: None,
             allow_unstable_time_step: false,
+            obstacle: None,
         }
     }
 }
@@ -131,7 +135,11 @@ impl Simulator {
         };
         let (decay_t, gain_t) = kicks(&lt, &mass.translational);
         let (decay_r, gain_r) = kicks(&lr, &mass.rotational);
-        let forces = Forces::new(StressBatch::new(energy)?, arm.element_length());
+        let mut forces = Forces::new(StressBatch::new(energy)?, arm.element_length());
+        if let Some(obstacle) = parameters.obstacle {
+            obstacle.validate()?;
+            forces.contact = Some(Contact::new(obstacle, &arm.node_radii(), arm.element_length()));
+        }
         let mut sim = Self {
             energy: energy.clone(),
             schedule,
@@ -276,11 +284,13 @@ impl Simulator {
         (1..=s.elements()).map(|i| self.forces.node(i)).collect()
     }
 
-    /// `H = T + V_h(α)` and its parts at the current state, with the current activations.
+    /// `H = T + V_h(α) + V_c` and its parts at the current state, with the current
+    /// activations.
     pub fn energy(&mut self) -> Energy {
         let s = &self.state;
         self.forces.strains_of(&s.ux, &s.y, &s.theta);
         let (potential, elastic_potential) = self.forces.potential(&self.energy, &self.activations);
+        let contact_potential = self.forces.contact_energy_at(&s.ux, &s.y);
         let mut translational_kinetic = 0.0;
         let mut rotational_kinetic = 0.0;
         for i in 1..=s.elements() {
@@ -288,7 +298,13 @@ impl Simulator {
                 0.5 * self.mass.translational[i] * (s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i]);
             rotational_kinetic += 0.5 * self.mass.rotational[i] * s.omega[i] * s.omega[i];
         }
-        Energy { translational_kinetic, rotational_kinetic, potential, elastic_potential }
+        Energy {
+            translational_kinetic,
+            rotational_kinetic,
+            potential,
+            elastic_potential,
+            contact_potential,
+        }
     }
 
     /// Takes one step.
@@ -332,14 +348,27 @@ impl Simulator {
         let (ux, y, th) = (&mut s.ux[1..=n], &mut s.y[1..=n], &mut s.theta[1..=n]);
         let (vx, vy, om) = (&mut s.vx[1..=n], &mut s.vy[1..=n], &mut s.omega[1..=n]);
         let mut bad = 0u64;
-        for k in 0..n {
-            vx[k] = dt[k] * vx[k] + gt[k] * (fx1[k] - fx0[k]);
-            vy[k] = dt[k] * vy[k] + gt[k] * (fy1[k] - fy0[k]);
-            om[k] = dr[k] * om[k] + gr[k] * (ct[k] - ch[k]);
-            ux[k] += half * vx[k];
-            y[k] += half * vy[k];
-            th[k] += half * om[k];
-            bad |= non_finite(ux[k]) | non_finite(y[k]) | non_finite(th[k]);
+        // The same loop with and without the obstacle's nodal forces `cx`, `cy`.
+        macro_rules! kick_and_drift {
+            ($fx:expr, $fy:expr) => {
+                for k in 0..n {
+                    vx[k] = dt[k] * vx[k] + gt[k] * $fx(k);
+                    vy[k] = dt[k] * vy[k] + gt[k] * $fy(k);
+                    om[k] = dr[k] * om[k] + gr[k] * (ct[k] - ch[k]);
+                    ux[k] += half * vx[k];
+                    y[k] += half * vy[k];
+                    th[k] += half * om[k];
+                    bad |= non_finite(ux[k]) | non_finite(y[k]) | non_finite(th[k]);
+                }
+            };
+        }
+        match &f.contact {
+            None => kick_and_drift!(|k: usize| fx1[k] - fx0[k], |k: usize| fy1[k] - fy0[k]),
+            Some(c) => {
+                let (cx, cy) = (&c.fx[1..=n], &c.fy[1..=n]);
+                kick_and_drift!(|k: usize| fx1[k] - fx0[k] + cx[k], |k: usize| fy1[k] - fy0[k]
+                    + cy[k])
+            }
         }
         bad
     }

@@ -16,8 +16,10 @@
 //! Forces are the exact gradient of `V_h` (module `forces`), evaluated through
 //! [`muscle_energy::StressBatch`]; [`stability`] estimates the largest stable `Δt`, and a
 //! larger one is refused; [`Recording`] keeps `H`, its parts, the tip and the shape.
+//! An optional rigid disc ([`Obstacle`]) acts through a penalty potential added to `V_h`.
 
 mod batch;
+mod contact;
 mod damping;
 mod error;
 mod forces;
@@ -29,6 +31,7 @@ mod state;
 mod trig;
 
 pub use batch::{Job, run_batch};
+pub use contact::Obstacle;
 pub use damping::{Damping, Kick};
 pub use error::SimError;
 pub use integrator::{Parameters, Progress, RunStatus, Simulator};

@@ -3,7 +3,7 @@
 
 use rod_kinematics::Pose;
 
-/// The Hamiltonian `H = T + V_h(α)` and its parts at one instant, J.
+/// The Hamiltonian `H = T + V_h(α) + V_c` and its parts at one instant, J.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Energy {
     /// `½ Σ m_i |ṙ_i|²`, J.
@@ -14,6 +14,8 @@ pub struct Energy {
     pub potential: f64,
     /// Its elastic part `Σ_j ℓ W^e(w_j)`, J (the muscles store the rest).
     pub elastic_potential: f64,
+    /// The obstacle's penalty potential `V_c`, J (0 without one).
+    pub contact_potential: f64,
 }
 
 impl Energy {
@@ -22,9 +24,9 @@ impl Energy {
         self.translational_kinetic + self.rotational_kinetic
     }
 
-    /// `H = T + V_h`, J.
+    /// `H = T + V_h + V_c`, J.
     pub fn total(&self) -> f64 {
-        self.kinetic() + self.potential
+        self.kinetic() + self.potential + self.contact_potential
     }
 }
 

@@ -144,7 +144,10 @@ pub(crate) fn stiffest_frequency(
         }
         out.iter_mut().zip(&inv_sqrt_m).for_each(|(o, m)| *o *= m);
     };
-    lanczos_top(3 * n, apply)
+    let (omega, steps) = lanczos_top(3 * n, apply);
+    // λ_max(A + C) ≤ λ_max(A) + λ_max(C), and the obstacle's spring is at most k ℓ_i.
+    let contact = forces.contact.as_ref().map_or(0.0, |c| c.max_rate_squared(&mass.translational));
+    ((omega * omega + contact).sqrt(), steps)
 }
 
 /// The largest eigenvalue's square root of the symmetric operator `apply` of dimension

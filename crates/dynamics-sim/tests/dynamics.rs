@@ -322,3 +322,48 @@ fn bad_parameters_are_errors_not_panics() {
     assert!(sim.run_until(0.01, &mut bad).is_err());
     assert!(sim.run_until(f64::NAN, &mut every(1)).is_err());
 }
+
+/// The grasp's disc in the path of a curling arm: the arm wraps against it without
+/// passing through, `H = T + V_h + V_c` keeps falling, and an obstacle out of reach
+/// changes nothing at all.
+#[test]
+fn obstacle_stops_the_arm_and_keeps_energy_non_increasing() {
+    use dynamics_sim::Obstacle;
+    let e = energy(50);
+    let act = Activations::uniform(&[0.4, 0.0, 0.0], 50).unwrap();
+    let free_tip = statics_solver::solve(&e, &act).unwrap().tip();
+    let obstacle = Obstacle { center_x: 0.14, center_y: 0.06, radius: 0.02, stiffness: 2e4 };
+    let p = Parameters { time_step: 5e-5, obstacle: Some(obstacle), ..Parameters::default() };
+    let mut sim = Simulator::new(&e, Schedule::constant(act.clone()), p).unwrap();
+    let mut rec = Recording::new(RecordOptions {
+        sampling: Sampling::EverySteps(1),
+        shape: true,
+        probe_times: vec![],
+    });
+    sim.run_until(3.0, &mut rec).unwrap();
+    let mono = rec.monotonicity();
+    println!("{mono:?}; tip {:?} (free static tip {free_tip:?})", sim.state().tip());
+    assert!(mono[0].relative_rise < 1e-6);
+    let contact = rec.samples.iter().map(|s| s.energy.contact_potential).fold(0.0, f64::max);
+    assert!(contact > 0.0, "the arm must touch the disc");
+    let radii = e.arm().node_radii();
+    let deepest = rec
+        .shapes
+        .chunks(51)
+        .flat_map(|shape| {
+            shape.iter().zip(&radii).map(|(q, r)| 0.02 + r - (q.x - 0.14).hypot(q.y - 0.06))
+        })
+        .fold(f64::MIN, f64::max);
+    println!("deepest overlap {deepest:.3e} m");
+    assert!(deepest > 0.0 && deepest < 1e-3);
+    assert!(distance(sim.state().tip(), free_tip) > 0.01, "the disc must change the outcome");
+
+    let far = Obstacle { center_x: 5.0, ..obstacle };
+    let run = |obstacle| {
+        let p = Parameters { time_step: 5e-5, obstacle, ..Parameters::default() };
+        let mut sim = Simulator::new(&e, Schedule::constant(act.clone()), p).unwrap();
+        sim.run_until(0.05, &mut every(100)).unwrap();
+        sim.state().clone()
+    };
+    assert_eq!(run(Some(far)), run(None));
+}

@@ -103,3 +103,55 @@ fn nodal_forces_sum_to_the_base_reaction() {
         "{sum:?} vs {base:?}"
     );
 }
+
+/// With an obstacle the arm overlaps, the nodal forces are still `−∂(V_h + V_c)/∂q`.
+#[test]
+fn contact_forces_are_the_negative_gradient_of_the_penalty_potential() {
+    use dynamics_sim::Obstacle;
+    let n = 8;
+    let arm = Arm { elements: n, ..Arm::default() };
+    let energy = StoredEnergy::octopus(arm.clone(), &MuscleParameters::default()).unwrap();
+    let act = Activations::uniform(&[0.3, 0.1, 0.2], n).unwrap();
+    let strains: Vec<Strain> = (0..n).map(|j| Strain::new(1.02, 0.01, 3.0 + j as f64)).collect();
+    let poses = integrate(arm.element_length(), &strains);
+    // A disc overlapping nodes 5..=8 by a few mm.
+    let mid = poses[6];
+    let obstacle =
+        Obstacle { center_x: mid.x, center_y: mid.y + 0.02, radius: 0.018, stiffness: 50.0 };
+    let params = Parameters { obstacle: Some(obstacle), ..Parameters::default() };
+    let state = State::from_poses(&arm, &poses, &vec![NodeVelocity::default(); n + 1]).unwrap();
+    let mut sim = Simulator::new(&energy, Schedule::constant(act.clone()), params)
+        .unwrap()
+        .with_state(state)
+        .unwrap();
+    let forces = sim.forces();
+    let total = |p: &[Pose]| {
+        let s = State::from_poses(&arm, p, &vec![NodeVelocity::default(); n + 1]).unwrap();
+        let mut probe = Simulator::new(&energy, Schedule::constant(act.clone()), params)
+            .unwrap()
+            .with_state(s)
+            .unwrap();
+        let e = probe.energy();
+        e.potential + e.contact_potential
+    };
+    assert!(sim.energy().contact_potential > 0.0, "the disc must overlap the arm");
+    for (i, f) in forces.iter().enumerate().map(|(k, f)| (k + 1, f)) {
+        for (k, &analytic) in f.iter().enumerate().take(2) {
+            let h = 1e-7;
+            let shifted = |d: f64| {
+                let mut p = poses.clone();
+                if k == 0 {
+                    p[i].x += d
+                } else {
+                    p[i].y += d
+                }
+                total(&p)
+            };
+            let fd = -(shifted(h) - shifted(-h)) / (2.0 * h);
+            assert!(
+                (fd - analytic).abs() < 1e-6 * (1.0 + analytic.abs()),
+                "node {i} {k}: {analytic} vs {fd}"
+            );
+        }
+    }
+}
