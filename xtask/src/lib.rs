@@ -54,6 +54,9 @@ pub enum PipelineError {
     /// The simulation was refused or failed.
     #[error("simulation: {0}")]
     Simulation(String),
+    /// The run would exceed a resource limit.
+    #[error("{0}")]
+    Resources(String),
     /// An output file could not be written.
     #[error("cannot write {path}: {source}")]
     Output {

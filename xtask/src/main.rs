@@ -44,6 +44,9 @@ struct TaskArgs {
     /// No progress bars.
     #[arg(long)]
     quiet: bool,
+    /// Largest recording the simulation may make, GiB.
+    #[arg(long, default_value_t = 2.0)]
+    max_recording_gib: f64,
 }
 
 #[derive(Subcommand)]
@@ -189,11 +192,18 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<(), xtask::PipelineErr
     let options = RunOptions {
         statics_only: args.statics_only,
         method: args.method,
+        max_recording_bytes: (args.max_recording_gib.max(0.0) * (1u64 << 30) as f64) as u64,
     };
     let outcome = xtask::pipeline::run_file(kind, &scenario, &out, &options, &mut bars)?;
     println!("scenario {}", scenario.display());
     print_outcome(&outcome, &out);
-    Ok(())
+    match outcome.failure {
+        Some(f) => Err(xtask::PipelineError::Simulation(format!(
+            "{f} (the results up to then are in {})",
+            out.display()
+        ))),
+        None => Ok(()),
+    }
 }
 
 fn main() -> ExitCode {

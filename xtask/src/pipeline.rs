@@ -29,13 +29,38 @@ pub const SETTLED: f64 = 1e-3;
 /// docs/verification.md).
 pub const ENERGY_RISE_TOLERANCE: f64 = 1e-9;
 
+/// Default limit on the memory a simulation may record, bytes (2 GiB).
+pub const DEFAULT_MAX_RECORDING_BYTES: u64 = 2 << 30;
+
 /// What the caller asks for beyond the scenario.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct RunOptions {
     /// Stop after the optimisation (no simulation).
     pub statics_only: bool,
     /// Override of `[optimizer] method`.
     pub method: Option<Method>,
+    /// Largest recording (samples, shapes and their output copies) a run may make, bytes;
+    /// a scenario needing more is refused before any work starts.
+    pub max_recording_bytes: u64,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            statics_only: false,
+            method: None,
+            max_recording_bytes: DEFAULT_MAX_RECORDING_BYTES,
+        }
+    }
+}
+
+/// The memory a simulation of `scenario` records, bytes: per sample the tip and
+/// energies, every node's pose, and the NPZ copies of positions and radii.
+pub fn recording_bytes(scenario: &Scenario) -> u64 {
+    let s = &scenario.simulation;
+    let samples = (s.final_time * s.record_fps).ceil() as u64 + 2;
+    let nodes = scenario.arm.elements as u64 + 1;
+    samples * (128 + nodes * (3 * 8 + 4 * 8))
 }
 
 /// Progress reporting and cancellation, implemented by the command line.
@@ -216,6 +241,8 @@ pub struct Outcome {
     pub summary: Summary,
     /// Every file written.
     pub files: Vec<PathBuf>,
+    /// Why the run failed after it started (outputs hold what was computed), if it did.
+    pub failure: Option<String>,
 }
 
 struct Targets {
@@ -445,18 +472,33 @@ pub fn run_scenario(
     let simulator_parameters = Parameters {
         time_step: scenario.simulation.dt,
         damping: damping(scenario),
+        allow_unstable_time_step: scenario.simulation.allow_unstable_time_step,
         ..Parameters::default()
     };
     if !run.statics_only {
-        let probe = Simulator::new(
-            &energy,
-            Schedule::constant(muscle_energy::Activations::zeros(
-                energy.muscle_count(),
-                energy.elements(),
-            )),
-            simulator_parameters,
-        );
-        probe.map_err(|e| PipelineError::Simulation(e.to_string()))?;
+        let rest = muscle_energy::Activations::zeros(energy.muscle_count(), energy.elements());
+        Simulator::new(&energy, Schedule::constant(rest), simulator_parameters).map_err(|e| {
+            PipelineError::Simulation(format!(
+                "scenario {}: field `simulation.dt` = {} s: {e} (set simulation.allow_unstable_time_step = true to run anyway)",
+                scenario.source.display(),
+                scenario.simulation.dt
+            ))
+        })?;
+        let bytes = recording_bytes(scenario);
+        if bytes > run.max_recording_bytes {
+            let s = &scenario.simulation;
+            return Err(PipelineError::Resources(format!(
+                "scenario {}: the simulation would take {} steps and record {:.2} GiB ({} samples of {} nodes at simulation.record_fps = {} 1/s over simulation.final_time = {} s), above the limit of {:.2} GiB; lower record_fps or final_time, or raise the limit with --max-recording-gib",
+                scenario.source.display(),
+                (s.final_time / s.dt).round() as u64,
+                bytes as f64 / (1u64 << 30) as f64,
+                (s.final_time * s.record_fps).ceil() as u64 + 1,
+                scenario.arm.elements + 1,
+                s.record_fps,
+                s.final_time,
+                run.max_recording_bytes as f64 / (1u64 << 30) as f64,
+            )));
+        }
     }
 
     let clock = Instant::now();
@@ -503,9 +545,10 @@ pub fn run_scenario(
     };
 
     let mut recording = None;
+    let mut failure = None;
     if !run.statics_only && solutions.len() == t.problems.len() {
         let clock = Instant::now();
-        let (sim_summary, rec, stopped) = simulate(
+        let (sim_summary, rec, end) = simulate(
             scenario,
             &energy,
             &solutions,
@@ -514,11 +557,18 @@ pub fn run_scenario(
             observer,
         )?;
         timing.simulation_seconds = clock.elapsed().as_secs_f64();
-        if stopped {
-            summary.status = format!(
-                "interrupted while simulating at t = {:.4} s",
-                sim_summary.time_reached
-            );
+        match end {
+            SimulationEnd::Finished => {}
+            SimulationEnd::Stopped => {
+                summary.status = format!(
+                    "interrupted while simulating at t = {:.4} s",
+                    sim_summary.time_reached
+                )
+            }
+            SimulationEnd::Failed(e) => {
+                summary.status = format!("failed: {e}");
+                failure = Some(e);
+            }
         }
         summary.simulation = Some(sim_summary);
         recording = Some(rec);
@@ -536,7 +586,19 @@ pub fn run_scenario(
     timing.output_seconds = clock.elapsed().as_secs_f64();
     summary.timing = timing;
     files.push(write_json(out_dir, "summary.json", &summary)?);
-    Ok(Outcome { summary, files })
+    Ok(Outcome {
+        summary,
+        files,
+        failure,
+    })
+}
+
+/// How a simulation ended.
+enum SimulationEnd {
+    Finished,
+    Stopped,
+    /// It diverged or was refused mid-run; the recording holds what came before.
+    Failed(String),
 }
 
 fn simulate(
@@ -546,7 +608,7 @@ fn simulate(
     t: &Targets,
     parameters: Parameters,
     observer: &mut dyn Observer,
-) -> Result<(SimulationSummary, Recording, bool), PipelineError> {
+) -> Result<(SimulationSummary, Recording, SimulationEnd), PipelineError> {
     let sim_err = |e: dynamics_sim::SimError| PipelineError::Simulation(e.to_string());
     let pieces = t
         .switch_times
@@ -568,16 +630,18 @@ fn simulate(
     observer.begin("simulating", total_steps);
     let progress_every = (total_steps / 200).max(1);
     let clock = Instant::now();
-    let status = sim
-        .run_until_with(s.final_time, &mut rec, progress_every, |p| {
-            observer.advance(p.step);
-            if observer.stop_requested() {
-                ControlFlow::Break(())
-            } else {
-                ControlFlow::Continue(())
-            }
-        })
-        .map_err(sim_err)?;
+    let end = match sim.run_until_with(s.final_time, &mut rec, progress_every, |p| {
+        observer.advance(p.step);
+        if observer.stop_requested() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }) {
+        Ok(RunStatus::Finished) => SimulationEnd::Finished,
+        Ok(RunStatus::Stopped) => SimulationEnd::Stopped,
+        Err(e) => SimulationEnd::Failed(e.to_string()),
+    };
     let seconds = clock.elapsed().as_secs_f64();
     observer.end();
 
@@ -633,13 +697,9 @@ fn simulate(
             let pen = (0..n_t)
                 .map(|k| g.diagnostics(energy.arm(), rec.shape(k)).max_penetration)
                 .fold(0.0, f64::max);
-            (
-                Some(
-                    g.diagnostics(energy.arm(), &sim.state().poses())
-                        .contact_fraction,
-                ),
-                Some(pen),
-            )
+            // The last recorded shape: after a divergence the live state is not finite.
+            let last = g.diagnostics(energy.arm(), rec.shape(n_t.saturating_sub(1)));
+            (Some(last.contact_fraction), Some(pen))
         }
         None => (None, None),
     };
@@ -659,7 +719,7 @@ fn simulate(
         final_contact_fraction,
         max_penetration,
     };
-    Ok((summary, rec, status == RunStatus::Stopped))
+    Ok((summary, rec, end))
 }
 
 fn write_outputs(

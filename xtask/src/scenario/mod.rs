@@ -111,6 +111,9 @@ pub struct Simulation {
     pub final_time: f64,
     /// `record_fps`: recorded samples per simulated second, 1/s.
     pub record_fps: f64,
+    /// `allow_unstable_time_step`: run even with `dt` above the stability estimate
+    /// (for experiments; such a run usually ends with a divergence error).
+    pub allow_unstable_time_step: bool,
 }
 
 /// A scenario that could not be used: the file and every problem found.
@@ -368,6 +371,7 @@ fn read_simulation(s: &mut Section<'_>, p: &mut Problems) -> Simulation {
             |x| x > 0.0,
             p,
         ),
+        allow_unstable_time_step: s.boolean("allow_unstable_time_step", false, p),
     };
     if sim.dt >= sim.final_time {
         p.push(

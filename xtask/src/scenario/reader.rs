@@ -165,6 +165,18 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// A boolean; `default` when absent.
+    pub fn boolean(&mut self, name: &str, default: bool, problems: &mut Problems) -> bool {
+        match self.raw(name) {
+            None => default,
+            Some(Value::Boolean(b)) => *b,
+            Some(v) => {
+                problems.push(self.field(name), show(v), "true or false");
+                default
+            }
+        }
+    }
+
     /// One of the strings in `choices`; `default` when absent.
     pub fn choice(
         &mut self,
