@@ -19,7 +19,13 @@ fn energy(n: usize) -> StoredEnergy {
 /// All three muscles active, unequally along the arm, so every fibre is in its active
 /// range and the arm bends and stretches.
 fn activations(n: usize) -> Activations {
-    let p = |a: f64, b: f64| (0..n).map(|j| a + b * j as f64 / n as f64).collect::<Vec<_>>();
+    scaled_activations(n, 1.0)
+}
+
+/// [`activations`] times `scale`.
+fn scaled_activations(n: usize, scale: f64) -> Activations {
+    let p =
+        |a: f64, b: f64| (0..n).map(|j| scale * (a + b * j as f64 / n as f64)).collect::<Vec<_>>();
     Activations::from_profiles(&[p(0.5, 0.3), p(0.2, -0.1), p(0.4, 0.2)]).unwrap()
 }
 
@@ -42,14 +48,14 @@ fn quiet() -> Recording {
     })
 }
 
-/// Largest Δt for which 8000 steps from rest under `activations` stay finite and on the
-/// arm's scale, by bisection (relative resolution 1e-4).
-fn measured_stable_step(n: usize) -> f64 {
+/// Largest Δt for which 8000 steps from rest under `act` stay finite and on the arm's
+/// scale, by bisection (relative resolution 1e-4).
+fn measured_stable_step(n: usize, act: &Activations) -> f64 {
     let e = energy(n);
     let stable = |dt: f64| {
         let p =
             Parameters { time_step: dt, allow_unstable_time_step: true, ..Parameters::default() };
-        let mut sim = Simulator::new(&e, Schedule::constant(activations(n)), p).unwrap();
+        let mut sim = Simulator::new(&e, Schedule::constant(act.clone()), p).unwrap();
         (0..8000).all(|_| sim.step().is_ok() && sim.state().tip().x.abs() < 1.0)
     };
     let (mut lo, mut hi) = (1e-4 * 100.0 / n as f64, 2e-3 * 100.0 / n as f64);
@@ -64,28 +70,31 @@ fn report_stability() {
     if std::env::var_os("SKIP_STABILITY").is_some() {
         return;
     }
+    let zero = Simulator::new(
+        &energy(100),
+        Schedule::constant(Activations::zeros(3, 100)),
+        Parameters::default(),
+    )
+    .unwrap()
+    .stability();
+    println!("N = 100, zero activation: estimate 2/ω_max = {:.4e} s", zero.max_time_step);
     for n in [50, 100, 200] {
-        let est =
-            Simulator::new(&energy(n), Schedule::constant(activations(n)), Parameters::default())
-                .unwrap()
-                .stability();
-        let zero = Simulator::new(
-            &energy(n),
-            Schedule::constant(Activations::zeros(3, n)),
-            Parameters::default(),
-        )
-        .unwrap()
-        .stability();
-        let measured = measured_stable_step(n);
-        println!(
-            "N = {n}: estimate 2/ω_max = {:.4e} s (activated; linearised at rest {:.4e} s, stiffest tangent {:.4e} s), {:.4e} s (zero activation); measured limit {:.4e} s (measured/estimate {:.4})",
-            est.max_time_step,
-            2.0 / est.linearised_frequency,
-            2.0 / est.stiffest_frequency,
-            zero.max_time_step,
-            measured,
-            measured / est.max_time_step
-        );
+        for scale in [0.25, 1.0] {
+            let act = scaled_activations(n, scale);
+            let est =
+                Simulator::new(&energy(n), Schedule::constant(act.clone()), Parameters::default())
+                    .unwrap()
+                    .stability();
+            let measured = measured_stable_step(n, &act);
+            println!(
+                "N = {n}, activations × {scale}: estimate {:.4e} s (linearised at rest {:.4e} s, stiffest tangent {:.4e} s); measured {:.4e} s; measured/estimate {:.3}",
+                est.max_time_step,
+                2.0 / est.linearised_frequency,
+                2.0 / est.stiffest_frequency,
+                measured,
+                measured / est.max_time_step
+            );
+        }
     }
 }
 

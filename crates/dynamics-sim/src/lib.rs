@@ -17,6 +17,29 @@
 //! [`muscle_energy::StressBatch`]; [`stability`] estimates the largest stable `Δt`, and a
 //! larger one is refused; [`Recording`] keeps `H`, its parts, the tip and the shape.
 //! An optional rigid disc ([`Obstacle`]) acts through a penalty potential added to `V_h`.
+//!
+//! ```no_run
+//! use dynamics_sim::{Parameters, RecordOptions, Recording, Sampling, Schedule, Simulator};
+//! use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
+//! use rod_kinematics::Arm;
+//!
+//! let energy = StoredEnergy::octopus(Arm::default(), &MuscleParameters::default())?;
+//! let a = |u: [f64; 3]| Activations::uniform(&u, 100);
+//! let mut schedule = Schedule::constant(a([0.3, 0.0, 0.1])?);
+//! schedule.switch_to(2.0, a([0.0, 0.2, 0.0])?, 0.0)?.switch_to(4.0, a([0.1, 0.0, 0.5])?, 0.0)?;
+//! let mut probe_times = schedule.switch_times(); // the state just before each switch
+//! probe_times.push(6.0);
+//! let params = Parameters { time_step: 1e-5, ..Parameters::default() };
+//! let mut sim = Simulator::new(&energy, schedule, params)?; // refuses an unstable Δt
+//! let mut rec =
+//!     Recording::new(RecordOptions { sampling: Sampling::Rate(100.0), shape: true, probe_times });
+//! sim.run_until(6.0, &mut rec)?;
+//! for p in &rec.probes {
+//!     println!("t = {} s: tip {:?}, H = {} J", p.time, p.tip, p.energy.total());
+//! }
+//! let h: Vec<f64> = rec.hamiltonian(); // one per sample, 100 per second
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod batch;
 mod contact;

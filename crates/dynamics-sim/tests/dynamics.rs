@@ -367,3 +367,35 @@ fn obstacle_stops_the_arm_and_keeps_energy_non_increasing() {
     };
     assert_eq!(run(Some(far)), run(None));
 }
+
+/// The estimate tracks the real limit of the nonlinear arm (N = 100, strong and weak
+/// activations of all three muscles, from rest): 8000 steps at 0.97 × the estimate stay
+/// bounded, at 1.25 × they diverge into the non-finite error. (Bisection in the bench
+/// finds the measured limit at 1.01–1.08 × the estimate for N = 100 and 200, and at
+/// 0.91 × for N = 50 under the strongest activations: see docs/performance.md.)
+#[test]
+fn stability_estimate_separates_stable_from_unstable_steps() {
+    let e = energy(100);
+    for scale in [0.25, 1.0] {
+        let act = activations(100, scale);
+        let est = Simulator::new(&e, Schedule::constant(act.clone()), Parameters::default())
+            .unwrap()
+            .stability();
+        let run = |factor: f64| {
+            let p = Parameters {
+                time_step: factor * est.max_time_step,
+                allow_unstable_time_step: true,
+                ..Parameters::default()
+            };
+            let mut sim = Simulator::new(&e, Schedule::constant(act.clone()), p).unwrap();
+            for _ in 0..8000 {
+                if sim.step().is_err() || sim.state().tip().x.abs() > 1.0 {
+                    return false;
+                }
+            }
+            true
+        };
+        assert!(run(0.97), "scale {scale}: unstable below the estimate {est:?}");
+        assert!(!run(1.25), "scale {scale}: stable well above the estimate {est:?}");
+    }
+}
