@@ -9,7 +9,9 @@ use rod_kinematics::{Pose, Strain, integrate};
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum StaticsError {
     /// The activations do not fit the arm.
-    #[error("activations are {got_muscles} muscles × {got_elements} elements; the arm has {muscles} muscles × {elements} elements")]
+    #[error(
+        "activations are {got_muscles} muscles × {got_elements} elements; the arm has {muscles} muscles × {elements} elements"
+    )]
     Shape {
         /// Muscles of the arm.
         muscles: usize,
@@ -21,7 +23,7 @@ pub enum StaticsError {
         got_elements: usize,
     },
     /// An element's Newton solve stopped short of the tolerance.
-    #[error("statics did not converge in element {element} (s = {s:.6} m): scaled residual {residual:.3e} after {iterations} iterations at strain (ν1 = {nu1}, ν2 = {nu2}, κ = {kappa} 1/m)")]
+    #[error("statics did not converge in element {element} (s = {s:.6} m): scaled residual {residual:.3e} after {iterations} iterations at strain (ν1 = {nu1}, ν2 = {nu2}, κ = {kappa} 1/m){}", kink.map_or(String::new(), |z| format!("; a fibre stretch is near {z}, a kink of its force–length curve: the energy's minimiser lies on the kink, where P jumps and has no zero")))]
     NotConverged {
         /// Element index.
         element: usize,
@@ -37,6 +39,8 @@ pub enum StaticsError {
         nu2: f64,
         /// Last iterate's curvature, 1/m.
         kappa: f64,
+        /// The kink of `f_l` a fibre stretch lies within 0.02 of at the last iterate, if any.
+        kink: Option<f64>,
     },
 }
 
@@ -82,7 +86,10 @@ impl Sensitivity {
 impl Equilibrium {
     /// The tip pose `q_N`.
     pub fn tip(&self) -> Pose {
-        *self.poses.last().expect("an equilibrium has N + 1 ≥ 3 poses")
+        *self
+            .poses
+            .last()
+            .expect("an equilibrium has N + 1 ≥ 3 poses")
     }
 
     /// Largest `|P|` component over all elements (N or N·m), the residual in SI.
@@ -92,7 +99,10 @@ impl Equilibrium {
 
     /// Length of the deformed centreline, m.
     pub fn arm_length(&self) -> f64 {
-        self.poses.windows(2).map(|p| (p[1].position() - p[0].position()).norm()).sum()
+        self.poses
+            .windows(2)
+            .map(|p| (p[1].position() - p[0].position()).norm())
+            .sum()
     }
 
     /// `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j` at this equilibrium.
@@ -107,12 +117,18 @@ impl Equilibrium {
                 columns.push(-lu.solve(&rhs).unwrap_or_else(Vector3::zeros));
             }
         }
-        Sensitivity { muscles: m, columns }
+        Sensitivity {
+            muscles: m,
+            columns,
+        }
     }
 }
 
 /// The equilibrium for `activations`, with the default Newton options.
-pub fn solve(energy: &StoredEnergy, activations: &Activations) -> Result<Equilibrium, StaticsError> {
+pub fn solve(
+    energy: &StoredEnergy,
+    activations: &Activations,
+) -> Result<Equilibrium, StaticsError> {
     solve_with(energy, activations, &NewtonOptions::default())
 }
 
@@ -147,6 +163,10 @@ pub fn solve_with(
                 nu1: e.strain.nu1,
                 nu2: e.strain.nu2,
                 kappa: e.strain.kappa,
+                kink: el.fibers.iter().find_map(|f| {
+                    let z = f.stretch(&e.strain);
+                    f.curve.kinks().into_iter().find(|k| (z - k).abs() < 0.02)
+                }),
             }
         })?;
         if !sol.positive_definite {
@@ -158,5 +178,12 @@ pub fn solve_with(
         stiffness.push(sol.stiffness);
     }
     let poses = integrate(energy.arm().element_length(), &strains);
-    Ok(Equilibrium { strains, poses, residuals, stiffness, indefinite_elements, iterations })
+    Ok(Equilibrium {
+        strains,
+        poses,
+        residuals,
+        stiffness,
+        indefinite_elements,
+        iterations,
+    })
 }

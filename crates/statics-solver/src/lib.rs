@@ -14,5 +14,7 @@
 pub mod element;
 pub mod equilibrium;
 
-pub use element::{ElementSolution, NewtonOptions, NotConverged, solve_element, solve_positive_definite};
+pub use element::{
+    ElementSolution, NewtonOptions, NotConverged, solve_element, solve_positive_definite,
+};
 pub use equilibrium::{Equilibrium, Sensitivity, StaticsError, solve, solve_with};
