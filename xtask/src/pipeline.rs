@@ -645,6 +645,35 @@ fn simulate(
     let seconds = clock.elapsed().as_secs_f64();
     observer.end();
 
+    // A diverging run may have sampled the arm on its way to infinity: keep only the
+    // samples before the first non-finite number, so no output file holds one.
+    let finite = |x: &dynamics_sim::Sample| {
+        let e = &x.energy;
+        [
+            x.tip.x,
+            x.tip.y,
+            x.tip.theta,
+            e.total(),
+            e.kinetic(),
+            e.potential,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+    };
+    let per = rec.radii.len();
+    let valid = (0..rec.samples.len())
+        .take_while(|&k| {
+            finite(&rec.samples[k])
+                && rec
+                    .shape(k)
+                    .iter()
+                    .all(|p| p.x.is_finite() && p.y.is_finite())
+        })
+        .count();
+    rec.samples.truncate(valid);
+    rec.shapes.truncate(valid * per);
+    rec.probes
+        .retain(|p| p.tip.x.is_finite() && p.tip.y.is_finite());
     let static_tips: Vec<Pose> = solutions.iter().map(|s| s.static_tip()).collect();
     let tip_before_switch: Vec<[f64; 2]> = rec.probes.iter().map(|p| [p.tip.x, p.tip.y]).collect();
     let settled_tip_error = rec

@@ -1,0 +1,232 @@
+//! Bad input, numerical trouble and interrupted runs never cost a user their results.
+
+use proptest::prelude::*;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use xtask::pipeline::{RunOptions, Silent, run_scenario};
+use xtask::scenario::Scenario;
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("octoarm-robust-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+const VALID: &str = r#"[arm]
+elements = 12
+length = 0.2
+radius_base = 0.012
+radius_tip = 0.0012
+youngs_modulus = 1.0e4
+shear_modulus = 4444.4
+density = 1050.0
+[muscles]
+lm_max_stress = 19890.0
+tm_max_stress = 13260.0
+[damping]
+model = "mass-proportional"
+rate = 6.0
+gamma = 0.02
+[task]
+kind = "reach"
+targets = [[0.12, 0.14], [0.16, 0.06]]
+mu_tip = 1.0e5
+switch_times = [0.0, 1.0]
+[optimizer]
+method = "projected-newton"
+tolerance = 1.0e-8
+max_iterations = 50
+[simulation]
+dt = 1.0e-4
+final_time = 2.0
+record_fps = 20.0
+"#;
+
+/// Values a mutation may put in place of a valid one.
+fn replacement() -> impl Strategy<Value = String> {
+    prop_oneof![
+        Just("nan".to_string()),
+        Just("inf".to_string()),
+        Just("-inf".to_string()),
+        Just("-1".to_string()),
+        Just("0".to_string()),
+        Just("1e308".to_string()),
+        Just("-1e-308".to_string()),
+        Just("9223372036854775807".to_string()),
+        Just("\"text\"".to_string()),
+        Just("true".to_string()),
+        Just("[]".to_string()),
+        Just("[[1.0]]".to_string()),
+        Just("{ a = 1 }".to_string()),
+        Just(format!("[{}]", vec!["0.5"; 5000].join(", "))),
+        Just("[[0.0, 0.0]]".to_string()),
+        Just("[[nan, 1.0], [0.1, 0.1]]".to_string()),
+        (-1e3..1e3f64).prop_map(|x| format!("{x:e}")),
+    ]
+}
+
+/// A mutation of the valid scenario: replace a value, drop a line, add an unknown key,
+/// or cut the file short.
+fn mutated() -> impl Strategy<Value = String> {
+    let lines: Vec<String> = VALID.lines().map(String::from).collect();
+    let n = lines.len();
+    (0..n, 0usize..4, replacement(), 0..VALID.len()).prop_map(move |(i, op, value, cut)| {
+        let mut l = lines.clone();
+        match op {
+            0 => {
+                if let Some((key, _)) = l[i].split_once('=') {
+                    l[i] = format!("{key}= {value}");
+                }
+            }
+            1 => {
+                l.remove(i);
+            }
+            2 => l.insert(i + 1, format!("unknown_key_{i} = {value}")),
+            _ => return VALID[..cut].to_string(),
+        }
+        l.join("\n")
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+
+    /// Any mutation of a valid scenario loads or is refused with a structured error
+    /// naming the file; loading never panics. Refusals list at least one field (or a
+    /// syntax error) and every named field is a TOML path.
+    #[test]
+    fn mutated_scenarios_load_or_give_a_structured_error_never_a_panic(text in mutated()) {
+        match Scenario::parse(&text, Path::new("fuzz.toml")) {
+            Ok(s) => prop_assert!(s.arm.elements >= 2 && s.simulation.dt > 0.0),
+            Err(e) => {
+                let msg = e.to_string();
+                prop_assert!(msg.starts_with("scenario fuzz.toml"), "{}", msg);
+                for p in e.problems() {
+                    prop_assert!(!p.field.is_empty() && !p.allowed.is_empty());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_diverging_run_ends_with_an_error_and_keeps_finite_results_with_its_status() {
+    let text = "[arm]\nelements = 20\n[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\ndt = 5e-3\nfinal_time = 1.0\nallow_unstable_time_step = true\n";
+    let scenario = Scenario::parse(text, Path::new("unstable.toml")).unwrap();
+    let out = temp_dir("diverge");
+    let outcome = run_scenario(
+        "reach",
+        &scenario,
+        &out,
+        &RunOptions::default(),
+        &mut Silent,
+    )
+    .unwrap();
+    let failure = outcome
+        .failure
+        .expect("Δt = 5e-3 s is far above the limit: the run diverges");
+    assert!(
+        failure.contains("diverged at step") && failure.contains("element"),
+        "{failure}"
+    );
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("\"status\": \"failed: the simulation diverged"),
+        "{summary}"
+    );
+    for file in ["summary.json", "trajectory.csv", "activations.csv"] {
+        let text = std::fs::read_to_string(out.join(file))
+            .unwrap()
+            .to_lowercase();
+        assert!(
+            !text.contains("nan") && !text.contains("inf"),
+            "{file} holds a non-finite number"
+        );
+    }
+}
+
+#[test]
+fn an_unstable_time_step_is_refused_before_any_work_naming_the_field_and_the_limit() {
+    let text = "[arm]\nelements = 20\n[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\ndt = 5e-3\n";
+    let scenario = Scenario::parse(text, Path::new("unstable.toml")).unwrap();
+    let out = temp_dir("refused");
+    let err = run_scenario(
+        "reach",
+        &scenario,
+        &out,
+        &RunOptions::default(),
+        &mut Silent,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("simulation.dt") && err.contains("stability limit"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing is written for a refused scenario");
+}
+
+#[test]
+fn a_recording_above_the_limit_is_refused_with_its_estimate_and_the_option_that_lifts_it() {
+    let text = "[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\nfinal_time = 100.0\nrecord_fps = 100000.0\n";
+    let scenario = Scenario::parse(text, Path::new("huge.toml")).unwrap();
+    let out = temp_dir("huge");
+    let err = run_scenario(
+        "reach",
+        &scenario,
+        &out,
+        &RunOptions::default(),
+        &mut Silent,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("GiB")
+            && err.contains("--max-recording-gib")
+            && err.contains("10000000 steps"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+fn summary_without_timing(path: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("timing");
+    for sol in v["solutions"].as_array_mut().unwrap() {
+        sol["optimizer"].as_object_mut().unwrap().remove("seconds");
+    }
+    if let Some(sim) = v.get_mut("simulation").and_then(|s| s.as_object_mut()) {
+        sim.remove("seconds");
+    }
+    v
+}
+
+#[test]
+fn the_same_scenario_gives_bit_identical_numbers_for_any_thread_count() {
+    let dir = temp_dir("determinism");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("short.toml");
+    std::fs::write(&file, VALID).unwrap();
+    let run = |threads: &str, name: &str| {
+        let out = dir.join(name);
+        let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args(["reach", "--quiet", "--scenario"])
+            .arg(&file)
+            .arg("--out")
+            .arg(&out)
+            .env("RAYON_NUM_THREADS", threads)
+            .stdout(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert!(status.success());
+        summary_without_timing(&out.join("summary.json"))
+    };
+    let one = run("1", "one");
+    let two = run("2", "two");
+    let again = run("2", "again");
+    assert_eq!(one, two, "results depend on the thread count");
+    assert_eq!(two, again, "two runs differ");
+    let traj = |n: &str| std::fs::read(dir.join(n).join("trajectory.csv")).unwrap();
+    assert_eq!(traj("one"), traj("two"));
+}
