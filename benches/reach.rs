@@ -25,7 +25,9 @@ fn reach(c: &mut Criterion) {
         b.iter(|| problem.evaluate(black_box(&at)).unwrap())
     });
     let eval = problem.evaluate(&at).unwrap();
-    c.bench_function("reach_hessian_n100", |b| b.iter(|| problem.hessian(black_box(&eval))));
+    c.bench_function("reach_hessian_n100", |b| {
+        b.iter(|| problem.hessian(black_box(&eval)))
+    });
 }
 
 criterion_group!(benches, reach);

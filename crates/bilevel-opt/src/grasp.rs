@@ -220,6 +220,21 @@ impl Task for Grasp {
         self.obstacle.add_gradient(arm, poses, gradient);
     }
 
+    /// The obstacle weight `ξ` scaled by 1e-3, 1e-2, 1e-1: a soft obstacle first (contact
+    /// found while penetration is still cheap), then stiffer ones.
+    fn relaxations(&self) -> Vec<Box<dyn Task>> {
+        [1e-3, 1e-2, 1e-1]
+            .iter()
+            .map(|f| {
+                let obstacle = Obstacle {
+                    xi: self.obstacle.xi * f,
+                    ..self.obstacle
+                };
+                Box::new(Grasp { obstacle, ..*self }) as Box<dyn Task>
+            })
+            .collect()
+    }
+
     fn add_curvature(&self, arm: &Arm, poses: &[Pose], rows: &mut Vec<CurvatureRow>) {
         // Outside the disc the distance |r − c| − R has Hessian (I − n nᵀ)/|r − c|: one
         // tangential row per node. (Inside it is concave; no row.)

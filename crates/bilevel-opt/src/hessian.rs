@@ -9,7 +9,8 @@
 //!   positions are `r_i = Σ_{j<i} Δr_j`, `Δr_j = ℓ R(θ̄_j) (ν1, ν2)_j`, angles are linear in
 //!   `κ`, so `Σ_i (∂T/∂r_i) · r_i = Σ_j Λ_j · Δr_j(ν_j, θ̄_j)` with `Λ_j = Σ_{i>j} ∂T/∂r_i`:
 //!   separable in `(ν_j, θ̄_j)`, and `θ̄_j = ℓ Σ_{i<j} κ_i + ℓ κ_j / 2` makes it a sum of
-//!   prefix-sum (semiseparable) blocks, assembled in O(N² M²).
+//!   prefix-sum (semiseparable) blocks, applied in O(N M²) by one prefix and one suffix
+//!   sum ([`HessianOperator`]).
 //! - `D`: block diagonal, `D_j = Σ_k (∂T/∂w_jk) ∂²w_jk/∂α_j²`, from differentiating the
 //!   pointwise equilibrium `P(w_j; α_j) = 0` twice. It needs `f_l''`, taken as a central
 //!   difference of `f_l'` (exact up to round-off for the paper's cubic; one-sided next to a
@@ -18,7 +19,7 @@
 use crate::problem::{Evaluation, Problem};
 use faer::Mat;
 use muscle_energy::ForceLength;
-use nalgebra::Vector3;
+use nalgebra::{Vector2, Vector3};
 
 fn second_slope(curve: &ForceLength, z: f64) -> f64 {
     const H: f64 = 1e-5;
@@ -34,24 +35,147 @@ fn second_slope(curve: &ForceLength, z: f64) -> f64 {
     }
 }
 
+/// `∇²J` at one point as an operator: `v ↦ ∇²J v` in O(N M² + K M N) without forming
+/// the matrix (`K` curvature rows).
+#[derive(Clone, Debug)]
+pub struct HessianOperator {
+    muscles: usize,
+    elements: usize,
+    element_length: f64,
+    /// `D_j`, element-major `M × M` blocks.
+    blocks: Vec<f64>,
+    /// `∂κ_j/∂α_mj`.
+    curvature_rows: Vec<f64>,
+    /// `u_j = (∂ν_j/∂α_j)ᵀ ∂²(Λ_j·Δr_j)/∂ν∂θ̄`.
+    cross: Vec<f64>,
+    /// `∂²(Λ_j·Δr_j)/∂θ̄² = −Λ_j·Δr_j`.
+    bend: Vec<f64>,
+    /// The task's Gauss–Newton rows `G` (row-major, `K × M N`).
+    rows: Vec<f64>,
+    row_count: usize,
+}
+
+impl HessianOperator {
+    /// Number of unknowns `M · N`.
+    pub fn dimension(&self) -> usize {
+        self.muscles * self.elements
+    }
+
+    /// The task's Gauss–Newton rows `G` (row-major) and their count `K`.
+    pub fn rows(&self) -> (usize, &[f64]) {
+        (self.row_count, &self.rows)
+    }
+
+    /// The activation cost's curvature `ℓ`, m.
+    pub fn element_length(&self) -> f64 {
+        self.element_length
+    }
+
+    /// `∇²J v` (element-major, like `v`).
+    pub fn apply(&self, v: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; v.len()];
+        self.apply_into(v, &mut out);
+        out
+    }
+
+    /// `out = ∇²J v`.
+    pub fn apply_into(&self, v: &[f64], out: &mut [f64]) {
+        let (mm, ne, l) = (self.muscles, self.elements, self.element_length);
+        let n = mm * ne;
+        assert!(
+            v.len() == n && out.len() == n,
+            "HessianOperator::apply: wrong length"
+        );
+        // ℓ v + D v, element by element.
+        for (((o, x), b), _) in out
+            .chunks_exact_mut(mm)
+            .zip(v.chunks_exact(mm))
+            .zip(self.blocks.chunks_exact(mm * mm))
+            .zip(0..ne)
+        {
+            for m in 0..mm {
+                let row = &b[m * mm..(m + 1) * mm];
+                o[m] = l * x[m] + row.iter().zip(x).map(|(a, c)| a * c).sum::<f64>();
+            }
+        }
+        // Gᵀ (G v).
+        for row in self.rows.chunks_exact(n).take(self.row_count) {
+            let gv: f64 = row.iter().zip(v).map(|(a, b)| a * b).sum();
+            for (o, a) in out.iter_mut().zip(row) {
+                *o += a * gv;
+            }
+        }
+        // K v = Sκᵀ L_hᵀ (F φ + U v) + Uᵀ φ, φ = L_h Sκ v, with
+        // (L_h a)_j = ℓ Σ_{i<j} a_i + ℓ a_j / 2 (the midpoint angles θ̄_j).
+        let mut phi_z = vec![0.0; 2 * ne];
+        let (phi, z) = phi_z.split_at_mut(ne);
+        let mut prefix = 0.0;
+        for (j, ((x, sk), u)) in v
+            .chunks_exact(mm)
+            .zip(self.curvature_rows.chunks_exact(mm))
+            .zip(self.cross.chunks_exact(mm))
+            .enumerate()
+        {
+            let a: f64 = sk.iter().zip(x).map(|(p, q)| p * q).sum();
+            let c: f64 = u.iter().zip(x).map(|(p, q)| p * q).sum();
+            phi[j] = l * (prefix + 0.5 * a);
+            prefix += a;
+            z[j] = self.bend[j] * phi[j] + c;
+        }
+        let mut suffix = 0.0;
+        for (i, ((o, sk), u)) in out
+            .chunks_exact_mut(mm)
+            .zip(self.curvature_rows.chunks_exact(mm))
+            .zip(self.cross.chunks_exact(mm))
+            .enumerate()
+            .rev()
+        {
+            let psi = l * (suffix + 0.5 * z[i]);
+            suffix += z[i];
+            for m in 0..mm {
+                o[m] += sk[m] * psi + u[m] * phi[i];
+            }
+        }
+    }
+
+    /// `vᵀ ∇²J v`.
+    pub fn quadratic(&self, v: &[f64]) -> f64 {
+        self.apply(v).iter().zip(v).map(|(a, b)| a * b).sum()
+    }
+
+    /// The dense matrix, column by column (for tests and diagnostics).
+    pub fn to_dense(&self) -> Mat<f64> {
+        let n = self.dimension();
+        let mut h = Mat::<f64>::zeros(n, n);
+        let mut e = vec![0.0; n];
+        for j in 0..n {
+            e[j] = 1.0;
+            let col = self.apply(&e);
+            e[j] = 0.0;
+            for (i, c) in col.iter().enumerate() {
+                h[(i, j)] = *c;
+            }
+        }
+        h
+    }
+}
+
 impl Problem {
     /// `∇²J` at `eval` (dense, `M·N × M·N`, element-major ordering; m per unit
     /// activation²). See the module docs for what is exact.
     pub fn hessian(&self, eval: &Evaluation) -> Mat<f64> {
-        let (k, rows) = self.curvature_jacobian(eval);
-        let n = self.variables();
+        self.hessian_operator(eval).to_dense()
+    }
+
+    /// `∇²J` at `eval` as an operator.
+    pub fn hessian_operator(&self, eval: &Evaluation) -> HessianOperator {
+        let (row_count, rows) = self.curvature_jacobian(eval);
         let mm = self.muscles();
         let ne = self.energy().elements();
         let l = self.arm().element_length();
-        let gm = Mat::<f64>::from_fn(k, n, |r, c| rows[r * n + c]);
-        let mut h: Mat<f64> = gm.transpose() * &gm;
-        for i in 0..n {
-            h[(i, i)] += l;
-        }
         let eq = &eval.equilibrium;
         let alpha = eval.activations.as_slice();
-
-        // D: second-order statics sensitivity, block diagonal.
+        let mut blocks = vec![0.0; ne * mm * mm];
         for j in 0..ne {
             let el = self.energy().element(j);
             let s = eval.sensitivity.element(j);
@@ -74,79 +198,55 @@ impl Problem {
                 })
                 .collect();
             for m in 0..mm {
-                for nn in 0..mm {
-                    let (gm_, gn) = (&el.fibers[m].gradient, &el.fibers[nn].gradient);
-                    let mut d = fibre[nn].0 * fibre[nn].2 * gn.dot(&s[m])
-                        + fibre[m].0 * fibre[m].2 * gm_.dot(&s[nn]);
+                for k in 0..mm {
+                    let (gm, gk) = (&el.fibers[m].gradient, &el.fibers[k].gradient);
+                    let mut d = fibre[k].0 * fibre[k].2 * gk.dot(&s[m])
+                        + fibre[m].0 * fibre[m].2 * gm.dot(&s[k]);
                     for (p, f) in el.fibers.iter().enumerate() {
                         d += alpha[j * mm + p]
                             * fibre[p].1
-                            * f.gradient.dot(&s[nn])
+                            * f.gradient.dot(&s[k])
                             * f.gradient.dot(&s[m])
                             * fibre[p].2;
                     }
-                    h[(j * mm + m, j * mm + nn)] -= d;
+                    blocks[(j * mm + m) * mm + k] = -d;
                 }
             }
         }
-
-        // K: kinematic second derivatives weighted by Λ_j = Σ_{i>j} ∂T/∂r_i.
-        let mut lambda = vec![nalgebra::Vector2::zeros(); ne];
-        let mut acc = nalgebra::Vector2::zeros();
+        let mut lambda = vec![Vector2::zeros(); ne];
+        let mut acc = Vector2::zeros();
         for j in (0..ne).rev() {
             let g = eval.node_gradients[j + 1];
-            acc += nalgebra::Vector2::new(g.x, g.y);
+            acc += Vector2::new(g.x, g.y);
             lambda[j] = acc;
         }
-        let mut f_tt = vec![0.0; ne];
-        let mut u = vec![0.0; ne * mm];
-        let mut sk = vec![0.0; ne * mm];
+        let mut bend = vec![0.0; ne];
+        let mut cross = vec![0.0; ne * mm];
+        let mut curvature_rows = vec![0.0; ne * mm];
         for j in 0..ne {
             let theta_bar = eq.poses[j].theta + 0.5 * l * eq.strains[j].kappa;
             let (sn, cs) = theta_bar.sin_cos();
             let dr = eq.poses[j + 1].position() - eq.poses[j].position();
             let lam = lambda[j];
-            let f1 = l * (lam.x * -sn + lam.y * cs);
-            let f2 = l * (lam.x * -cs + lam.y * -sn);
-            f_tt[j] = -lam.dot(&dr);
+            // ∂²(Λ·ℓR(θ̄)ν)/∂ν_k∂θ̄ = ℓ Λ·R'(θ̄)e_k.
+            let f1 = l * (-lam.x * sn + lam.y * cs);
+            let f2 = l * (-lam.x * cs - lam.y * sn);
+            bend[j] = -lam.dot(&dr);
             for (m, col) in eval.sensitivity.element(j).iter().enumerate() {
-                u[j * mm + m] = col.x * f1 + col.y * f2;
-                sk[j * mm + m] = col.z;
+                cross[j * mm + m] = col.x * f1 + col.y * f2;
+                curvature_rows[j * mm + m] = col.z;
             }
         }
-        // phi[b] = Σ_{j>b} F_θθ,j
-        let mut phi = vec![0.0; ne];
-        let mut acc = 0.0;
-        for b in (0..ne).rev() {
-            phi[b] = acc;
-            acc += f_tt[b];
+        HessianOperator {
+            muscles: mm,
+            elements: ne,
+            element_length: l,
+            blocks,
+            curvature_rows,
+            cross,
+            bend,
+            rows,
+            row_count,
         }
-        let l2 = l * l;
-        for b in 0..ne {
-            for a in 0..=b {
-                let c = if a < b {
-                    l2 * phi[b] + 0.5 * l2 * f_tt[b]
-                } else {
-                    l2 * phi[b] + 0.25 * l2 * f_tt[b]
-                };
-                let t = if a < b { l } else { 0.5 * l };
-                for m in 0..mm {
-                    for nn in 0..mm {
-                        // θ̄θ̄ part of block (a, b) and, for a < b, its mirror (b, a).
-                        let v = c * sk[a * mm + m] * sk[b * mm + nn];
-                        // ν θ̄ cross part: element b's ν with element a's θ̄ (a ≤ b).
-                        let x = t * u[b * mm + nn] * sk[a * mm + m];
-                        h[(a * mm + m, b * mm + nn)] += v + x;
-                        if a < b {
-                            h[(b * mm + nn, a * mm + m)] += v + x;
-                        } else {
-                            // a == b: the mirrored cross term lands in the same block.
-                            h[(b * mm + nn, a * mm + m)] += x;
-                        }
-                    }
-                }
-            }
-        }
-        h
     }
 }

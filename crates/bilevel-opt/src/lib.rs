@@ -40,6 +40,7 @@ pub mod reach;
 pub mod task;
 
 pub use grasp::{Disc, Grasp, GraspDiagnostics, Obstacle};
+pub use hessian::HessianOperator;
 pub use optimizer::{
     Method, OptimizeError, OptimizerOptions, Report, Solution, UnknownMethod, default_starts,
     kkt_residual, optimize, optimize_from,

@@ -43,8 +43,6 @@ pub struct Evaluation {
     pub node_gradients: Vec<Vector3<f64>>,
     /// `∂T/∂w_j` for every element (N): the adjoint sweep's output.
     pub strain_gradient: Vec<Vector3<f64>>,
-    /// The factor on the task term (1 for the problem as posed).
-    pub task_weight: f64,
 }
 
 impl Problem {
@@ -52,6 +50,15 @@ impl Problem {
     /// not fit the arm (e.g. a NaN target, or a target at the base).
     pub fn new(energy: StoredEnergy, task: impl Task + 'static) -> Result<Self, TaskError> {
         Self::boxed(energy, Box::new(task))
+    }
+
+    /// The problems of the task's [`Task::relaxations`], on the same arm, easiest first.
+    pub fn relaxations(&self) -> Vec<Problem> {
+        self.task
+            .relaxations()
+            .into_iter()
+            .filter_map(|t| Problem::boxed(self.energy.clone(), t).ok())
+            .collect()
     }
 
     /// [`Problem::new`] with a boxed task.
@@ -87,19 +94,10 @@ impl Problem {
 
     /// `J(α)` with the equilibrium it comes from.
     pub fn cost(&self, activations: &Activations) -> Result<(Cost, Equilibrium), StaticsError> {
-        self.weighted_cost(activations, 1.0)
-    }
-
-    /// `J` with the task term scaled by `weight` (the optimiser's continuation).
-    pub(crate) fn weighted_cost(
-        &self,
-        activations: &Activations,
-        weight: f64,
-    ) -> Result<(Cost, Equilibrium), StaticsError> {
         let eq = solve(&self.energy, activations)?;
         let l = self.arm().element_length();
         let activation = 0.5 * l * activations.as_slice().iter().map(|a| a * a).sum::<f64>();
-        let task = weight * self.task.cost(self.arm(), &eq.poses);
+        let task = self.task.cost(self.arm(), &eq.poses);
         Ok((
             Cost {
                 total: activation + task,
@@ -112,23 +110,11 @@ impl Problem {
 
     /// `J(α)` and its exact gradient by the adjoint sweep.
     pub fn evaluate(&self, activations: &Activations) -> Result<Evaluation, StaticsError> {
-        self.weighted_evaluate(activations, 1.0)
-    }
-
-    /// [`Problem::evaluate`] with the task term scaled by `weight`.
-    pub(crate) fn weighted_evaluate(
-        &self,
-        activations: &Activations,
-        weight: f64,
-    ) -> Result<Evaluation, StaticsError> {
-        let (cost, equilibrium) = self.weighted_cost(activations, weight)?;
+        let (cost, equilibrium) = self.cost(activations)?;
         let sensitivity = equilibrium.sensitivity(&self.energy);
         let mut node_gradients = vec![Vector3::zeros(); equilibrium.poses.len()];
         self.task
             .add_gradient(self.arm(), &equilibrium.poses, &mut node_gradients);
-        for g in &mut node_gradients {
-            *g *= weight;
-        }
         let l = self.arm().element_length();
         let strain_gradient = strain_gradient(l, &equilibrium, &node_gradients);
         let mut gradient = to_activations(&sensitivity, &strain_gradient);
@@ -143,7 +129,6 @@ impl Problem {
             sensitivity,
             node_gradients,
             strain_gradient,
-            task_weight: weight,
         })
     }
 
@@ -162,7 +147,7 @@ impl Problem {
                 &eval.equilibrium,
                 &eval.sensitivity,
                 row.node,
-                &(row.direction * eval.task_weight.sqrt()),
+                &row.direction,
             ));
         }
         (rows.len(), out)

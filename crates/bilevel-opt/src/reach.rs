@@ -73,6 +73,21 @@ impl Task for Reach {
         gradient[n] += Vector3::new(self.mu_tip * e.x, self.mu_tip * e.y, 0.0);
     }
 
+    /// `μ_tip` scaled by 1e-3, 1e-2, 1e-1: with the full weight the tip sits within µm of
+    /// the target and the multiplier `μ_tip (r_N − r*)` hangs on that µm, so Newton's fast
+    /// basin is tiny; each smaller weight's optimum lies inside the next one's.
+    fn relaxations(&self) -> Vec<Box<dyn Task>> {
+        [1e-3, 1e-2, 1e-1]
+            .iter()
+            .map(|f| {
+                Box::new(Reach {
+                    mu_tip: self.mu_tip * f,
+                    ..*self
+                }) as Box<dyn Task>
+            })
+            .collect()
+    }
+
     fn add_curvature(&self, _arm: &Arm, poses: &[Pose], rows: &mut Vec<CurvatureRow>) {
         // The tip cost is quadratic in r_N: its Hessian μ diag(1, 1, 0) exactly.
         let node = poses.len() - 1;

@@ -87,6 +87,13 @@ pub trait Task: Send + Sync + Debug {
     /// [`CurvatureRow`]) at `poses`. An empty model is allowed (the optimiser then relies
     /// on the activation term's curvature alone).
     fn add_curvature(&self, arm: &Arm, poses: &[Pose], rows: &mut Vec<CurvatureRow>);
+
+    /// Easier versions of this task, easiest first, that the default optimiser solves in
+    /// turn before the task itself, each warm-starting the next (continuation): e.g. a
+    /// smaller tip weight, a softer obstacle. Default: none.
+    fn relaxations(&self) -> Vec<Box<dyn Task>> {
+        Vec::new()
+    }
 }
 
 /// The sum of several tasks (e.g. a reach plus obstacles).

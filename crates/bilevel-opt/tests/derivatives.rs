@@ -44,8 +44,9 @@ fn check_gradient(p: &Problem, a: &Activations) -> Result<(), TestCaseError> {
             - p.cost(&shifted(a, i, -h)).unwrap().0.total)
             / (2.0 * h);
         let an = eval.gradient[i];
+        // Relative 1e-6 per component, with a floor for the round-off of the differences.
         prop_assert!(
-            (fd - an).abs() <= 1e-6 * scale.max(1e-12) + 1e-6 * an.abs(),
+            (fd - an).abs() <= 1e-6 * an.abs() + 1e-9 * scale,
             "i={i} fd={fd:e} adjoint={an:e} (largest component {scale:e})"
         );
     }
@@ -57,10 +58,11 @@ proptest! {
 
     #[test]
     fn reach_adjoint_gradient_equals_central_differences(
-        alpha in interior(12), x in -0.15..0.2f64, y in -0.15..0.2f64
+        alpha in interior(12), x in -0.15..0.2f64, y in -0.15..0.2f64,
+        mu in prop::sample::select(vec![1.0, 1e5])
     ) {
         prop_assume!(x.hypot(y) > 0.03);
-        let p = Problem::new(energy(12), Reach::paper([x, y]).unwrap()).unwrap();
+        let p = Problem::new(energy(12), Reach::new([x, y], mu).unwrap()).unwrap();
         let a = Activations::from_element_major(3, alpha).unwrap();
         prop_assume!(!near_kink(&p, &a, 1e-3));
         check_gradient(&p, &a)?;

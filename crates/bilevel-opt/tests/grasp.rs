@@ -62,8 +62,8 @@ fn the_optimised_grasp_touches_the_sphere_without_penetrating_it() {
     let d = grasp.diagnostics(problem.arm(), &sol.equilibrium.poses);
     println!("{:?}\n{:?}\n{d:?}", sol.report, sol.cost);
     assert!(d.max_penetration <= 5e-4, "{d:?}");
-    assert!(d.contact_fraction >= 0.3, "{d:?}");
-    assert!(d.wrap_angle >= 1.5, "{d:?}");
+    assert!(d.contact_fraction >= 0.45, "{d:?}");
+    assert!(d.wrap_angle >= 2.0, "{d:?}");
 }
 
 #[test]

@@ -69,10 +69,11 @@ pub struct OptimizerOptions {
     pub method: Method,
     /// Stop when the KKT residual (module docs; dimensionless) is at most this.
     pub tolerance: f64,
-    /// Iterations allowed (per start).
+    /// Iterations allowed per start (for the default method: per continuation stage, see
+    /// [`crate::Task::relaxations`]).
     pub max_iterations: usize,
-    /// Step `η` of forward–backward, m⁻¹·m = per unit of `∇_L J` (dimensionless; the
-    /// paper: 1e-8).
+    /// Step `η` of forward–backward, `α ← Π(α − η ∇_L J)` (dimensionless, as `∇_L J` is;
+    /// the paper: 1e-8).
     pub step: f64,
     /// Extra starting points tried by [`optimize`] after `α = 0` (see
     /// [`default_starts`]); the lowest `J` wins. 0 = only `α = 0`.
@@ -200,10 +201,10 @@ fn check(problem: &Problem, options: &OptimizerOptions) -> Result<(), OptimizeEr
     Ok(())
 }
 
-/// The starting points [`optimize`] tries, in order: `α = 0`, then `extra` principled
-/// starts (both longitudinal muscles' mirror pair of a uniform bend, and a uniform
-/// extension), chosen so that a start lies in each basin of the distinct local minima
-/// found for the paper's targets (docs/verification.md).
+/// The starting points [`optimize`] tries, in order: `α = 0`, then up to 4 `extra`
+/// uniform profiles — LM_t = 0.3 (bend toward +y), LM_b = 0.3 (toward −y), TM = 0.5
+/// (extension), LM_t = 0.6 with TM = 0.3. docs/verification.md lists which minimum each
+/// reaches for the paper's targets.
 pub fn default_starts(muscles: usize, elements: usize, extra: usize) -> Vec<Activations> {
     let mut starts = vec![Activations::zeros(muscles, elements)];
     let shapes: [[f64; 3]; 4] = [

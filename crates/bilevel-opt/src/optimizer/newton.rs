@@ -1,19 +1,29 @@
 //! Projected Newton with an active set and Levenberg–Marquardt damping (the default).
 //!
-//! At `α` the model is `m(p) = gᵀp + ½ pᵀ H p` with the Hessian `H = ∇²J` of
-//! [`Problem::hessian`]. Variables at a bound whose gradient pushes outward, or within `ε`
-//! of it (`ε` = the KKT residual, capped — Bertsekas' ε-active set), take a diagonally
-//! scaled gradient step; the free ones solve `(H_FF + ν I) p_F = −g_F` by a dense faer
-//! Cholesky (a failed factorisation — `H_FF + ν I` indefinite — raises `ν`). The step is
-//! projected onto `[0, 1]`; it is accepted when `J` falls by at least 1e-4 of the model's
-//! predicted fall, and `ν` follows Nielsen's gain-ratio rule. A trial whose statics fail
-//! is rejected like any other bad step.
+//! The model at `α` is `m(s) = gᵀs + ½ sᵀ(H + νI)s`, `H = ∇²J` applied matrix-free
+//! ([`crate::HessianOperator`]). Each iteration tries two steps, in order:
+//!
+//! 1. the semismooth Newton (primal–dual active set) step on `α = Π(α − ∇_L J)`:
+//!    variables whose projected-gradient step leaves `[0, 1]` go to that bound, the rest
+//!    solve the Newton system given those moves — many bounds change at once;
+//! 2. if that is rejected, the generalised Cauchy point along `Π(α − τ ∇_L J)` (Moré–Toraldo
+//!    sufficient decrease), then Newton on the variables it leaves free, searched along the
+//!    projection — always a descent step for the model, so the method cannot stall.
+//!
+//! Free blocks `H_FF + νI` are solved by conjugate gradients preconditioned with
+//! `(ℓ + ν)I + G_Fᵀ G_F` (Woodbury); non-positive curvature means "indefinite" and raises
+//! `ν`. A step is accepted when `J` falls by at least 1e-4 of the model's predicted fall —
+//! if the trial itself does not, up to two second-order corrections (Newton steps from the
+//! trial on the same free block) are tried first — and `ν` follows Nielsen's gain-ratio
+//! rule. A trial whose statics fail is rejected like any other. The task's
+//! [`crate::Task::relaxations`] are solved first (continuation), each to a KKT residual of
+//! 1e-3, each stage with the full iteration budget.
 
 use super::{Method, OptimizeError, OptimizerOptions, Report, Solution, kkt_residual};
+use crate::hessian::HessianOperator;
 use crate::problem::{Evaluation, Problem};
-use faer::Mat;
-use faer::linalg::solvers::Solve;
 use muscle_energy::Activations;
+use nalgebra::{DMatrix, DVector};
 
 /// Largest damping relative to `ℓ` before the method declares it cannot make progress.
 const MAX_DAMPING: f64 = 1e16;
@@ -21,12 +31,8 @@ const MAX_DAMPING: f64 = 1e16;
 const ACCEPT: f64 = 1e-4;
 /// Second-order corrections tried on a rejected trial before raising the damping.
 const CORRECTIONS: usize = 2;
-/// Continuation on the task weight: each stage starts from the previous one's optimum,
-/// so the stiff final problem (μ_tip = 1e5 puts the tip within µm of the target) starts
-/// inside Newton's fast basin, and its multiplier `μ (r_N − r*)` is already settled.
-const CONTINUATION: [f64; 5] = [1e-4, 1e-3, 1e-2, 1e-1, 1.0];
-/// KKT tolerance of the intermediate stages.
-const STAGE_TOLERANCE: f64 = 1e-6;
+/// KKT tolerance of the continuation stages ([`crate::Task::relaxations`]).
+const STAGE_TOLERANCE: f64 = 1e-3;
 
 pub(super) fn run(
     problem: &Problem,
@@ -34,37 +40,26 @@ pub(super) fn run(
     start: &Activations,
 ) -> Result<Solution, OptimizeError> {
     let l = problem.arm().element_length();
-    let mut evaluations = 0;
+    let mut evaluations = 1;
     let mut iterations = 0;
     let mut current = start.clone();
-    let mut last = None;
-    for (k, &weight) in CONTINUATION.iter().enumerate() {
-        let final_stage = k + 1 == CONTINUATION.len();
-        let tol = if final_stage {
-            options.tolerance
-        } else {
-            options.tolerance.max(STAGE_TOLERANCE)
+    for relaxed in problem.relaxations() {
+        let tol = options.tolerance.max(STAGE_TOLERANCE);
+        let Ok(eval) = relaxed.evaluate(&current) else {
+            break;
         };
-        let budget = options.max_iterations.saturating_sub(iterations);
-        let eval = match problem.weighted_evaluate(&current, weight) {
-            Ok(e) => e,
-            Err(e) if k == 0 => return Err(e.into()),
-            Err(_) => break,
-        };
-        evaluations += 1;
-        let stage = minimise(problem, eval, tol, budget);
+        let stage = minimise(&relaxed, eval, tol, options.max_iterations);
         iterations += stage.iterations;
-        evaluations += stage.evaluations;
-        current = stage.eval.activations.clone();
-        last = Some(stage.eval);
+        evaluations += stage.evaluations + 1;
+        current = stage.eval.activations;
     }
-    let eval = match last {
-        Some(e) if e.task_weight == 1.0 => e,
-        _ => problem.evaluate(&current)?,
-    };
-    let residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
+    let eval = problem.evaluate(&current)?;
+    let stage = minimise(problem, eval, options.tolerance, options.max_iterations);
+    iterations += stage.iterations;
+    evaluations += stage.evaluations;
+    let residual = kkt_residual(stage.eval.activations.as_slice(), &stage.eval.gradient, l);
     Ok(finish(
-        eval,
+        stage.eval,
         iterations,
         evaluations,
         residual,
@@ -78,7 +73,7 @@ struct Stage {
     evaluations: usize,
 }
 
-/// Newton iterations on `J` with the task weight of `eval`, from `eval`, until the KKT
+/// Newton iterations on the `J` of `problem` from `eval`, until the KKT
 /// residual is at most `tol` or `budget` iterations are spent.
 fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) -> Stage {
     let l = problem.arm().element_length();
@@ -88,7 +83,7 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
     let mut growth = 2.0;
     let mut residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
     'outer: while residual > tol && iterations < budget {
-        let h = problem.hessian(&eval);
+        let h = problem.hessian_operator(&eval);
         loop {
             if nu > MAX_DAMPING * l {
                 break 'outer;
@@ -143,13 +138,13 @@ enum StepKind {
 
 /// A step of kind `kind` for the damped model `gᵀs + ½ sᵀ(H + νI)s` at `eval`, with the
 /// factorisation of its free block; `None` if that block is indefinite.
-fn propose(
+fn propose<'h>(
     kind: StepKind,
-    h: &Mat<f64>,
+    h: &'h HessianOperator,
     eval: &Evaluation,
     l: f64,
     nu: f64,
-) -> Option<(Vec<f64>, Factor)> {
+) -> Option<(Vec<f64>, Factor<'h>)> {
     let x = eval.activations.as_slice();
     let g = &eval.gradient;
     let n = x.len();
@@ -168,11 +163,11 @@ fn propose(
                 }
             }
             let factor = Factor::new(h, &free, nu)?;
-            let mut rhs = hessian_times(h, &base);
+            let mut rhs = h.apply(&base);
             for i in 0..n {
                 rhs[i] += g[i];
             }
-            let pf = factor.solve(&rhs);
+            let pf = factor.solve(&rhs)?;
             let mut step = base;
             for (fi, &i) in free.iter().enumerate() {
                 step[i] = (x[i] + pf[fi]).clamp(0.0, 1.0) - x[i];
@@ -180,18 +175,18 @@ fn propose(
             Some((step, factor))
         }
         StepKind::Cauchy => {
-            let model = |s: &[f64]| dot(g, s) + 0.5 * (quadratic(h, s) + nu * dot(s, s));
+            let model = |s: &[f64]| dot(g, s) + 0.5 * (h.quadratic(s) + nu * dot(s, s));
             let cauchy = cauchy_step(h, x, g, l, nu, &model);
             let at_cauchy: Vec<f64> = x.iter().zip(&cauchy).map(|(a, d)| a + d).collect();
             let free: Vec<usize> = (0..n)
                 .filter(|&i| at_cauchy[i] > 0.0 && at_cauchy[i] < 1.0)
                 .collect();
             let factor = Factor::new(h, &free, nu)?;
-            let mut model_gradient = hessian_times(h, &cauchy);
+            let mut model_gradient = h.apply(&cauchy);
             for i in 0..n {
                 model_gradient[i] += g[i] + nu * cauchy[i];
             }
-            let pf = factor.solve(&model_gradient);
+            let pf = factor.solve(&model_gradient)?;
             // Projected search from the Cauchy point: the longest t ∈ {1, ½, …} whose
             // step the model prefers to the Cauchy step.
             let m_cauchy = model(&cauchy);
@@ -218,15 +213,15 @@ fn try_step(
     problem: &Problem,
     eval: &Evaluation,
     step: &[f64],
-    factor: &Factor,
-    h: &Mat<f64>,
+    factor: &Factor<'_>,
+    h: &HessianOperator,
     nu: f64,
     residual: f64,
 ) -> (Option<(Evaluation, Option<f64>)>, usize) {
     let l = problem.arm().element_length();
     let x = eval.activations.as_slice();
     let g = &eval.gradient;
-    let predicted = -(dot(g, step) + 0.5 * (quadratic(h, step) + nu * dot(step, step)));
+    let predicted = -(dot(g, step) + 0.5 * (h.quadratic(step) + nu * dot(step, step)));
     if predicted <= 0.0 {
         return (None, 0);
     }
@@ -245,7 +240,7 @@ fn try_step(
             break;
         };
         used += 1;
-        let Ok(te) = problem.weighted_evaluate(&c, eval.task_weight) else {
+        let Ok(te) = problem.evaluate(&c) else {
             break;
         };
         let actual = eval.cost.total - te.cost.total;
@@ -262,7 +257,9 @@ fn try_step(
             return (better.then_some((te, None)), used);
         }
         let xt = te.activations.as_slice();
-        let corr = factor.solve(&te.gradient);
+        let Some(corr) = factor.solve(&te.gradient) else {
+            break;
+        };
         let mut next = xt.to_vec();
         for (fi, &i) in factor.free.iter().enumerate() {
             next[i] = (xt[i] + corr[fi]).clamp(0.0, 1.0);
@@ -280,7 +277,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// starts at the minimiser along `−g` and is halved (or doubled) until the Moré–Toraldo
 /// sufficient decrease `model(s) ≤ 0.01 gᵀs` just holds.
 fn cauchy_step(
-    h: &Mat<f64>,
+    h: &HessianOperator,
     x: &[f64],
     g: &[f64],
     l: f64,
@@ -288,7 +285,7 @@ fn cauchy_step(
     model: &dyn Fn(&[f64]) -> f64,
 ) -> Vec<f64> {
     let d: Vec<f64> = g.iter().map(|gi| -gi / l).collect();
-    let curvature = quadratic(h, &d) + nu * dot(&d, &d);
+    let curvature = h.quadratic(&d) + nu * dot(&d, &d);
     let slope = dot(g, &d);
     let mut tau = if curvature > 0.0 {
         -slope / curvature
@@ -324,40 +321,6 @@ fn cauchy_step(
     s
 }
 
-/// `H p`.
-fn hessian_times(h: &Mat<f64>, p: &[f64]) -> Vec<f64> {
-    let n = p.len();
-    let mut out = vec![0.0; n];
-    for (j, &pj) in p.iter().enumerate() {
-        if pj == 0.0 {
-            continue;
-        }
-        let col = h.col(j);
-        for i in 0..n {
-            out[i] += col[i] * pj;
-        }
-    }
-    out
-}
-
-/// `pᵀ H p`.
-fn quadratic(h: &Mat<f64>, p: &[f64]) -> f64 {
-    let n = p.len();
-    let mut s = 0.0;
-    for j in 0..n {
-        if p[j] == 0.0 {
-            continue;
-        }
-        let col = h.col(j);
-        let mut c = 0.0;
-        for i in 0..n {
-            c += col[i] * p[i];
-        }
-        s += c * p[j];
-    }
-    s
-}
-
 fn finish(
     eval: Evaluation,
     iterations: usize,
@@ -382,44 +345,102 @@ fn finish(
     }
 }
 
-/// The Cholesky factor of `H_FF + ν I` on the free variables.
-struct Factor {
+/// `(H_FF + ν I)⁻¹` on the free variables by preconditioned conjugate gradients. The
+/// preconditioner `(ℓ + ν) I + G_Fᵀ G_F` (Woodbury, one `K × K` Cholesky) takes out the
+/// task's stiff directions (μ_tip = 1e5 puts eigenvalues ~1e6 ℓ next to ~ℓ), so the
+/// preconditioned spectrum is clustered near 1 and CG needs few iterations.
+struct Factor<'a> {
+    op: &'a HessianOperator,
     free: Vec<usize>,
-    llt: Option<faer::linalg::solvers::Llt<f64>>,
+    nu: f64,
+    /// `G_F` (K × n_F) and the Cholesky factor of `(ℓ + ν) I + G_F G_Fᵀ`.
+    rows: DMatrix<f64>,
+    schur: Option<nalgebra::Cholesky<f64, nalgebra::Dyn>>,
 }
 
-impl Factor {
-    /// `None` if `H_FF + ν I` is not positive definite.
-    fn new(h: &Mat<f64>, free: &[usize], nu: f64) -> Option<Self> {
-        let nf = free.len();
-        if nf == 0 {
-            return Some(Self {
-                free: Vec::new(),
-                llt: None,
-            });
+/// Relative residual at which CG stops.
+const CG_TOLERANCE: f64 = 1e-11;
+
+impl<'a> Factor<'a> {
+    fn new(op: &'a HessianOperator, free: &[usize], nu: f64) -> Option<Self> {
+        let (k, rows) = op.rows();
+        let n = op.dimension();
+        let g = DMatrix::from_fn(k, free.len(), |r, f| rows[r * n + free[f]]);
+        let c = op.element_length() + nu;
+        let mut s = &g * g.transpose();
+        for r in 0..k {
+            s[(r, r)] += c;
         }
-        let hf = Mat::<f64>::from_fn(nf, nf, |a, b| {
-            h[(free[a], free[b])] + if a == b { nu } else { 0.0 }
-        });
-        let llt = hf.llt(faer::Side::Lower).ok()?;
+        let schur = if k > 0 { Some(s.cholesky()?) } else { None };
         Some(Self {
+            op,
             free: free.to_vec(),
-            llt: Some(llt),
+            nu,
+            rows: g,
+            schur,
         })
     }
 
-    /// `p_F = −(H_FF + ν I)⁻¹ g_F` (zeros if a value is not finite).
-    fn solve(&self, g: &[f64]) -> Vec<f64> {
-        let Some(llt) = &self.llt else {
-            return Vec::new();
+    fn precondition(&self, r: &[f64]) -> Vec<f64> {
+        let c = self.op.element_length() + self.nu;
+        let Some(schur) = &self.schur else {
+            return r.iter().map(|x| x / c).collect();
         };
-        let rhs = Mat::<f64>::from_fn(self.free.len(), 1, |f, _| -g[self.free[f]]);
-        let sol = llt.solve(&rhs);
-        let out: Vec<f64> = (0..self.free.len()).map(|f| sol[(f, 0)]).collect();
-        if out.iter().all(|v| v.is_finite()) {
-            out
-        } else {
-            vec![0.0; out.len()]
+        let rv = DVector::from_column_slice(r);
+        let y = schur.solve(&(&self.rows * &rv));
+        let gty = self.rows.transpose() * y;
+        r.iter().zip(gty.iter()).map(|(a, b)| (a - b) / c).collect()
+    }
+
+    fn apply(&self, p: &[f64]) -> Vec<f64> {
+        let mut full = vec![0.0; self.op.dimension()];
+        for (f, &i) in self.free.iter().enumerate() {
+            full[i] = p[f];
         }
+        let hp = self.op.apply(&full);
+        self.free
+            .iter()
+            .zip(p)
+            .map(|(&i, pi)| hp[i] + self.nu * pi)
+            .collect()
+    }
+
+    /// `p_F = −(H_FF + ν I)⁻¹ g_F`; `None` when CG meets non-positive curvature (the
+    /// damped free block is not positive definite).
+    fn solve(&self, g: &[f64]) -> Option<Vec<f64>> {
+        let nf = self.free.len();
+        let b: Vec<f64> = self.free.iter().map(|&i| -g[i]).collect();
+        let b_norm = dot(&b, &b).sqrt();
+        let mut x = vec![0.0; nf];
+        if b_norm == 0.0 {
+            return Some(x);
+        }
+        let mut r = b;
+        let mut z = self.precondition(&r);
+        let mut p = z.clone();
+        let mut rz = dot(&r, &z);
+        for _ in 0..(nf + 20).min(1000) {
+            let ap = self.apply(&p);
+            let pap = dot(&p, &ap);
+            if pap.is_nan() || pap <= 0.0 {
+                return None;
+            }
+            let step = rz / pap;
+            for f in 0..nf {
+                x[f] += step * p[f];
+                r[f] -= step * ap[f];
+            }
+            if dot(&r, &r).sqrt() <= CG_TOLERANCE * b_norm {
+                break;
+            }
+            z = self.precondition(&r);
+            let rz_new = dot(&r, &z);
+            let beta = rz_new / rz;
+            rz = rz_new;
+            for f in 0..nf {
+                p[f] = z[f] + beta * p[f];
+            }
+        }
+        x.iter().all(|v| v.is_finite()).then_some(x)
     }
 }
