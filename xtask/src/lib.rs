@@ -8,6 +8,7 @@
 //! - [`pipeline`]: optimise each target, then simulate the energy-shaping control.
 //! - [`output`]: result files, written whole or not at all.
 
+pub mod compare;
 pub mod figures;
 pub mod npz;
 pub mod output;

@@ -57,6 +57,8 @@ enum Command {
     Reach(TaskArgs),
     /// Grasp a sphere: optimise, then simulate (default scenarios/grasp.toml → out/grasp).
     Grasp(TaskArgs),
+    /// Cross-check against PyElastica: same arm, activations, Δt and N in both (→ out/bench-compare).
+    BenchCompare(xtask::compare::BenchCompareArgs),
 }
 
 struct Bars {
@@ -229,6 +231,7 @@ fn main() -> ExitCode {
         }
         Command::Reach(args) => run_task("reach", args),
         Command::Grasp(args) => run_task("grasp", args),
+        Command::BenchCompare(args) => xtask::compare::run_cli(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
