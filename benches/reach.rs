@@ -1,6 +1,6 @@
 //! One reach optimisation (the paper's first target (0.12, 0.14) m, N = 100, default
-//! method from α = 0), and its building blocks: one cost-and-adjoint-gradient evaluation
-//! and one Hessian assembly.
+//! method from α = 0), and its building blocks: one cost-and-adjoint-gradient evaluation,
+//! one Hessian-operator set-up and one Hessian-vector product.
 
 use bilevel_opt::{OptimizerOptions, Problem, Reach, optimize};
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -80,23 +80,14 @@ impl HessianOperator {
 
     /// `out = ∇²J v`.
     pub fn apply_into(&self, v: &[f64], out: &mut [f64]) {
-        let (mm, ne, l) = (self.muscles, self.elements, self.element_length);
-        let n = mm * ne;
+        let n = self.muscles * self.elements;
         assert!(
             v.len() == n && out.len() == n,
             "HessianOperator::apply: wrong length"
         );
-        // ℓ v + D v, element by element.
-        for (((o, x), b), _) in out
-            .chunks_exact_mut(mm)
-            .zip(v.chunks_exact(mm))
-            .zip(self.blocks.chunks_exact(mm * mm))
-            .zip(0..ne)
-        {
-            for m in 0..mm {
-                let row = &b[m * mm..(m + 1) * mm];
-                o[m] = l * x[m] + row.iter().zip(x).map(|(a, c)| a * c).sum::<f64>();
-            }
+        match self.muscles {
+            3 => self.apply_fixed::<3>(v, out),
+            _ => self.apply_generic(v, out),
         }
         // Gᵀ (G v).
         for row in self.rows.chunks_exact(n).take(self.row_count) {
@@ -105,35 +96,80 @@ impl HessianOperator {
                 *o += a * gv;
             }
         }
-        // K v = Sκᵀ L_hᵀ (F φ + U v) + Uᵀ φ, φ = L_h Sκ v, with
-        // (L_h a)_j = ℓ Σ_{i<j} a_i + ℓ a_j / 2 (the midpoint angles θ̄_j).
-        let mut phi_z = vec![0.0; 2 * ne];
-        let (phi, z) = phi_z.split_at_mut(ne);
+    }
+
+    /// `ℓ v + D v + K v` for `M` muscles known at compile time (the paper's arm: 3).
+    fn apply_fixed<const M: usize>(&self, v: &[f64], out: &mut [f64]) {
+        let l = self.element_length;
+        let (v, _) = v.as_chunks::<M>();
+        let (out, _) = out.as_chunks_mut::<M>();
+        let (blocks, _) = self.blocks.as_chunks::<M>();
+        let (sk, _) = self.curvature_rows.as_chunks::<M>();
+        let (cross, _) = self.cross.as_chunks::<M>();
+        let ne = self.elements;
+        let mut phi = vec![0.0; ne];
+        let mut z = vec![0.0; ne];
+        // ℓ v + D v; and, for K v = Sκᵀ L_hᵀ (F φ + U v) + Uᵀ φ with φ = L_h Sκ v,
+        // (L_h a)_j = ℓ Σ_{i<j} a_i + ℓ a_j / 2 (the midpoint angles θ̄_j), the prefix sum.
         let mut prefix = 0.0;
-        for (j, ((x, sk), u)) in v
-            .chunks_exact(mm)
-            .zip(self.curvature_rows.chunks_exact(mm))
-            .zip(self.cross.chunks_exact(mm))
-            .enumerate()
-        {
-            let a: f64 = sk.iter().zip(x).map(|(p, q)| p * q).sum();
-            let c: f64 = u.iter().zip(x).map(|(p, q)| p * q).sum();
+        for j in 0..ne {
+            let x = &v[j];
+            let o = &mut out[j];
+            for m in 0..M {
+                let row = &blocks[j * M + m];
+                let mut acc = l * x[m];
+                for k in 0..M {
+                    acc += row[k] * x[k];
+                }
+                o[m] = acc;
+            }
+            let (mut a, mut c) = (0.0, 0.0);
+            for m in 0..M {
+                a += sk[j][m] * x[m];
+                c += cross[j][m] * x[m];
+            }
             phi[j] = l * (prefix + 0.5 * a);
             prefix += a;
             z[j] = self.bend[j] * phi[j] + c;
         }
         let mut suffix = 0.0;
-        for (i, ((o, sk), u)) in out
-            .chunks_exact_mut(mm)
-            .zip(self.curvature_rows.chunks_exact(mm))
-            .zip(self.cross.chunks_exact(mm))
-            .enumerate()
-            .rev()
-        {
+        for i in (0..ne).rev() {
+            let psi = l * (suffix + 0.5 * z[i]);
+            suffix += z[i];
+            for m in 0..M {
+                out[i][m] += sk[i][m] * psi + cross[i][m] * phi[i];
+            }
+        }
+    }
+
+    /// [`Self::apply_fixed`] for any number of muscles.
+    fn apply_generic(&self, v: &[f64], out: &mut [f64]) {
+        let (mm, ne, l) = (self.muscles, self.elements, self.element_length);
+        for j in 0..ne {
+            let b = &self.blocks[j * mm * mm..(j + 1) * mm * mm];
+            for m in 0..mm {
+                out[j * mm + m] =
+                    l * v[j * mm + m] + (0..mm).map(|k| b[m * mm + k] * v[j * mm + k]).sum::<f64>();
+            }
+        }
+        let dotm =
+            |w: &[f64], j: usize| (0..mm).map(|m| w[j * mm + m] * v[j * mm + m]).sum::<f64>();
+        let mut phi = vec![0.0; ne];
+        let mut z = vec![0.0; ne];
+        let mut prefix = 0.0;
+        for j in 0..ne {
+            let a = dotm(&self.curvature_rows, j);
+            phi[j] = l * (prefix + 0.5 * a);
+            prefix += a;
+            z[j] = self.bend[j] * phi[j] + dotm(&self.cross, j);
+        }
+        let mut suffix = 0.0;
+        for i in (0..ne).rev() {
             let psi = l * (suffix + 0.5 * z[i]);
             suffix += z[i];
             for m in 0..mm {
-                o[m] += sk[m] * psi + u[m] * phi[i];
+                out[i * mm + m] +=
+                    self.curvature_rows[i * mm + m] * psi + self.cross[i * mm + m] * phi[i];
             }
         }
     }

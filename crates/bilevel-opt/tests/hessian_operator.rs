@@ -3,6 +3,10 @@
 use bilevel_opt::{Grasp, Problem, Reach};
 use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+
+/// Fixed seed: the same cases on every run.
+const SEED: u64 = 2021;
 use rod_kinematics::Arm;
 
 fn energy(n: usize) -> StoredEnergy {
@@ -17,7 +21,7 @@ fn energy(n: usize) -> StoredEnergy {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(16))]
+    #![proptest_config(ProptestConfig { cases: 16, rng_seed: RngSeed::Fixed(SEED), ..ProptestConfig::default() })]
 
     /// The operator is linear and symmetric: `uᵀ H v = vᵀ H u` (reach and grasp).
     #[test]

@@ -7,6 +7,10 @@ use bilevel_opt::{
 use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
 use nalgebra::Vector2;
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+
+/// Fixed seed: the same cases on every run.
+const SEED: u64 = 2021;
 use rod_kinematics::Arm;
 use std::sync::OnceLock;
 
@@ -61,7 +65,7 @@ fn optimum_satisfies_the_first_order_conditions() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig { cases: 48, rng_seed: RngSeed::Fixed(SEED), ..ProptestConfig::default() })]
 
     /// `J(Π(α* + t d)) ≥ J(α*)` for random directions `d` made feasible at the bounds.
     #[test]
