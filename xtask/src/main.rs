@@ -159,8 +159,19 @@ fn print_outcome(o: &Outcome, out: &std::path::Path) {
             sim.steps, sim.dt, sim.time_reached, sim.energy_monotone
         );
         if let (Some(c), Some(p)) = (sim.final_contact_fraction, sim.max_penetration) {
+            let k = s
+                .parameters
+                .task
+                .get("contact_stiffness")
+                .and_then(|v| v.as_f64())
+                .unwrap_or(0.0);
+            let how = if k > 0.0 {
+                format!("the object pushes back through a penalty contact of stiffness {k:e} N/m²")
+            } else {
+                "the object is not in the simulation (contact_stiffness = 0)".to_string()
+            };
             println!(
-                "simulated grasp: final contact fraction {c:.3}, max penetration {p:.2e} m (the object is not in the simulation)"
+                "simulated grasp: final contact fraction {c:.3}, max penetration {p:.2e} m ({how})"
             );
         }
     }

@@ -11,7 +11,8 @@ use crate::scenario::{DampingModel, Scenario, Task};
 use crate::statics::{Parameters as ModelParameters, pose_array};
 use bilevel_opt::{Grasp, Method, OptimizerOptions, Problem, Reach, Solution, optimize};
 use dynamics_sim::{
-    Damping, Parameters, RecordOptions, Recording, RunStatus, Sampling, Schedule, Simulator,
+    Damping, Obstacle, Parameters, RecordOptions, Recording, RunStatus, Sampling, Schedule,
+    Simulator,
 };
 use muscle_energy::{MUSCLE_NAMES, StoredEnergy};
 use rod_kinematics::Pose;
@@ -290,6 +291,7 @@ fn targets(
                 mu_grasp,
                 grasp_from,
                 switch_times,
+                ..
             },
             "grasp",
         ) => {
@@ -314,6 +316,34 @@ fn targets(
                 Task::Grasp { .. } => "grasp",
             },
         }),
+    }
+}
+
+/// The object's penalty stiffness in the simulation, N/m² (0 unless grasping).
+fn contact_stiffness(scenario: &Scenario) -> f64 {
+    match scenario.task {
+        Task::Grasp {
+            contact_stiffness, ..
+        } => contact_stiffness,
+        _ => 0.0,
+    }
+}
+
+/// The grasped object as the simulator's obstacle (none for reach, or with stiffness 0).
+fn obstacle(scenario: &Scenario) -> Option<Obstacle> {
+    match scenario.task {
+        Task::Grasp {
+            object_center,
+            object_radius,
+            contact_stiffness,
+            ..
+        } if contact_stiffness > 0.0 => Some(Obstacle {
+            center_x: object_center[0],
+            center_y: object_center[1],
+            radius: object_radius,
+            stiffness: contact_stiffness,
+        }),
+        _ => None,
     }
 }
 
@@ -390,6 +420,7 @@ fn parameters(scenario: &Scenario, options: &OptimizerOptions, t: &Targets) -> R
             task.insert("object_radius", json!(object_radius));
             task.insert("mu_grasp", json!(mu_grasp));
             task.insert("grasp_from", json!(grasp_from));
+            task.insert("contact_stiffness", json!(contact_stiffness(scenario)));
         }
         Task::Statics { .. } => {}
     }
@@ -473,6 +504,7 @@ pub fn run_scenario(
         time_step: scenario.simulation.dt,
         damping: damping(scenario),
         allow_unstable_time_step: scenario.simulation.allow_unstable_time_step,
+        obstacle: obstacle(scenario),
         ..Parameters::default()
     };
     if !run.statics_only {

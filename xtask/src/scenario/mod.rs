@@ -81,6 +81,9 @@ pub enum Task {
         grasp_from: f64,
         /// `switch_times`, s: one entry (when the grasp activations are applied).
         switch_times: Vec<f64>,
+        /// `contact_stiffness`: penalty stiffness of the object in the simulation, N/m²
+        /// per unit length of arm (0: the object is absent from the simulation).
+        contact_stiffness: f64,
     },
 }
 
@@ -240,6 +243,10 @@ impl Scenario {
         }
     }
 }
+
+/// Default penalty stiffness of the grasped object in the simulation, N/m²: a line
+/// load of 1 N/m presses the arm 0.1 mm into it.
+pub const DEFAULT_CONTACT_STIFFNESS: f64 = 1e4;
 
 const POSITIVE: &str = "a finite number > 0";
 
@@ -470,12 +477,20 @@ fn read_grasp(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems
         );
     }
     let switch_times = read_switch_times(s, 1, 0.0, sim, p);
+    let contact_stiffness = s.number(
+        "contact_stiffness",
+        DEFAULT_CONTACT_STIFFNESS,
+        "a finite number ≥ 0 (N/m² per unit length of arm; 0 leaves the object out of the simulation)",
+        |x| x >= 0.0,
+        p,
+    );
     Task::Grasp {
         object_center,
         object_radius,
         mu_grasp,
         grasp_from,
         switch_times,
+        contact_stiffness,
     }
 }
 
