@@ -25,8 +25,13 @@ fn reach(c: &mut Criterion) {
         b.iter(|| problem.evaluate(black_box(&at)).unwrap())
     });
     let eval = problem.evaluate(&at).unwrap();
-    c.bench_function("reach_hessian_n100", |b| {
-        b.iter(|| problem.hessian(black_box(&eval)))
+    c.bench_function("reach_hessian_operator_n100", |b| {
+        b.iter(|| problem.hessian_operator(black_box(&eval)))
+    });
+    let op = problem.hessian_operator(&eval);
+    let v: Vec<f64> = (0..300).map(|i| (i as f64).sin()).collect();
+    c.bench_function("reach_hessian_apply_n100", |b| {
+        b.iter(|| op.apply(black_box(&v)))
     });
 }
 
