@@ -49,6 +49,7 @@ is the number of steps of a case over the wall time of its stepping loop only.
 """
 
 import argparse
+import importlib.metadata
 import json
 import os
 import platform
@@ -305,7 +306,15 @@ def run_case(n, dt, steps, u_top, u_bottom, u_tm, law, kappa_sign):
     d3 = rod.director_collection[2, :, -1]
     if not np.all(np.isfinite(rod.position_collection)):
         raise RuntimeError("PyElastica state is not finite")
+    # Diagnostic of the clamp: OneEndFixedBC holds element 0's director, i.e. the angle
+    # at s = l/2, where the continuum arm has already turned by about kappa(0) l / 2.
+    # The tip rotated about the base by that lag estimates PyElastica's tip without it.
+    lag = float(kappa_sign * rod.kappa[1, 0] * rod.rest_lengths[0] / 2.0)
+    c, s = np.cos(lag), np.sin(lag)
+    rotated = [float(c * tip[0] - s * tip[1]), float(s * tip[0] + c * tip[1])]
     return {
+        "base_clamp_lag_rad": lag,
+        "tip_rotated_by_lag_m": rotated,
         "steps": steps,
         "final_time_s": float(t),
         "wall_seconds": wall,
@@ -344,7 +353,7 @@ def main():
     kappa_sign = kappa_sign_check()
     radius = element_radius(n)
     params = {
-        "pyelastica_version": ea.version.VERSION if hasattr(ea, "version") else "?",
+        "pyelastica_version": importlib.metadata.version("pyelastica"),
         "numba_version": numba.__version__,
         "numpy_version": np.__version__,
         "python_version": platform.python_version(),

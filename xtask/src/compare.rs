@@ -124,6 +124,13 @@ pub struct PyRun {
     pub max_node_speed_m_per_s: f64,
     /// Largest |z| of a node, m (planarity check).
     pub max_out_of_plane_m: f64,
+    /// `κ(voronoi 0) ℓ/2`, rad: how far the continuum arm turns between the base and
+    /// element 0's centre, where `OneEndFixedBC` clamps the angle (a diagnostic).
+    #[serde(default)]
+    pub base_clamp_lag_rad: f64,
+    /// The tip rotated about the base by `base_clamp_lag_rad`, m (a diagnostic).
+    #[serde(default)]
+    pub tip_rotated_by_lag_m: Vec<f64>,
 }
 
 /// One row of the comparison.
@@ -143,6 +150,9 @@ pub struct CaseResult {
     pub ours_to_static_m: f64,
     /// Distance from PyElastica's settled tip to our static tip, m.
     pub pyelastica_to_static_m: f64,
+    /// Distance from PyElastica's tip, rotated about the base by its clamp lag, to our
+    /// settled tip, m (a diagnostic of the clamp's first-order error).
+    pub tip_distance_lag_corrected_m: f64,
     /// Our static tip `(x, y)` at PyElastica's `N` (activations resampled), m, when that
     /// `N` differs from ours (a refinement run).
     pub static_tip_at_pyelastica_elements_m: Option<[f64; 2]>,
@@ -319,6 +329,11 @@ pub fn combine(name: &str, ours: OursRun, py: PyRun) -> CaseResult {
         tip_distance,
         ours_to_static_m: dist(ours.tip_position_m, &ours.static_tip_m),
         pyelastica_to_static_m: dist(ours.static_tip_m, &py.tip_position_m),
+        tip_distance_lag_corrected_m: if py.tip_rotated_by_lag_m.len() >= 2 {
+            dist(ours.tip_position_m, &py.tip_rotated_by_lag_m)
+        } else {
+            f64::NAN
+        },
         static_tip_at_pyelastica_elements_m: None,
         ours,
         pyelastica: py,
@@ -336,11 +351,11 @@ pub fn parse_pyelastica(text: &str) -> Result<(f64, Value, Vec<PyRun>), Pipeline
 /// The table as Markdown (the same rows `bench-compare` prints).
 pub fn markdown_table(cases: &[CaseResult]) -> String {
     let mut s = String::new();
-    s.push_str("| case | ours (steps/s) | PyElastica (steps/s) | ratio | tip distance (mm) | ours − static (mm) | PyElastica − static (mm) | PyElastica tip speed (m/s) |\n");
-    s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    s.push_str("| case | ours (steps/s) | PyElastica (steps/s) | ratio | tip distance (mm) | ours − static (mm) | PyElastica − static (mm) | PyElastica tip speed (m/s) | clamp lag (mrad) | tip distance, lag removed (mm) |\n");
+    s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for c in cases {
         s.push_str(&format!(
-            "| {} | {:.0} | {:.0} | {:.1}× | {:.3} | {:.2e} | {:.3} | {:.1e} |\n",
+            "| {} | {:.0} | {:.0} | {:.1}× | {:.3} | {:.2e} | {:.3} | {:.1e} | {:.2} | {:.3} |\n",
             c.name,
             c.ours_steps_per_s,
             c.pyelastica_steps_per_s,
@@ -349,6 +364,8 @@ pub fn markdown_table(cases: &[CaseResult]) -> String {
             c.ours_to_static_m * 1e3,
             c.pyelastica_to_static_m * 1e3,
             c.pyelastica.max_node_speed_m_per_s,
+            c.pyelastica.base_clamp_lag_rad * 1e3,
+            c.tip_distance_lag_corrected_m * 1e3,
         ));
     }
     s
@@ -542,6 +559,15 @@ pub fn optimizer_race(energy: &StoredEnergy) -> Result<Vec<OptimizerRow>, Pipeli
     Ok(rows)
 }
 
+/// The 1-minute load average from /proc/loadavg (NaN where unavailable): the machine is
+/// shared, and timings are only comparable at similar load.
+fn load_average() -> f64 {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse().ok()))
+        .unwrap_or(f64::NAN)
+}
+
 /// `cargo xtask bench-compare`: runs everything, prints the table, writes
 /// `report.md` and `report.json` to the output folder.
 pub fn run_cli(args: BenchCompareArgs) -> Result<(), PipelineError> {
@@ -568,6 +594,7 @@ pub fn run_cli(args: BenchCompareArgs) -> Result<(), PipelineError> {
     let steps = (args.final_time / args.dt).round() as u64;
     let rate = 6.0;
     let energy = energy(n)?;
+    let load_before = load_average();
     let t0 = Instant::now();
     let cases = cases(&energy, n)?;
     println!(
@@ -636,6 +663,8 @@ pub fn run_cli(args: BenchCompareArgs) -> Result<(), PipelineError> {
         "damping_rate_per_s": rate,
         "threads": "one each: our simulation is single-threaded; PyElastica with NUMBA/OMP/MKL/OPENBLAS_NUM_THREADS=1",
         "initial_state": "straight, at rest",
+        "load_average_1min_before_and_after": [load_before, load_average()],
+        "machine_cores": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0),
         "ours": {
             "length_m": energy.arm().length,
             "radius_base_m": energy.arm().radius_base,
@@ -693,6 +722,8 @@ mod tests {
             tip_angle_rad: 0.0,
             max_node_speed_m_per_s: 0.0,
             max_out_of_plane_m: 0.0,
+            base_clamp_lag_rad: 0.0,
+            tip_rotated_by_lag_m: vec![x, y],
         }
     }
 
@@ -726,7 +757,8 @@ mod tests {
         let text = r#"{"parameters": {"elements": 100}, "warmup_seconds": 12.5,
             "cases": [{"name": "x", "steps": 5, "final_time_s": 5e-5, "wall_seconds": 0.1,
             "steps_per_s": 50.0, "tip_position_m": [0.2, 0.0, 0.0], "tip_angle_rad": 0.0,
-            "max_node_speed_m_per_s": 0.0, "max_out_of_plane_m": 0.0, "arm_length_m": 0.2}]}"#;
+            "max_node_speed_m_per_s": 0.0, "max_out_of_plane_m": 0.0, "arm_length_m": 0.2,
+            "base_clamp_lag_rad": 0.0, "tip_rotated_by_lag_m": [0.2, 0.0]}]}"#;
         let (w, p, runs) = parse_pyelastica(text).unwrap();
         assert_eq!(w, 12.5);
         assert_eq!(p["elements"], 100);
