@@ -388,6 +388,140 @@ impl EnergyFigure {
     }
 }
 
+/// A map over a grid of targets: each cell filled by a value (a colour scale) or by a
+/// category (a muscle), a contour, and the straight arm for scale.
+#[derive(Clone, Debug, Default)]
+pub struct MapFigure {
+    /// Title.
+    pub title: String,
+    /// Corners of every cell, m.
+    pub cells: Vec<[[f64; 2]; 4]>,
+    /// A value per cell (continuous colour scale), or empty.
+    pub values: Vec<f64>,
+    /// A muscle index per cell (LM_t, LM_b, TM colours; `None` grey), or empty.
+    pub categories: Vec<Option<usize>>,
+    /// What the values are.
+    pub legend: String,
+    /// Segments drawn in black (e.g. the reachability contour), m.
+    pub contour: Vec<([f64; 2], [f64; 2])>,
+    /// Length of the straight arm drawn for scale, m.
+    pub arm_length: f64,
+    /// Its base and tip radii, m.
+    pub arm_radius: [f64; 2],
+}
+
+/// A perceptually ordered colour scale (viridis-like) at `t ∈ [0, 1]`.
+fn scale(t: f64) -> RGBColor {
+    const STOPS: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    } * 4.0;
+    let k = (t.floor() as usize).min(3);
+    let f = t - k as f64;
+    let (a, b) = (STOPS[k], STOPS[k + 1]);
+    let mix = |x: f64, y: f64| (x + (y - x) * f).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+impl MapFigure {
+    fn bounds(&self) -> (f64, f64, f64, f64) {
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            0.0f64,
+            self.arm_length,
+            -self.arm_radius[0],
+            self.arm_radius[0],
+        );
+        for c in &self.cells {
+            for p in c {
+                x0 = x0.min(p[0]);
+                x1 = x1.max(p[0]);
+                y0 = y0.min(p[1]);
+                y1 = y1.max(p[1]);
+            }
+        }
+        (x0, x1, y0, y1)
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        text: bool,
+    ) -> DrawResult<DB> {
+        root.fill(&WHITE)?;
+        let (x0, x1, y0, y1) = self.bounds();
+        let (lo, hi) = self
+            .values
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
+        let caption = if self.values.is_empty() {
+            self.title.clone()
+        } else {
+            format!(
+                "{} — colour: {} from {:.3} (dark) to {:.3} (yellow)",
+                self.title, self.legend, lo, hi
+            )
+        };
+        let mut chart = ChartBuilder::on(root)
+            .caption(caption, style_for(text, 16))
+            .margin(12)
+            .x_label_area_size(if text { 36 } else { 0 })
+            .y_label_area_size(if text { 50 } else { 0 })
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("target x (m)")
+            .y_desc("target y (m)")
+            .label_style(style_for(text, 14))
+            .draw()?;
+        let colours = [TOP, BOTTOM, TRANSVERSE];
+        for (k, c) in self.cells.iter().enumerate() {
+            let colour = if let Some(v) = self.values.get(k) {
+                scale((v - lo) / (hi - lo).max(1e-300))
+            } else {
+                match self.categories.get(k).copied().flatten() {
+                    Some(m) => colours[m.min(2)],
+                    None => RGBColor(200, 200, 200),
+                }
+            };
+            chart.draw_series(std::iter::once(Polygon::new(
+                c.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(),
+                colour.filled(),
+            )))?;
+        }
+        for (a, b) in &self.contour {
+            chart.draw_series(LineSeries::new(
+                [(a[0], a[1]), (b[0], b[1])],
+                BLACK.stroke_width(2),
+            ))?;
+        }
+        let [rb, rt] = self.arm_radius;
+        let outline = vec![
+            (0.0, rb),
+            (self.arm_length, rt),
+            (self.arm_length, -rt),
+            (0.0, -rb),
+        ];
+        chart.draw_series(std::iter::once(Polygon::new(
+            outline.clone(),
+            WHITE.mix(0.85).filled(),
+        )))?;
+        chart.draw_series(LineSeries::new(
+            outline.into_iter().chain(std::iter::once((0.0, rb))),
+            BLACK.stroke_width(1),
+        ))?;
+        root.present()
+    }
+}
+
 /// A figure of any kind.
 pub enum Figure<'a> {
     /// The arm.
@@ -396,6 +530,8 @@ pub enum Figure<'a> {
     Activations(&'a ActivationFigure),
     /// Energy over time.
     Energy(&'a EnergyFigure),
+    /// A map over a grid of targets.
+    Map(&'a MapFigure),
 }
 
 impl Figure<'_> {
@@ -408,6 +544,7 @@ impl Figure<'_> {
             Figure::Arm(f) => f.draw(root, text),
             Figure::Activations(f) => f.draw(root, text),
             Figure::Energy(f) => f.draw(root, text),
+            Figure::Map(f) => f.draw(root, text),
         }
     }
 
@@ -421,6 +558,13 @@ impl Figure<'_> {
             }
             Figure::Activations(_) => (800, 900),
             Figure::Energy(_) => (900, 500),
+            Figure::Map(f) => {
+                let (x0, x1, y0, y1) = f.bounds();
+                (
+                    900,
+                    ((860.0 * (y1 - y0) / (x1 - x0)).clamp(300.0, 1400.0)) as u32 + 60,
+                )
+            }
         }
     }
 }

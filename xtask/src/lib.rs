@@ -16,6 +16,7 @@ pub mod paths;
 pub mod pipeline;
 pub mod scenario;
 pub mod statics;
+pub mod workspace;
 
 /// Anything that stops a pipeline run.
 #[derive(Debug, thiserror::Error)]
@@ -55,6 +56,9 @@ pub enum PipelineError {
     /// The simulation was refused or failed.
     #[error("simulation: {0}")]
     Simulation(String),
+    /// Workspace shards could not be joined.
+    #[error("workspace-merge: {0}")]
+    Merge(String),
     /// The run would exceed a resource limit.
     #[error("{0}")]
     Resources(String),

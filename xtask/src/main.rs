@@ -59,6 +59,44 @@ enum Command {
     Grasp(TaskArgs),
     /// Cross-check against PyElastica: same arm, activations, Δt and N in both (→ out/bench-compare).
     BenchCompare(xtask::compare::BenchCompareArgs),
+    /// Map the reachable workspace: the optimal reach of every target of a grid
+    /// (default scenarios/workspace.toml → out/workspace).
+    Workspace {
+        #[command(flatten)]
+        common: Common,
+        /// Run only the I-th of N disjoint parts of the grid (rows r with r mod N = I), e.g. 0/4.
+        #[arg(long, default_value = "0/1")]
+        shard: xtask::workspace::Shard,
+    },
+    /// Join the shards written by `workspace --shard I/N` into one map.
+    WorkspaceMerge {
+        /// The shards' output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder (default out/workspace).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn print_workspace(s: &xtask::workspace::WorkspaceSummary, files: usize, out: &std::path::Path) {
+    println!(
+        "workspace: {} targets (shard {}/{}), {} converged, {} reachable within {:.1} mm: {:.5} m²",
+        s.targets,
+        s.shard.index,
+        s.shard.count,
+        s.converged,
+        s.reachable,
+        s.reach_tolerance_m * 1e3,
+        s.reachable_area_m2
+    );
+    println!(
+        "  {:.2} s of optimisation on {} threads, peak memory {:.1} MiB; wrote {files} files to {}",
+        s.seconds,
+        s.threads,
+        s.peak_memory_bytes as f64 / (1u64 << 20) as f64,
+        out.display()
+    );
 }
 
 struct Bars {
@@ -243,6 +281,19 @@ fn main() -> ExitCode {
         Command::Reach(args) => run_task("reach", args),
         Command::Grasp(args) => run_task("grasp", args),
         Command::BenchCompare(args) => xtask::compare::run_cli(args),
+        Command::Workspace { common, shard } => {
+            let scenario = common
+                .scenario
+                .unwrap_or_else(|| default_scenario("workspace"));
+            let out = common.out.unwrap_or_else(|| default_out("workspace"));
+            xtask::workspace::run_file(&scenario, &out, shard)
+                .map(|(s, files)| print_workspace(&s, files.len(), &out))
+        }
+        Command::WorkspaceMerge { dirs, out } => {
+            let out = out.unwrap_or_else(|| default_out("workspace"));
+            xtask::workspace::merge(&dirs, &out)
+                .map(|(s, files)| print_workspace(&s, files.len(), &out))
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -310,11 +310,7 @@ fn targets(
         (task, _) => Err(PipelineError::WrongTask {
             file: scenario.source.clone(),
             expected,
-            found: match task {
-                Task::Statics { .. } => "statics",
-                Task::Reach { .. } => "reach",
-                Task::Grasp { .. } => "grasp",
-            },
+            found: task.kind(),
         }),
     }
 }
@@ -422,7 +418,7 @@ fn parameters(scenario: &Scenario, options: &OptimizerOptions, t: &Targets) -> R
             task.insert("grasp_from", json!(grasp_from));
             task.insert("contact_stiffness", json!(contact_stiffness(scenario)));
         }
-        Task::Statics { .. } => {}
+        Task::Statics { .. } | Task::Workspace { .. } => {}
     }
     RunParameters {
         model: ModelParameters {

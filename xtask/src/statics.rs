@@ -52,10 +52,7 @@ pub fn run(scenario: &Scenario) -> Result<StaticsSummary, PipelineError> {
         return Err(PipelineError::WrongTask {
             file: scenario.source.clone(),
             expected: "statics",
-            found: match scenario.task {
-                Task::Reach { .. } => "reach",
-                _ => "grasp",
-            },
+            found: scenario.task.kind(),
         });
     };
     let energy = StoredEnergy::octopus(scenario.arm.clone(), &scenario.muscles)?;

@@ -68,6 +68,19 @@ pub enum Task {
         /// `switch_times`, s: when each target's activations are applied.
         switch_times: Vec<f64>,
     },
+    /// `kind = "workspace"`: the optimal reach of every target of a grid.
+    Workspace {
+        /// The grid of targets.
+        grid: Grid,
+        /// `mu_tip`, 1/m.
+        mu_tip: f64,
+        /// `reach_tolerance`: a target counts as reachable when the static tip is within
+        /// this distance of it, m.
+        reach_tolerance: f64,
+        /// `warm_start`: also start each target from its left neighbour's optimum (the
+        /// better of the two is kept).
+        warm_start: bool,
+    },
     /// `kind = "grasp"`: wrap the distal arm around a circular object.
     Grasp {
         /// `object_center`, m.
@@ -84,6 +97,47 @@ pub enum Task {
         /// `contact_stiffness`: penalty stiffness of the object in the simulation, N/m²
         /// per unit length of arm (0: the object is absent from the simulation).
         contact_stiffness: f64,
+    },
+}
+
+impl Task {
+    /// The `[task] kind` of this task.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Task::Statics { .. } => "statics",
+            Task::Reach { .. } => "reach",
+            Task::Grasp { .. } => "grasp",
+            Task::Workspace { .. } => "workspace",
+        }
+    }
+}
+
+/// A grid of targets, m.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Grid {
+    /// `grid = "cartesian"`: `nx × ny` cells over `x_range × y_range`, targets at the
+    /// cell centres.
+    Cartesian {
+        /// `x_range`, m.
+        x_range: [f64; 2],
+        /// `y_range`, m.
+        y_range: [f64; 2],
+        /// `nx`.
+        nx: usize,
+        /// `ny`.
+        ny: usize,
+    },
+    /// `grid = "polar"`: `nr × ntheta` cells over `r_range × theta_range` about the base.
+    Polar {
+        /// `r_range`, m.
+        r_range: [f64; 2],
+        /// `theta_range`, rad from `+x`.
+        theta_range: [f64; 2],
+        /// `nr`.
+        nr: usize,
+        /// `ntheta`.
+        ntheta: usize,
     },
 }
 
@@ -199,13 +253,14 @@ impl Scenario {
         let kind = task_section.choice(
             "kind",
             "statics",
-            &["statics", "reach", "grasp"],
+            &["statics", "reach", "grasp", "workspace"],
             &mut problems,
         );
         let mut activations_section = root.section("activations", &mut problems);
         let task = match kind {
             "reach" => read_reach(&mut task_section, &arm, &simulation, &mut problems),
             "grasp" => read_grasp(&mut task_section, &arm, &simulation, &mut problems),
+            "workspace" => read_workspace(&mut task_section, &mut problems),
             _ => Task::Statics {
                 activations: read_activations(
                     &mut activations_section,
@@ -491,6 +546,62 @@ fn read_grasp(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems
         grasp_from,
         switch_times,
         contact_stiffness,
+    }
+}
+
+fn read_range(s: &mut Section<'_>, name: &str, default: [f64; 2], p: &mut Problems) -> [f64; 2] {
+    let r = s.point(name, default, p);
+    if r[1] <= r[0] {
+        p.push(
+            s.field(name),
+            format!("{r:?}"),
+            "a range [low, high] with low < high",
+        );
+    }
+    r
+}
+
+fn read_workspace(s: &mut Section<'_>, p: &mut Problems) -> Task {
+    let grid = match s.choice("grid", "cartesian", &["cartesian", "polar"], p) {
+        "polar" => {
+            let r_range = read_range(s, "r_range", [0.02, 0.24], p);
+            if r_range[0] <= 0.0 {
+                p.push(
+                    s.field("r_range"),
+                    format!("{r_range:?}"),
+                    "radii > 0 m (the base itself is not a target)",
+                );
+            }
+            Grid::Polar {
+                r_range,
+                theta_range: read_range(
+                    s,
+                    "theta_range",
+                    [-std::f64::consts::PI, std::f64::consts::PI],
+                    p,
+                ),
+                nr: s.integer("nr", 30, 1, 2000, p) as usize,
+                ntheta: s.integer("ntheta", 90, 1, 2000, p) as usize,
+            }
+        }
+        _ => Grid::Cartesian {
+            x_range: read_range(s, "x_range", [-0.2, 0.2], p),
+            y_range: read_range(s, "y_range", [-0.2, 0.2], p),
+            nx: s.integer("nx", 60, 1, 2000, p) as usize,
+            ny: s.integer("ny", 60, 1, 2000, p) as usize,
+        },
+    };
+    Task::Workspace {
+        grid,
+        mu_tip: s.number("mu_tip", 1e5, "a finite number > 0 (1/m)", |x| x > 0.0, p),
+        reach_tolerance: s.number(
+            "reach_tolerance",
+            1e-3,
+            "a finite number > 0 (m)",
+            |x| x > 0.0,
+            p,
+        ),
+        warm_start: s.boolean("warm_start", true, p),
     }
 }
 

@@ -1,0 +1,40 @@
+//! The workspace map: sharding and merging give exactly the unsharded map.
+
+use std::path::PathBuf;
+use xtask::workspace::{Shard, merge, run_file};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("octoarm-workspace-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const SMALL: &str = "[arm]\nelements = 16\n[task]\nkind = \"workspace\"\nnx = 5\nny = 4\n";
+
+#[test]
+fn sharded_maps_merge_into_exactly_the_unsharded_map() {
+    let dir = temp_dir("shards");
+    let file = dir.join("small.toml");
+    std::fs::write(&file, SMALL).unwrap();
+    let (whole, _) = run_file(&file, &dir.join("whole"), Shard { index: 0, count: 1 }).unwrap();
+    assert_eq!(whole.targets, 20);
+    assert!(whole.reachable > 0 && whole.reachable < 20, "some targets of [-0.2, 0.2]² are out of reach");
+    let shard_dirs: Vec<PathBuf> = (0..3)
+        .map(|i| {
+            let d = dir.join(format!("shard{i}"));
+            run_file(&file, &d, Shard { index: i, count: 3 }).unwrap();
+            d
+        })
+        .collect();
+    let (merged, files) = merge(&shard_dirs, &dir.join("merged")).unwrap();
+    assert!(files.iter().any(|f| f.ends_with("tip_error.png")));
+    let csv = |d: &str| std::fs::read_to_string(dir.join(d).join("workspace.csv")).unwrap();
+    assert_eq!(csv("whole"), csv("merged"), "the merged map differs from the unsharded one");
+    assert_eq!((merged.targets, merged.reachable), (whole.targets, whole.reachable));
+    assert!((merged.reachable_area_m2 - whole.reachable_area_m2).abs() == 0.0);
+
+    // An incomplete set of shards is refused, naming the coverage.
+    let err = merge(&shard_dirs[..2], &dir.join("partial")).unwrap_err().to_string();
+    assert!(err.contains("cover"), "{err}");
+}
