@@ -213,24 +213,44 @@ class Arm(ea.BaseSystemCollection, ea.Constraints, ea.Forcing, ea.Damping):
     pass
 
 
+# Length of element 0 as a fraction of L0 / N (--first-element-fraction; 1 = the uniform
+# mesh). A diagnostic of the clamp: the other N - 1 elements share the rest equally.
+FIRST_FRACTION = 1.0
+
+
+def node_arclength(n):
+    """Arc length of the n + 1 nodes, m."""
+    h = L0 / n
+    if FIRST_FRACTION == 1.0:
+        return np.arange(n + 1) * h
+    first = FIRST_FRACTION * h
+    return np.concatenate(([0.0], first + np.arange(n) * (L0 - first) / (n - 1)))
+
+
+def element_midpoints(n):
+    s = node_arclength(n)
+    return 0.5 * (s[1:] + s[:-1])
+
+
 def element_radius(n):
-    ell = L0 / n
-    s = (np.arange(n) + 0.5) * ell
+    s = element_midpoints(n)
     return (PHI_TIP * s + PHI_BASE * (L0 - s)) / L0
 
 
 def resample(profile, n):
     """Piecewise-constant profile on [0, L0] sampled at the midpoints of n elements."""
     p = np.asarray(profile, dtype=np.float64)
-    if p.shape[0] == n:
+    if p.shape[0] == n and FIRST_FRACTION == 1.0:
         return p.copy()
-    s = (np.arange(n) + 0.5) / n
+    s = element_midpoints(n) / L0
     return p[np.minimum((s * p.shape[0]).astype(int), p.shape[0] - 1)]
 
 
 def build(n, dt, u_top, u_bottom, u_tm, law, kappa_sign):
     sim = Arm()
     radius = element_radius(n)
+    position = np.zeros((3, n + 1))
+    position[0] = node_arclength(n)
     rod = ea.CosseratRod.straight_rod(
         n,
         np.zeros(3),
@@ -241,6 +261,7 @@ def build(n, dt, u_top, u_bottom, u_tm, law, kappa_sign):
         RHO,
         youngs_modulus=E,
         shear_modulus=G,
+        position=position,
     )
     if law == "model":
         area = np.pi * radius**2
@@ -343,7 +364,13 @@ def main():
     ap.add_argument("--elements", type=int, default=100)
     ap.add_argument("--final-time", type=float, default=3.0)
     ap.add_argument("--dt", type=float, default=1.0e-5)
+    ap.add_argument(
+        "--first-element-fraction", type=float, default=1.0,
+        help="length of element 0 over L0/N (diagnostic of the clamp; default 1, uniform)",
+    )
     args = ap.parse_args()
+    global FIRST_FRACTION
+    FIRST_FRACTION = args.first_element_fraction
 
     with open(args.input) as f:
         cases = json.load(f)["cases"]
@@ -391,6 +418,7 @@ def main():
             for k in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
         },
         "activation_resampling": "piecewise constant on [0, L0] at element midpoints",
+        "first_element_fraction": FIRST_FRACTION,
     }
     print("PyElastica arm parameters:")
     for k, v in params.items():
