@@ -353,24 +353,39 @@ struct Factor<'a> {
     op: &'a HessianOperator,
     free: Vec<usize>,
     nu: f64,
-    /// `G_F` (K × n_F) and the Cholesky factor of `(ℓ + ν) I + G_F G_Fᵀ`.
-    rows: DMatrix<f64>,
+    /// `G_F` (row-major, K × n_F) and the Cholesky factor of `(ℓ + ν) I + G_F G_Fᵀ`.
+    rows: Vec<f64>,
     schur: Option<nalgebra::Cholesky<f64, nalgebra::Dyn>>,
 }
 
 /// Relative residual at which CG stops.
 const CG_TOLERANCE: f64 = 1e-11;
 
+/// Work vectors of one CG solve.
+struct Scratch {
+    full: Vec<f64>,
+    image: Vec<f64>,
+    small: DVector<f64>,
+}
+
 impl<'a> Factor<'a> {
     fn new(op: &'a HessianOperator, free: &[usize], nu: f64) -> Option<Self> {
         let (k, rows) = op.rows();
         let n = op.dimension();
-        let g = DMatrix::from_fn(k, free.len(), |r, f| rows[r * n + free[f]]);
-        let c = op.element_length() + nu;
-        let mut s = &g * g.transpose();
+        let nf = free.len();
+        let mut g = Vec::with_capacity(k * nf);
         for r in 0..k {
-            s[(r, r)] += c;
+            g.extend(free.iter().map(|&i| rows[r * n + i]));
         }
+        let c = op.element_length() + nu;
+        let s = DMatrix::from_fn(k, k, |a, b| {
+            let dot: f64 = g[a * nf..(a + 1) * nf]
+                .iter()
+                .zip(&g[b * nf..(b + 1) * nf])
+                .map(|(x, y)| x * y)
+                .sum();
+            dot + if a == b { c } else { 0.0 }
+        });
         let schur = if k > 0 { Some(s.cholesky()?) } else { None };
         Some(Self {
             op,
@@ -381,28 +396,43 @@ impl<'a> Factor<'a> {
         })
     }
 
-    fn precondition(&self, r: &[f64]) -> Vec<f64> {
-        let c = self.op.element_length() + self.nu;
-        let Some(schur) = &self.schur else {
-            return r.iter().map(|x| x / c).collect();
-        };
-        let rv = DVector::from_column_slice(r);
-        let y = schur.solve(&(&self.rows * &rv));
-        let gty = self.rows.transpose() * y;
-        r.iter().zip(gty.iter()).map(|(a, b)| (a - b) / c).collect()
+    fn scratch(&self) -> Scratch {
+        Scratch {
+            full: vec![0.0; self.op.dimension()],
+            image: vec![0.0; self.op.dimension()],
+            small: DVector::zeros(self.op.rows().0),
+        }
     }
 
-    fn apply(&self, p: &[f64]) -> Vec<f64> {
-        let mut full = vec![0.0; self.op.dimension()];
-        for (f, &i) in self.free.iter().enumerate() {
-            full[i] = p[f];
+    /// `out = ((ℓ + ν) I + G_Fᵀ G_F)⁻¹ r` by Woodbury.
+    fn precondition(&self, r: &[f64], out: &mut [f64], w: &mut Scratch) {
+        let c = self.op.element_length() + self.nu;
+        let nf = self.free.len();
+        out.iter_mut().zip(r).for_each(|(o, x)| *o = x / c);
+        let Some(schur) = &self.schur else { return };
+        for (k, y) in w.small.iter_mut().enumerate() {
+            *y = self.rows[k * nf..(k + 1) * nf]
+                .iter()
+                .zip(r)
+                .map(|(a, b)| a * b)
+                .sum();
         }
-        let hp = self.op.apply(&full);
-        self.free
-            .iter()
-            .zip(p)
-            .map(|(&i, pi)| hp[i] + self.nu * pi)
-            .collect()
+        schur.solve_mut(&mut w.small);
+        for (k, y) in w.small.iter().enumerate() {
+            let row = &self.rows[k * nf..(k + 1) * nf];
+            out.iter_mut().zip(row).for_each(|(o, a)| *o -= a * y / c);
+        }
+    }
+
+    /// `out = (H_FF + ν I) p`.
+    fn apply(&self, p: &[f64], out: &mut [f64], w: &mut Scratch) {
+        for (f, &i) in self.free.iter().enumerate() {
+            w.full[i] = p[f];
+        }
+        self.op.apply_into(&w.full, &mut w.image);
+        for (f, &i) in self.free.iter().enumerate() {
+            out[f] = w.image[i] + self.nu * p[f];
+        }
     }
 
     /// `p_F = −(H_FF + ν I)⁻¹ g_F`; `None` when CG meets non-positive curvature (the
@@ -415,12 +445,15 @@ impl<'a> Factor<'a> {
         if b_norm == 0.0 {
             return Some(x);
         }
+        let mut w = self.scratch();
         let mut r = b;
-        let mut z = self.precondition(&r);
+        let mut z = vec![0.0; nf];
+        self.precondition(&r, &mut z, &mut w);
         let mut p = z.clone();
+        let mut ap = vec![0.0; nf];
         let mut rz = dot(&r, &z);
         for _ in 0..(nf + 20).min(1000) {
-            let ap = self.apply(&p);
+            self.apply(&p, &mut ap, &mut w);
             let pap = dot(&p, &ap);
             if pap.is_nan() || pap <= 0.0 {
                 return None;
@@ -433,7 +466,7 @@ impl<'a> Factor<'a> {
             if dot(&r, &r).sqrt() <= CG_TOLERANCE * b_norm {
                 break;
             }
-            z = self.precondition(&r);
+            self.precondition(&r, &mut z, &mut w);
             let rz_new = dot(&r, &z);
             let beta = rz_new / rz;
             rz = rz_new;
