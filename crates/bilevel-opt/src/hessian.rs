@@ -212,6 +212,8 @@ impl Problem {
         let eq = &eval.equilibrium;
         let alpha = eval.activations.as_slice();
         let mut blocks = vec![0.0; ne * mm * mm];
+        // Per fibre: (capacity f_l', capacity f_l'', ∂ν^m/∂w · Q⁻¹ ∂T/∂w).
+        let mut fibre: Vec<(f64, f64, f64)> = Vec::with_capacity(mm);
         for j in 0..ne {
             let el = self.energy().element(j);
             let s = eval.sensitivity.element(j);
@@ -221,18 +223,15 @@ impl Problem {
                 .solve(&y)
                 .unwrap_or_else(Vector3::zeros);
             let w = &eq.strains[j];
-            let fibre: Vec<(f64, f64, f64)> = el
-                .fibers
-                .iter()
-                .map(|f| {
-                    let z = f.stretch(w);
-                    (
-                        f.capacity * f.curve.slope(z),
-                        f.capacity * second_slope(&f.curve, z),
-                        f.gradient.dot(&v),
-                    )
-                })
-                .collect();
+            fibre.clear();
+            fibre.extend(el.fibers.iter().map(|f| {
+                let z = f.stretch(w);
+                (
+                    f.capacity * f.curve.slope(z),
+                    f.capacity * second_slope(&f.curve, z),
+                    f.gradient.dot(&v),
+                )
+            }));
             for m in 0..mm {
                 for k in 0..mm {
                     let (gm, gk) = (&el.fibers[m].gradient, &el.fibers[k].gradient);
