@@ -101,29 +101,37 @@ impl State {
         self.ux.len() - 1
     }
 
-    /// The pose of node `i` (0 = base, N = tip).
-    pub fn pose(&self, i: usize) -> Pose {
+    /// The pose of node `i` (0 = base, N = tip); `None` beyond the tip.
+    pub fn pose(&self, i: usize) -> Option<Pose> {
+        (i <= self.elements()).then(|| self.node_pose(i))
+    }
+
+    pub(crate) fn node_pose(&self, i: usize) -> Pose {
         Pose::new(i as f64 * self.element_length + self.ux[i], self.y[i], self.theta[i])
     }
 
     /// The tip pose `q_N`.
     pub fn tip(&self) -> Pose {
-        self.pose(self.elements())
+        self.node_pose(self.elements())
     }
 
     /// All nodal poses, base first.
     pub fn poses(&self) -> Vec<Pose> {
-        (0..=self.elements()).map(|i| self.pose(i)).collect()
+        (0..=self.elements()).map(|i| self.node_pose(i)).collect()
     }
 
-    /// The velocity of node `i`.
-    pub fn velocity(&self, i: usize) -> NodeVelocity {
+    /// The velocity of node `i`; `None` beyond the tip.
+    pub fn velocity(&self, i: usize) -> Option<NodeVelocity> {
+        (i <= self.elements()).then(|| self.node_velocity(i))
+    }
+
+    fn node_velocity(&self, i: usize) -> NodeVelocity {
         NodeVelocity { vx: self.vx[i], vy: self.vy[i], omega: self.omega[i] }
     }
 
     /// All nodal velocities, base first.
     pub fn velocities(&self) -> Vec<NodeVelocity> {
-        (0..=self.elements()).map(|i| self.velocity(i)).collect()
+        (0..=self.elements()).map(|i| self.node_velocity(i)).collect()
     }
 }
 
