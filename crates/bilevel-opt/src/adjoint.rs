@@ -4,8 +4,8 @@
 //! `∂J/∂α_mj = ℓ α_mj + (∂w_j/∂α_mj)ᵀ ∂T/∂w_j`. The strain gradient `∂T/∂w_j = B_jᵀ λ_{j+1}`
 //! comes from one backward sweep of the discrete costate
 //! `λ_N = ∂T/∂q_N`, `λ_j = ∂T/∂q_j + A_jᵀ λ_{j+1}` (the discrete eqs.
-//! –(A-2): transversality and costate evolution) — `rod_kinematics::pull_back` — and
-//! `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j` from the pointwise statics (eq. (11)). Both are O(N).
+//! (16) and (15): transversality and costate evolution) — `rod_kinematics::pull_back` — and
+//! `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j` from the pointwise statics (eq. (13)). Both are O(N).
 
 use nalgebra::Vector3;
 use rod_kinematics::pull_back;

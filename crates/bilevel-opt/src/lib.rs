@@ -3,14 +3,14 @@
 //!
 //! Paper (Chang et al., CDC 2021), Sec. IV-B.2–3, Algorithm 1, Appendix B; MODEL.md §2.
 //!
-//! - Lower level (eq. (11), [`statics_solver`]): `P(w_α; α) = 0` pointwise, kinematics
+//! - Lower level (eq. (13), [`statics_solver`]): `P(w_α; α) = 0` pointwise, kinematics
 //!   (eq. (1)) integrated from the clamped base.
-//! - Upper level (eq. (12)), discretised on the mesh of MODEL.md §4:
+//! - Upper level (eq. (14)), discretised on the mesh of MODEL.md §4:
 //!   `J(α) = ½ Σ_j ℓ Σ_m α_mj² + T(q_0, …, q_N)` over `0 ≤ α ≤ 1`, with the task cost
 //!   `T` a value of [`Task`]: [`Reach`] `T = μ_tip ½ |r* − r_N|²`; [`Grasp`]
 //!   `T = Σ_i ℓ μ_grasp(s_i) Φ_grasp(q_i)` plus the obstacle `Ψ ≤ 0` as a penalty (the
 //!   paper's augmented state, [`Obstacle`]).
-//! - Gradient ([`adjoint`]): the discrete costate sweep (eqs. –(A-2)) times the
+//! - Gradient ([`adjoint`]): the discrete costate sweep (Appendix B, eqs. (15)–(16)) times the
 //!   pointwise sensitivity `∂w/∂α = −Q⁻¹ ∂P/∂α`: exact for the discrete `J`, O(N).
 //! - Optimisers ([`optimizer`]): projected Newton with an active set on the Hessian of
 //!   [`hessian`] (default) and

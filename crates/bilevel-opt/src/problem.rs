@@ -19,7 +19,7 @@ pub struct Cost {
     pub task: f64,
 }
 
-/// `min J(α)` over `0 ≤ α ≤ 1` for one arm and one task (eq. (12), discretised).
+/// `min J(α)` over `0 ≤ α ≤ 1` for one arm and one task (eq. (14), discretised).
 #[derive(Debug)]
 pub struct Problem {
     energy: StoredEnergy,

@@ -1,6 +1,6 @@
 //! What the arm is asked to do: a task cost on the nodal poses, as a value of [`Task`].
 //!
-//! The upper-level cost (eq. (12)) is `J(α) = ½ Σ_j ℓ Σ_m α_mj² + T(q_0, …, q_N)`; a
+//! The upper-level cost (eq. (14)) is `J(α) = ½ Σ_j ℓ Σ_m α_mj² + T(q_0, …, q_N)`; a
 //! task supplies `T`, its gradient `∂T/∂q_i` (which the adjoint sweep pulls back to the
 //! activations) and a positive semidefinite Gauss–Newton model of its curvature in pose
 //! space. Several tasks add up with [`TaskSum`], so a second obstacle or a via point is

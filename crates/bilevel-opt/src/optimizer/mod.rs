@@ -2,7 +2,7 @@
 //!
 //! The stopping rule is the projected-gradient (KKT) residual
 //! `r = ‖Π_[0,1](α − ∇_L J) − α‖∞ ≤ tolerance`, where `∇_L J = (∂J/∂α_mj) / ℓ` is the
-//! gradient per unit length — the discrete `L²` gradient `δJ/δα(s)` of eq. (12). It is
+//! gradient per unit length — the discrete `L²` gradient `δJ/δα(s)` of eq. (14). It is
 //! dimensionless (a change of activation) and does not depend on the mesh, so one
 //! tolerance (default 1e-8) means the same for every `N`; with the plain per-element
 //! gradient it would shrink with `ℓ`.
