@@ -8,7 +8,7 @@ use crate::PipelineError;
 use crate::figures::{Figure, MapFigure};
 use crate::output::{write_atomic, write_json};
 use crate::scenario::{Grid, Scenario, Task};
-use bilevel_opt::{OptimizerOptions, Problem, Reach, Solution, optimize, optimize_from};
+use bilevel_opt::{OptimizerOptions, Problem, Reach, Solution, TaskError, optimize, optimize_from};
 use muscle_energy::{MUSCLE_NAMES, StoredEnergy};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -84,6 +84,8 @@ pub struct WorkspaceSummary {
     pub shard: Shard,
     /// Targets solved.
     pub targets: usize,
+    /// Grid cells left out because their centre lies inside the clamped base.
+    pub excluded_at_base: usize,
     /// Targets whose optimiser met its tolerance.
     pub converged: usize,
     /// Targets reached within `reach_tolerance_m`.
@@ -273,7 +275,13 @@ pub fn solve(scenario: &Scenario, shard: Shard) -> Result<(Vec<Point>, f64), Pip
                 message: format!("target ({:.4}, {:.4}) m: {e}", target[0], target[1]),
             };
             let task = Reach::new(target, *mu_tip).map_err(|e| fail(e.to_string()))?;
-            let problem = Problem::new(energy.clone(), task).map_err(|e| fail(e.to_string()))?;
+            let problem = match Problem::new(energy.clone(), task) {
+                Ok(p) => p,
+                // A target inside the clamped base is not a target: it is left out of the
+                // map (and counted), not solved.
+                Err(TaskError::TargetAtBase { .. }) => continue,
+                Err(e) => return Err(fail(e.to_string())),
+            };
             let mut best = optimize(&problem, &options).map_err(|e| fail(e.to_string()))?;
             if let (true, Some(prev)) = (*warm_start, &previous) {
                 let warm = optimize_from(&problem, &options, &prev.activations)
@@ -482,6 +490,8 @@ fn summarise(
     seconds: f64,
     parameters: serde_json::Value,
 ) -> WorkspaceSummary {
+    let (rows, cols) = rows_cols(grid);
+    let cells = (0..rows).filter(|r| r % shard.count == shard.index).count() * cols;
     let reachable: Vec<&Point> = points
         .iter()
         .filter(|p| p.static_tip_error_m <= tolerance)
@@ -490,6 +500,7 @@ fn summarise(
         grid: serde_json::to_value(grid).expect("a grid serialises"),
         shard,
         targets: points.len(),
+        excluded_at_base: cells - points.len(),
         converged: points.iter().filter(|p| p.converged).count(),
         reachable: reachable.len(),
         reach_tolerance_m: tolerance,
@@ -553,6 +564,7 @@ pub fn merge(
     let mut points = Vec::new();
     let mut first: Option<WorkspaceSummary> = None;
     let mut seconds = 0.0;
+    let mut summaries_excluded = 0;
     for dir in dirs {
         let path = dir.join("summary.json");
         let text = std::fs::read_to_string(&path).map_err(|source| PipelineError::Output {
@@ -571,6 +583,7 @@ pub fn merge(
             }
         }
         seconds += s.seconds;
+        summaries_excluded += s.excluded_at_base;
         points.extend(from_csv(&dir.join("workspace.csv"))?);
         first.get_or_insert(s);
     }
@@ -586,11 +599,13 @@ pub fn merge(
             "a target appears in more than one shard".into(),
         ));
     }
-    if points.len() != rows * cols {
+    if points.len() + summaries_excluded != rows * cols {
         return Err(PipelineError::Merge(format!(
-            "the shards cover {} of the grid's {} targets",
+            "the shards cover {} of the grid's {} cells ({} solved, {} inside the base)",
+            points.len() + summaries_excluded,
+            rows * cols,
             points.len(),
-            rows * cols
+            summaries_excluded
         )));
     }
     let arm: rod_kinematics::Arm = serde_json::from_value(first.parameters["arm"].clone())

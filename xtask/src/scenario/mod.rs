@@ -601,7 +601,7 @@ fn read_workspace(s: &mut Section<'_>, p: &mut Problems) -> Task {
             |x| x > 0.0,
             p,
         ),
-        warm_start: s.boolean("warm_start", true, p),
+        warm_start: s.boolean("warm_start", false, p),
     }
 }
 
