@@ -1,7 +1,7 @@
 //! `cargo xtask workspace`: where the arm can reach, at what effort, with which muscles.
 //! Every target of a grid is solved by the default optimiser; rows run in parallel
-//! (rayon), each row left to right, each target from α = 0 and, optionally, from its left
-//! neighbour's optimum, keeping the better. The result depends only on the grid, never
+//! (rayon), each row left to right, each target from α = 0 (and, if that misses, from
+//! one-muscle starts) and optionally from its left neighbour's optimum, keeping the best. The result depends only on the grid, never
 //! on the thread count or the sharding (`--shard I/N` takes the rows `r ≡ I mod N`).
 
 use crate::PipelineError;
@@ -246,7 +246,7 @@ pub fn solve(scenario: &Scenario, shard: Shard) -> Result<(Vec<Point>, f64), Pip
         grid,
         mu_tip,
         warm_start,
-        ..
+        reach_tolerance,
     } = &scenario.task
     else {
         return Err(PipelineError::WrongTask {
@@ -288,6 +288,26 @@ pub fn solve(scenario: &Scenario, shard: Shard) -> Result<(Vec<Point>, f64), Pip
                     .map_err(|e| fail(e.to_string()))?;
                 if warm.cost.total < best.cost.total {
                     best = warm;
+                }
+            }
+            // α = 0 is a saddle for targets on the arm's axis behind it (the top and bottom
+            // muscles are symmetric there): a target missed from α = 0 is retried from
+            // the principled one-muscle starts, keeping the lowest J.
+            let missed = |s: &Solution| {
+                let tip = s.static_tip();
+                (tip.x - target[0]).hypot(tip.y - target[1]) > *reach_tolerance
+            };
+            if missed(&best) {
+                for start in
+                    bilevel_opt::default_starts(energy.muscle_count(), energy.elements(), 3)
+                        .iter()
+                        .skip(1)
+                {
+                    let retry = optimize_from(&problem, &options, start)
+                        .map_err(|e| fail(e.to_string()))?;
+                    if retry.cost.total < best.cost.total {
+                        best = retry;
+                    }
                 }
             }
             out.push(point(&best, index, row, col, target, &energy));
