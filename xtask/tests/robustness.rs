@@ -230,3 +230,38 @@ fn the_same_scenario_gives_bit_identical_numbers_for_any_thread_count() {
     let traj = |n: &str| std::fs::read(dir.join(n).join("trajectory.csv")).unwrap();
     assert_eq!(traj("one"), traj("two"));
 }
+
+mod optimiser_edges {
+    use bilevel_opt::{OptimizerOptions, Problem, Reach, optimize, optimize_from};
+    use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
+    use rod_kinematics::Arm;
+
+    fn energy() -> StoredEnergy {
+        StoredEnergy::octopus(Arm { elements: 20, ..Arm::default() }, &MuscleParameters::default()).unwrap()
+    }
+
+    #[test]
+    fn from_a_saturated_start_the_optimiser_ends_finite_and_no_worse_than_its_start() {
+        let e = energy();
+        let problem = Problem::new(e.clone(), Reach::paper([0.12, 0.14]).unwrap()).unwrap();
+        let ones = Activations::uniform(&[1.0, 1.0, 1.0], 20).unwrap();
+        let (start_cost, _) = problem.cost(&ones).unwrap();
+        let sol = optimize_from(&problem, &OptimizerOptions::default(), &ones).unwrap();
+        assert!(sol.cost.total.is_finite() && sol.cost.total <= start_cost.total);
+        assert!(sol.activations.as_slice().iter().all(|a| (0.0..=1.0).contains(a)));
+        assert!(sol.report.kkt_residual.is_finite());
+    }
+
+    #[test]
+    fn a_target_on_the_workspace_boundary_is_reached_at_the_arms_full_extension() {
+        // Uniform TM = 1 stretches the arm to its longest; its tip is on the boundary.
+        let e = energy();
+        let longest = statics_solver::solve(&e, &Activations::uniform(&[0.0, 0.0, 1.0], 20).unwrap()).unwrap().tip();
+        let problem = Problem::new(e, Reach::paper([longest.x, longest.y]).unwrap()).unwrap();
+        let sol = optimize(&problem, &OptimizerOptions::default()).unwrap();
+        let tip = sol.static_tip();
+        let err = (tip.x - longest.x).hypot(tip.y - longest.y);
+        assert!(err < 1e-3, "boundary target missed by {err} m");
+        assert!(sol.cost.total.is_finite());
+    }
+}
