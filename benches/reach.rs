@@ -30,9 +30,7 @@ fn reach(c: &mut Criterion) {
     });
     let op = problem.hessian_operator(&eval);
     let v: Vec<f64> = (0..300).map(|i| (i as f64).sin()).collect();
-    c.bench_function("reach_hessian_apply_n100", |b| {
-        b.iter(|| op.apply(black_box(&v)))
-    });
+    c.bench_function("reach_hessian_apply_n100", |b| b.iter(|| op.apply(black_box(&v))));
 }
 
 criterion_group!(benches, reach);

@@ -206,10 +206,7 @@ fn sim_error(e: impl std::fmt::Display) -> PipelineError {
 
 /// The arm of Table I with `elements` elements, and its stored energy.
 pub fn energy(elements: usize) -> Result<StoredEnergy, PipelineError> {
-    let arm = Arm {
-        elements,
-        ..Arm::default()
-    };
+    let arm = Arm { elements, ..Arm::default() };
     Ok(StoredEnergy::octopus(arm, &MuscleParameters::default())?)
 }
 
@@ -219,13 +216,8 @@ pub fn cases(energy: &StoredEnergy, elements: usize) -> Result<Vec<Case>, Pipeli
     for (k, t) in PAPER_TARGETS.iter().enumerate() {
         let problem = Problem::new(energy.clone(), Reach::paper(*t).map_err(sim_error)?)
             .map_err(sim_error)?;
-        let sol =
-            optimize(&problem, &OptimizerOptions::new(Method::ProjectedNewton)).map_err(|e| {
-                PipelineError::Optimization {
-                    target: k,
-                    message: e.to_string(),
-                }
-            })?;
+        let sol = optimize(&problem, &OptimizerOptions::new(Method::ProjectedNewton))
+            .map_err(|e| PipelineError::Optimization { target: k, message: e.to_string() })?;
         out.push(Case {
             name: format!("reach ({:.2}, {:.2}) optimal", t[0], t[1]),
             lm_top: sol.activations.profile(0),
@@ -307,10 +299,7 @@ pub fn static_tip_resampled(case: &Case, elements: usize) -> Result<[f64; 2], Pi
         resample(&case.tm, elements),
     ])
     .map_err(sim_error)?;
-    let tip = *statics_solver::solve(&e, &act)?
-        .poses
-        .last()
-        .expect("N + 1 poses");
+    let tip = *statics_solver::solve(&e, &act)?.poses.last().expect("N + 1 poses");
     Ok([tip.x, tip.y])
 }
 
@@ -383,11 +372,7 @@ pub fn markdown_optimizers(rows: &[OptimizerRow]) -> String {
             r.target[1],
             r.common_cost_m,
             r.forward_backward_iterations,
-            if r.forward_backward_converged {
-                ""
-            } else {
-                " (budget)"
-            },
+            if r.forward_backward_converged { "" } else { " (budget)" },
             r.forward_backward_seconds,
             r.forward_backward_cost_m,
             r.newton_iterations,
@@ -423,10 +408,7 @@ pub fn ensure_venv() -> Result<PathBuf, PipelineError> {
     if python.exists() {
         return Ok(python);
     }
-    println!(
-        "creating {} (python3 -m venv; pip install -r requirements.txt)",
-        venv.display()
-    );
+    println!("creating {} (python3 -m venv; pip install -r requirements.txt)", venv.display());
     let ok = Command::new("python3")
         .args(["-m", "venv"])
         .arg(&venv)
@@ -461,14 +443,9 @@ pub fn run_pyelastica(
     let input = dir.join("cases.json");
     let output = dir.join(format!("pyelastica-{law}-n{elements}.json"));
     let text = serde_json::to_string(&json!({ "cases": cases })).map_err(sim_error)?;
-    std::fs::write(&input, text).map_err(|e| PipelineError::Output {
-        path: input.clone(),
-        source: e,
-    })?;
-    let script = workspace_root()
-        .join("benches")
-        .join("pyelastica")
-        .join("compare.py");
+    std::fs::write(&input, text)
+        .map_err(|e| PipelineError::Output { path: input.clone(), source: e })?;
+    let script = workspace_root().join("benches").join("pyelastica").join("compare.py");
     let mut cmd = Command::new(python);
     cmd.arg(&script)
         .arg("--input")
@@ -484,15 +461,10 @@ pub fn run_pyelastica(
     }
     let status = cmd.status().map_err(sim_error)?;
     if !status.success() {
-        return Err(PipelineError::Simulation(format!(
-            "{} failed: {status}",
-            script.display()
-        )));
+        return Err(PipelineError::Simulation(format!("{} failed: {status}", script.display())));
     }
-    let text = std::fs::read_to_string(&output).map_err(|e| PipelineError::Output {
-        path: output.clone(),
-        source: e,
-    })?;
+    let text = std::fs::read_to_string(&output)
+        .map_err(|e| PipelineError::Output { path: output.clone(), source: e })?;
     parse_pyelastica(&text)
 }
 
@@ -511,10 +483,8 @@ pub fn optimizer_race(energy: &StoredEnergy) -> Result<Vec<OptimizerRow>, Pipeli
             if let Some(i) = iters {
                 o.max_iterations = i;
             }
-            optimize(&problem, &o).map_err(|e| PipelineError::Optimization {
-                target: k,
-                message: e.to_string(),
-            })
+            optimize(&problem, &o)
+                .map_err(|e| PipelineError::Optimization { target: k, message: e.to_string() })
         };
         let fb = run(Method::ForwardBackward, None)?;
         let pn = run(Method::ProjectedNewton, None)?;
@@ -577,14 +547,9 @@ pub fn run_cli(args: BenchCompareArgs) -> Result<(), PipelineError> {
             args.law
         )));
     }
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| default_out("bench-compare"));
-    std::fs::create_dir_all(&out).map_err(|e| PipelineError::Output {
-        path: out.clone(),
-        source: e,
-    })?;
+    let out = args.out.clone().unwrap_or_else(|| default_out("bench-compare"));
+    std::fs::create_dir_all(&out)
+        .map_err(|e| PipelineError::Output { path: out.clone(), source: e })?;
     let python = match &args.python {
         Some(p) => p.clone(),
         None => ensure_venv()?,
@@ -597,10 +562,7 @@ pub fn run_cli(args: BenchCompareArgs) -> Result<(), PipelineError> {
     let load_before = load_average();
     let t0 = Instant::now();
     let cases = cases(&energy, n)?;
-    println!(
-        "optimised the three reach targets in {:.2} s",
-        t0.elapsed().as_secs_f64()
-    );
+    println!("optimised the three reach targets in {:.2} s", t0.elapsed().as_secs_f64());
 
     let mut ours = Vec::new();
     for c in &cases {
@@ -611,15 +573,8 @@ pub fn run_cli(args: BenchCompareArgs) -> Result<(), PipelineError> {
         );
         ours.push(r);
     }
-    let (warmup, py_params, py_runs) = run_pyelastica(
-        &python,
-        &cases,
-        &out,
-        &args.law,
-        py_n,
-        args.final_time,
-        args.dt,
-    )?;
+    let (warmup, py_params, py_runs) =
+        run_pyelastica(&python, &cases, &out, &args.law, py_n, args.final_time, args.dt)?;
     if py_runs.len() != cases.len() {
         return Err(PipelineError::Simulation(format!(
             "PyElastica returned {} cases for {}",
@@ -627,12 +582,8 @@ pub fn run_cli(args: BenchCompareArgs) -> Result<(), PipelineError> {
             cases.len()
         )));
     }
-    let results: Vec<CaseResult> = cases
-        .iter()
-        .zip(ours)
-        .zip(py_runs)
-        .map(|((c, o), p)| combine(&c.name, o, p))
-        .collect();
+    let results: Vec<CaseResult> =
+        cases.iter().zip(ours).zip(py_runs).map(|((c, o), p)| combine(&c.name, o, p)).collect();
     let mut results = results;
     if py_n != n {
         for (r, c) in results.iter_mut().zip(&cases) {
@@ -648,11 +599,7 @@ pub fn run_cli(args: BenchCompareArgs) -> Result<(), PipelineError> {
             r.static_tip_at_pyelastica_elements_m = Some(t);
         }
     }
-    let optimizers = if args.optimizers {
-        optimizer_race(&energy)?
-    } else {
-        Vec::new()
-    };
+    let optimizers = if args.optimizers { optimizer_race(&energy)? } else { Vec::new() };
     let parameters = json!({
         "elements": n,
         "pyelastica_elements": py_n,
@@ -681,12 +628,8 @@ pub fn run_cli(args: BenchCompareArgs) -> Result<(), PipelineError> {
         "pyelastica": py_params,
         "pyelastica_law": args.law,
     });
-    let report = CompareReport {
-        cases: results,
-        parameters,
-        pyelastica_warmup_seconds: warmup,
-        optimizers,
-    };
+    let report =
+        CompareReport { cases: results, parameters, pyelastica_warmup_seconds: warmup, optimizers };
     let md = markdown_report(&report);
     println!("\n{}", markdown_table(&report.cases));
     println!("PyElastica numba warm-up (excluded): {warmup:.1} s");
@@ -694,16 +637,12 @@ pub fn run_cli(args: BenchCompareArgs) -> Result<(), PipelineError> {
         println!("\n{}", markdown_optimizers(&report.optimizers));
     }
     let md_path = out.join("report.md");
-    std::fs::write(&md_path, md).map_err(|e| PipelineError::Output {
-        path: md_path.clone(),
-        source: e,
-    })?;
+    std::fs::write(&md_path, md)
+        .map_err(|e| PipelineError::Output { path: md_path.clone(), source: e })?;
     let json_path = out.join("report.json");
     let text = serde_json::to_string_pretty(&report).map_err(sim_error)?;
-    std::fs::write(&json_path, text).map_err(|e| PipelineError::Output {
-        path: json_path.clone(),
-        source: e,
-    })?;
+    std::fs::write(&json_path, text)
+        .map_err(|e| PipelineError::Output { path: json_path.clone(), source: e })?;
     println!("wrote {} and {}", md_path.display(), json_path.display());
     Ok(())
 }
@@ -746,10 +685,7 @@ mod tests {
         assert!((c.ratio - 100.0).abs() < 1e-12);
         assert!((c.ours_to_static_m - 1e-4).abs() < 1e-12);
         let table = markdown_table(&[c]);
-        assert!(
-            table.contains("| a | 1000 | 10 | 100.0× | 0.500 |"),
-            "{table}"
-        );
+        assert!(table.contains("| a | 1000 | 10 | 100.0× | 0.500 |"), "{table}");
     }
 
     #[test]
@@ -764,12 +700,7 @@ mod tests {
         assert_eq!(p["elements"], 100);
         assert_eq!(
             runs,
-            vec![PyRun {
-                steps: 5,
-                wall_seconds: 0.1,
-                steps_per_s: 50.0,
-                ..py("x", 0.2, 0.0)
-            }]
+            vec![PyRun { steps: 5, wall_seconds: 0.1, steps_per_s: 50.0, ..py("x", 0.2, 0.0) }]
         );
     }
 
@@ -782,13 +713,7 @@ mod tests {
             optimizers: Vec::new(),
         };
         let v: Value = serde_json::to_value(&report).unwrap();
-        for key in [
-            "name",
-            "ours_steps_per_s",
-            "pyelastica_steps_per_s",
-            "ratio",
-            "tip_distance",
-        ] {
+        for key in ["name", "ours_steps_per_s", "pyelastica_steps_per_s", "ratio", "tip_distance"] {
             assert!(v["cases"][0].get(key).is_some(), "{key}");
         }
         assert!(markdown_report(&report).contains("\"time_step_s\""));

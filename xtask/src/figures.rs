@@ -72,13 +72,10 @@ fn fonts_ready() -> bool {
             "/usr/share/fonts/TTF/DejaVuSans.ttf",
             "/usr/share/fonts/dejavu/DejaVuSans.ttf",
         ];
-        candidates
-            .iter()
-            .find_map(|p| std::fs::read(p).ok())
-            .is_some_and(|bytes| {
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
-            })
+        candidates.iter().find_map(|p| std::fs::read(p).ok()).is_some_and(|bytes| {
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
+        })
     })
 }
 
@@ -166,11 +163,7 @@ impl ArmFigure {
             draw_shape(&mut chart, shape)?;
         }
         for (i, t) in self.targets.iter().enumerate() {
-            chart.draw_series(std::iter::once(Circle::new(
-                (t[0], t[1]),
-                7,
-                TARGET.filled(),
-            )))?;
+            chart.draw_series(std::iter::once(Circle::new((t[0], t[1]), 7, TARGET.filled())))?;
             if text {
                 chart.draw_series(std::iter::once(Text::new(
                     format!("{}", i + 1),
@@ -252,10 +245,7 @@ fn draw_shape<DB: DrawingBackend>(
         .map(|i| side(i, 1.0, 1.0))
         .chain((0..shape.nodes.len()).rev().map(|i| side(i, -1.0, 1.0)))
         .collect();
-    chart.draw_series(LineSeries::new(
-        outline.into_iter(),
-        BLACK.mix(0.6).stroke_width(1),
-    ))?;
+    chart.draw_series(LineSeries::new(outline.into_iter(), BLACK.mix(0.6).stroke_width(1)))?;
     Ok(())
 }
 
@@ -268,11 +258,7 @@ impl ActivationFigure {
         root.fill(&WHITE)?;
         let root = root.titled(&self.title, style_for(text, 22))?;
         let panels = root.split_evenly((3, 1));
-        let names = [
-            "LM_t (top longitudinal)",
-            "LM_b (bottom longitudinal)",
-            "TM (transverse)",
-        ];
+        let names = ["LM_t (top longitudinal)", "LM_b (bottom longitudinal)", "TM (transverse)"];
         let colors = [TOP, BOTTOM, TRANSVERSE];
         let s_max = self.s.last().copied().unwrap_or(1.0) * 1.02;
         for (m, panel) in panels.iter().enumerate() {
@@ -331,18 +317,8 @@ impl EnergyFigure {
     ) -> DrawResult<DB> {
         root.fill(&WHITE)?;
         let t1 = self.t.last().copied().unwrap_or(1.0);
-        let lo = self
-            .h
-            .iter()
-            .chain(&self.kinetic)
-            .copied()
-            .fold(f64::MAX, f64::min);
-        let hi = self
-            .h
-            .iter()
-            .chain(&self.kinetic)
-            .copied()
-            .fold(f64::MIN, f64::max);
+        let lo = self.h.iter().chain(&self.kinetic).copied().fold(f64::MAX, f64::min);
+        let hi = self.h.iter().chain(&self.kinetic).copied().fold(f64::MIN, f64::max);
         let pad = 0.05 * (hi - lo).abs().max(1e-12);
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, style_for(text, 22))
@@ -419,11 +395,7 @@ fn scale(t: f64) -> RGBColor {
         (94.0, 201.0, 98.0),
         (253.0, 231.0, 37.0),
     ];
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    } * 4.0;
+    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 } * 4.0;
     let k = (t.floor() as usize).min(3);
     let f = t - k as f64;
     let (a, b) = (STOPS[k], STOPS[k + 1]);
@@ -433,12 +405,8 @@ fn scale(t: f64) -> RGBColor {
 
 impl MapFigure {
     fn bounds(&self) -> (f64, f64, f64, f64) {
-        let (mut x0, mut x1, mut y0, mut y1) = (
-            0.0f64,
-            self.arm_length,
-            -self.arm_radius[0],
-            self.arm_radius[0],
-        );
+        let (mut x0, mut x1, mut y0, mut y1) =
+            (0.0f64, self.arm_length, -self.arm_radius[0], self.arm_radius[0]);
         for c in &self.cells {
             for p in c {
                 x0 = x0.min(p[0]);
@@ -457,10 +425,8 @@ impl MapFigure {
     ) -> DrawResult<DB> {
         root.fill(&WHITE)?;
         let (x0, x1, y0, y1) = self.bounds();
-        let (lo, hi) = self
-            .values
-            .iter()
-            .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
+        let (lo, hi) =
+            self.values.iter().fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
         let caption = if self.values.is_empty() {
             self.title.clone()
         } else {
@@ -504,12 +470,7 @@ impl MapFigure {
             ))?;
         }
         let [rb, rt] = self.arm_radius;
-        let outline = vec![
-            (0.0, rb),
-            (self.arm_length, rt),
-            (self.arm_length, -rt),
-            (0.0, -rb),
-        ];
+        let outline = vec![(0.0, rb), (self.arm_length, rt), (self.arm_length, -rt), (0.0, -rb)];
         chart.draw_series(std::iter::once(Polygon::new(
             outline.clone(),
             WHITE.mix(0.85).filled(),
@@ -560,10 +521,7 @@ impl Figure<'_> {
             Figure::Energy(_) => (900, 500),
             Figure::Map(f) => {
                 let (x0, x1, y0, y1) = f.bounds();
-                (
-                    900,
-                    ((860.0 * (y1 - y0) / (x1 - x0)).clamp(300.0, 1400.0)) as u32 + 60,
-                )
+                (900, ((860.0 * (y1 - y0) / (x1 - x0)).clamp(300.0, 1400.0)) as u32 + 60)
             }
         }
     }
@@ -581,22 +539,16 @@ pub fn save(figure: &Figure<'_>, dir: &Path, name: &str) -> Result<Vec<PathBuf>,
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        figure
-            .draw(&root, fonts_ready())
-            .map_err(|e| fail(&svg_path, e.to_string()))?;
+        figure.draw(&root, fonts_ready()).map_err(|e| fail(&svg_path, e.to_string()))?;
     }
     crate::output::write_atomic(dir, &format!("{name}.svg"), svg.as_bytes())?;
     let png_path = dir.join(format!("{name}.png"));
     let tmp = dir.join(format!(".{name}.partial.png"));
     {
         let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        figure
-            .draw(&root, fonts_ready())
-            .map_err(|e| fail(&png_path, e.to_string()))?;
+        figure.draw(&root, fonts_ready()).map_err(|e| fail(&png_path, e.to_string()))?;
     }
-    std::fs::rename(&tmp, &png_path).map_err(|source| PipelineError::Output {
-        path: png_path.clone(),
-        source,
-    })?;
+    std::fs::rename(&tmp, &png_path)
+        .map_err(|source| PipelineError::Output { path: png_path.clone(), source })?;
     Ok(vec![svg_path, png_path])
 }

@@ -149,17 +149,11 @@ fn print_outcome(o: &Outcome, out: &std::path::Path) {
         "J (m)"
     );
     for (k, sol) in s.solutions.iter().enumerate() {
-        let pos = sol.target.map_or("grasp".to_string(), |t| {
-            format!("({:.3}, {:.3})", t[0], t[1])
-        });
-        let static_err = sol
-            .static_tip_error
-            .map_or("–".to_string(), |e| format!("{e:.3e}"));
+        let pos = sol.target.map_or("grasp".to_string(), |t| format!("({:.3}, {:.3})", t[0], t[1]));
+        let static_err = sol.static_tip_error.map_or("–".to_string(), |e| format!("{e:.3e}"));
         let (sim_err, settle) = match &s.simulation {
             Some(sim) => (
-                sim.settled_tip_error
-                    .get(k)
-                    .map_or("–".into(), |e| format!("{e:.3e}")),
+                sim.settled_tip_error.get(k).map_or("–".into(), |e| format!("{e:.3e}")),
                 sim.settling_time
                     .get(k)
                     .copied()
@@ -178,11 +172,7 @@ fn print_outcome(o: &Outcome, out: &std::path::Path) {
             sol.optimizer.iterations,
             sol.optimizer.seconds * 1e3,
             sol.cost.total,
-            if sol.optimizer.converged {
-                ""
-            } else {
-                "  (not converged)"
-            }
+            if sol.optimizer.converged { "" } else { "  (not converged)" }
         );
         if let (Some(c), Some(p)) = (sol.contact_fraction, sol.max_penetration) {
             println!(
@@ -197,12 +187,8 @@ fn print_outcome(o: &Outcome, out: &std::path::Path) {
             sim.steps, sim.dt, sim.time_reached, sim.energy_monotone
         );
         if let (Some(c), Some(p)) = (sim.final_contact_fraction, sim.max_penetration) {
-            let k = s
-                .parameters
-                .task
-                .get("contact_stiffness")
-                .and_then(|v| v.as_f64())
-                .unwrap_or(0.0);
+            let k =
+                s.parameters.task.get("contact_stiffness").and_then(|v| v.as_f64()).unwrap_or(0.0);
             let how = if k > 0.0 {
                 format!("the object pushes back through a penalty contact of stiffness {k:e} N/m²")
             } else {
@@ -222,10 +208,7 @@ fn print_outcome(o: &Outcome, out: &std::path::Path) {
 }
 
 fn run_task(kind: &'static str, args: TaskArgs) -> Result<(), xtask::PipelineError> {
-    let scenario = args
-        .common
-        .scenario
-        .unwrap_or_else(|| default_scenario(kind));
+    let scenario = args.common.scenario.unwrap_or_else(|| default_scenario(kind));
     let out = args.common.out.unwrap_or_else(|| default_out(kind));
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
@@ -235,11 +218,7 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<(), xtask::PipelineErr
             std::process::exit(130);
         }
     });
-    let mut bars = Bars {
-        bar: None,
-        show: !args.quiet && std::io::stdout().is_terminal(),
-        stop,
-    };
+    let mut bars = Bars { bar: None, show: !args.quiet && std::io::stdout().is_terminal(), stop };
     let options = RunOptions {
         statics_only: args.statics_only,
         method: args.method,
@@ -261,9 +240,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Statics(common) => {
-            let scenario = common
-                .scenario
-                .unwrap_or_else(|| default_scenario("statics"));
+            let scenario = common.scenario.unwrap_or_else(|| default_scenario("statics"));
             let out = common.out.unwrap_or_else(|| default_out("statics"));
             xtask::statics::run_file(&scenario, &out).map(|(s, path)| {
                 println!("statics: {}", scenario.display());
@@ -282,9 +259,7 @@ fn main() -> ExitCode {
         Command::Grasp(args) => run_task("grasp", args),
         Command::BenchCompare(args) => xtask::compare::run_cli(args),
         Command::Workspace { common, shard } => {
-            let scenario = common
-                .scenario
-                .unwrap_or_else(|| default_scenario("workspace"));
+            let scenario = common.scenario.unwrap_or_else(|| default_scenario("workspace"));
             let out = common.out.unwrap_or_else(|| default_out("workspace"));
             xtask::workspace::run_file(&scenario, &out, shard)
                 .map(|(s, files)| print_workspace(&s, files.len(), &out))

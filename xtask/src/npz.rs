@@ -23,11 +23,8 @@ pub fn npy_bytes(array: &NpyArray<'_>) -> Vec<u8> {
         "npy: shape does not match the data"
     );
     let dims: Vec<String> = array.shape.iter().map(|d| d.to_string()).collect();
-    let shape = if dims.len() == 1 {
-        format!("({},)", dims[0])
-    } else {
-        format!("({})", dims.join(", "))
-    };
+    let shape =
+        if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
     let mut header = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {shape}, }}");
     // Magic (6) + version (2) + length (2) + header + '\n' is padded to a multiple of 64.
     let unpadded = 10 + header.len() + 1;
@@ -59,13 +56,9 @@ pub fn write_npz(
         .compression_method(zip::CompressionMethod::Stored)
         .large_file(true);
     for a in arrays {
-        zip.start_file(format!("{}.npy", a.name), options)
-            .map_err(err)?;
+        zip.start_file(format!("{}.npy", a.name), options).map_err(err)?;
         zip.write_all(&npy_bytes(a))
-            .map_err(|source| PipelineError::Output {
-                path: path.clone(),
-                source,
-            })?;
+            .map_err(|source| PipelineError::Output { path: path.clone(), source })?;
     }
     let bytes = zip.finish().map_err(err)?.into_inner();
     crate::output::write_atomic(dir, name, &bytes)
@@ -78,19 +71,12 @@ mod tests {
     #[test]
     fn npy_header_is_padded_to_64_bytes_and_holds_the_shape() {
         let data = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
-        let bytes = npy_bytes(&NpyArray {
-            name: "a",
-            shape: vec![2, 3],
-            data: &data,
-        });
+        let bytes = npy_bytes(&NpyArray { name: "a", shape: vec![2, 3], data: &data });
         let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
         assert_eq!((10 + header_len) % 64, 0);
         let header = std::str::from_utf8(&bytes[10..10 + header_len]).unwrap();
         assert!(header.contains("'shape': (2, 3)") && header.ends_with('\n'));
-        assert_eq!(
-            &bytes[10 + header_len..10 + header_len + 8],
-            &1.0f64.to_le_bytes()
-        );
+        assert_eq!(&bytes[10 + header_len..10 + header_len + 8], &1.0f64.to_le_bytes());
         assert_eq!(bytes.len(), 10 + header_len + 48);
     }
 }

@@ -7,10 +7,8 @@ use std::path::{Path, PathBuf};
 
 /// Creates `dir` (and parents) if needed.
 pub fn ensure_dir(dir: &Path) -> Result<(), PipelineError> {
-    std::fs::create_dir_all(dir).map_err(|source| PipelineError::Output {
-        path: dir.to_path_buf(),
-        source,
-    })
+    std::fs::create_dir_all(dir)
+        .map_err(|source| PipelineError::Output { path: dir.to_path_buf(), source })
 }
 
 /// Writes `bytes` to `dir/name` atomically (temporary file, then rename).
@@ -18,10 +16,7 @@ pub fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<PathBuf, Pip
     ensure_dir(dir)?;
     let path = dir.join(name);
     let tmp = dir.join(format!(".{name}.partial"));
-    let err = |source| PipelineError::Output {
-        path: path.clone(),
-        source,
-    };
+    let err = |source| PipelineError::Output { path: path.clone(), source };
     let mut f = std::fs::File::create(&tmp).map_err(err)?;
     f.write_all(bytes).map_err(err)?;
     f.sync_all().map_err(err)?;

@@ -4,17 +4,12 @@ use std::path::PathBuf;
 
 /// The workspace root (the folder holding `scenarios/` and `out/`).
 pub fn workspace_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .map(PathBuf::from)
-        .unwrap_or_default()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().map(PathBuf::from).unwrap_or_default()
 }
 
 /// `scenarios/NAME.toml` in the workspace.
 pub fn default_scenario(name: &str) -> PathBuf {
-    workspace_root()
-        .join("scenarios")
-        .join(format!("{name}.toml"))
+    workspace_root().join("scenarios").join(format!("{name}.toml"))
 }
 
 /// `out/NAME` in the workspace.

@@ -47,11 +47,7 @@ pub struct RunOptions {
 
 impl Default for RunOptions {
     fn default() -> Self {
-        Self {
-            statics_only: false,
-            method: None,
-            max_recording_bytes: DEFAULT_MAX_RECORDING_BYTES,
-        }
+        Self { statics_only: false, method: None, max_recording_bytes: DEFAULT_MAX_RECORDING_BYTES }
     }
 }
 
@@ -261,14 +257,7 @@ fn targets(
 ) -> Result<Targets, PipelineError> {
     let task_error = |e: bilevel_opt::TaskError| PipelineError::Task(e.to_string());
     match (&scenario.task, expected) {
-        (
-            Task::Reach {
-                targets,
-                mu_tip,
-                switch_times,
-            },
-            "reach",
-        ) => {
+        (Task::Reach { targets, mu_tip, switch_times }, "reach") => {
             let problems = targets
                 .iter()
                 .map(|t| {
@@ -286,12 +275,7 @@ fn targets(
         }
         (
             Task::Grasp {
-                object_center,
-                object_radius,
-                mu_grasp,
-                grasp_from,
-                switch_times,
-                ..
+                object_center, object_radius, mu_grasp, grasp_from, switch_times, ..
             },
             "grasp",
         ) => {
@@ -318,9 +302,7 @@ fn targets(
 /// The object's penalty stiffness in the simulation, N/m² (0 unless grasping).
 fn contact_stiffness(scenario: &Scenario) -> f64 {
     match scenario.task {
-        Task::Grasp {
-            contact_stiffness, ..
-        } => contact_stiffness,
+        Task::Grasp { contact_stiffness, .. } => contact_stiffness,
         _ => 0.0,
     }
 }
@@ -328,36 +310,30 @@ fn contact_stiffness(scenario: &Scenario) -> f64 {
 /// The grasped object as the simulator's obstacle (none for reach, or with stiffness 0).
 fn obstacle(scenario: &Scenario) -> Option<Obstacle> {
     match scenario.task {
-        Task::Grasp {
-            object_center,
-            object_radius,
-            contact_stiffness,
-            ..
-        } if contact_stiffness > 0.0 => Some(Obstacle {
-            center_x: object_center[0],
-            center_y: object_center[1],
-            radius: object_radius,
-            stiffness: contact_stiffness,
-        }),
+        Task::Grasp { object_center, object_radius, contact_stiffness, .. }
+            if contact_stiffness > 0.0 =>
+        {
+            Some(Obstacle {
+                center_x: object_center[0],
+                center_y: object_center[1],
+                radius: object_radius,
+                stiffness: contact_stiffness,
+            })
+        }
         _ => None,
     }
 }
 
 fn damping(scenario: &Scenario) -> Damping {
     match scenario.damping.model {
-        DampingModel::MassProportional => Damping::MassProportional {
-            rate: scenario.damping.rate,
-        },
-        DampingModel::PerLength => Damping::PerLength {
-            gamma: scenario.damping.gamma,
-        },
+        DampingModel::MassProportional => Damping::MassProportional { rate: scenario.damping.rate },
+        DampingModel::PerLength => Damping::PerLength { gamma: scenario.damping.gamma },
     }
 }
 
 fn optimizer_options(scenario: &Scenario, run: &RunOptions) -> OptimizerOptions {
-    let method = run
-        .method
-        .unwrap_or_else(|| scenario.optimizer.method.parse().unwrap_or_default());
+    let method =
+        run.method.unwrap_or_else(|| scenario.optimizer.method.parse().unwrap_or_default());
     let mut o = OptimizerOptions::new(method);
     o.tolerance = scenario.optimizer.tolerance;
     o.step = scenario.optimizer.step;
@@ -389,29 +365,16 @@ fn parameters(scenario: &Scenario, options: &OptimizerOptions, t: &Targets) -> R
         ("extra_starts", json!(options.extra_starts)),
     ]);
     let s = &scenario.simulation;
-    let simulation = BTreeMap::from([
-        ("dt", s.dt),
-        ("final_time", s.final_time),
-        ("record_fps", s.record_fps),
-    ]);
-    let mut task = BTreeMap::from([
-        ("kind", json!(t.kind)),
-        ("switch_times", json!(t.switch_times)),
-    ]);
+    let simulation =
+        BTreeMap::from([("dt", s.dt), ("final_time", s.final_time), ("record_fps", s.record_fps)]);
+    let mut task =
+        BTreeMap::from([("kind", json!(t.kind)), ("switch_times", json!(t.switch_times))]);
     match &scenario.task {
-        Task::Reach {
-            targets, mu_tip, ..
-        } => {
+        Task::Reach { targets, mu_tip, .. } => {
             task.insert("targets", json!(targets));
             task.insert("mu_tip", json!(mu_tip));
         }
-        Task::Grasp {
-            object_center,
-            object_radius,
-            mu_grasp,
-            grasp_from,
-            ..
-        } => {
+        Task::Grasp { object_center, object_radius, mu_grasp, grasp_from, .. } => {
             task.insert("object_center", json!(object_center));
             task.insert("object_radius", json!(object_radius));
             task.insert("mu_grasp", json!(mu_grasp));
@@ -421,10 +384,7 @@ fn parameters(scenario: &Scenario, options: &OptimizerOptions, t: &Targets) -> R
         Task::Statics { .. } | Task::Workspace { .. } => {}
     }
     RunParameters {
-        model: ModelParameters {
-            arm: scenario.arm.clone(),
-            muscles: scenario.muscles,
-        },
+        model: ModelParameters { arm: scenario.arm.clone(), muscles: scenario.muscles },
         damping,
         optimizer,
         simulation,
@@ -535,26 +495,19 @@ pub fn run_scenario(
     let mut status = String::from("complete");
     for (k, problem) in t.problems.iter().enumerate() {
         if observer.stop_requested() {
-            status = format!(
-                "interrupted while optimising (target {} of {})",
-                k + 1,
-                t.problems.len()
-            );
+            status =
+                format!("interrupted while optimising (target {} of {})", k + 1, t.problems.len());
             break;
         }
         solutions.push(
-            optimize(problem, &options).map_err(|e| PipelineError::Optimization {
-                target: k,
-                message: e.to_string(),
-            })?,
+            optimize(problem, &options)
+                .map_err(|e| PipelineError::Optimization { target: k, message: e.to_string() })?,
         );
         observer.advance(k as u64 + 1);
     }
     observer.end();
-    let mut timing = Timing {
-        optimization_seconds: clock.elapsed().as_secs_f64(),
-        ..Timing::default()
-    };
+    let mut timing =
+        Timing { optimization_seconds: clock.elapsed().as_secs_f64(), ..Timing::default() };
     let mut summary = Summary {
         task: t.kind,
         status,
@@ -576,22 +529,14 @@ pub fn run_scenario(
     let mut failure = None;
     if !run.statics_only && solutions.len() == t.problems.len() {
         let clock = Instant::now();
-        let (sim_summary, rec, end) = simulate(
-            scenario,
-            &energy,
-            &solutions,
-            &t,
-            simulator_parameters,
-            observer,
-        )?;
+        let (sim_summary, rec, end) =
+            simulate(scenario, &energy, &solutions, &t, simulator_parameters, observer)?;
         timing.simulation_seconds = clock.elapsed().as_secs_f64();
         match end {
             SimulationEnd::Finished => {}
             SimulationEnd::Stopped => {
-                summary.status = format!(
-                    "interrupted while simulating at t = {:.4} s",
-                    sim_summary.time_reached
-                )
+                summary.status =
+                    format!("interrupted while simulating at t = {:.4} s", sim_summary.time_reached)
             }
             SimulationEnd::Failed(e) => {
                 summary.status = format!("failed: {e}");
@@ -603,22 +548,11 @@ pub fn run_scenario(
     }
 
     let clock = Instant::now();
-    let mut files = write_outputs(
-        out_dir,
-        &summary,
-        &solutions,
-        &t,
-        &energy,
-        recording.as_ref(),
-    )?;
+    let mut files = write_outputs(out_dir, &summary, &solutions, &t, &energy, recording.as_ref())?;
     timing.output_seconds = clock.elapsed().as_secs_f64();
     summary.timing = timing;
     files.push(write_json(out_dir, "summary.json", &summary)?);
-    Ok(Outcome {
-        summary,
-        files,
-        failure,
-    })
+    Ok(Outcome { summary, files, failure })
 }
 
 /// How a simulation ended.
@@ -660,11 +594,7 @@ fn simulate(
     let clock = Instant::now();
     let end = match sim.run_until_with(s.final_time, &mut rec, progress_every, |p| {
         observer.advance(p.step);
-        if observer.stop_requested() {
-            ControlFlow::Break(())
-        } else {
-            ControlFlow::Continue(())
-        }
+        if observer.stop_requested() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
     }) {
         Ok(RunStatus::Finished) => SimulationEnd::Finished,
         Ok(RunStatus::Stopped) => SimulationEnd::Stopped,
@@ -677,31 +607,20 @@ fn simulate(
     // samples before the first non-finite number, so no output file holds one.
     let finite = |x: &dynamics_sim::Sample| {
         let e = &x.energy;
-        [
-            x.tip.x,
-            x.tip.y,
-            x.tip.theta,
-            e.total(),
-            e.kinetic(),
-            e.potential,
-        ]
-        .iter()
-        .all(|v| v.is_finite())
+        [x.tip.x, x.tip.y, x.tip.theta, e.total(), e.kinetic(), e.potential]
+            .iter()
+            .all(|v| v.is_finite())
     };
     let per = rec.radii.len();
     let valid = (0..rec.samples.len())
         .take_while(|&k| {
             finite(&rec.samples[k])
-                && rec
-                    .shape(k)
-                    .iter()
-                    .all(|p| p.x.is_finite() && p.y.is_finite())
+                && rec.shape(k).iter().all(|p| p.x.is_finite() && p.y.is_finite())
         })
         .count();
     rec.samples.truncate(valid);
     rec.shapes.truncate(valid * per);
-    rec.probes
-        .retain(|p| p.tip.x.is_finite() && p.tip.y.is_finite());
+    rec.probes.retain(|p| p.tip.x.is_finite() && p.tip.y.is_finite());
     let static_tips: Vec<Pose> = solutions.iter().map(|s| s.static_tip()).collect();
     let tip_before_switch: Vec<[f64; 2]> = rec.probes.iter().map(|p| [p.tip.x, p.tip.y]).collect();
     let settled_tip_error = rec
@@ -723,9 +642,8 @@ fn simulate(
                 .iter()
                 .filter(|x| x.time > start && x.time <= end + 0.5 * s.dt)
                 .collect();
-            let last_out = within
-                .iter()
-                .rposition(|x| (x.tip.x - q.x).hypot(x.tip.y - q.y) > SETTLED);
+            let last_out =
+                within.iter().rposition(|x| (x.tip.x - q.x).hypot(x.tip.y - q.y) > SETTLED);
             match last_out {
                 None => within.first().map(|x| x.time - start),
                 Some(k) if k + 1 < within.len() => Some(within[k + 1].time - start),
@@ -742,11 +660,7 @@ fn simulate(
         })
         .collect();
     let max_relative_energy_rise = (0..solutions.len())
-        .map(|k| {
-            mono.iter()
-                .find(|m| m.piece == k)
-                .map_or(0.0, |m| m.relative_rise)
-        })
+        .map(|k| mono.iter().find(|m| m.piece == k).map_or(0.0, |m| m.relative_rise))
         .collect();
     let (final_contact_fraction, max_penetration) = match &t.grasp {
         Some(g) => {
@@ -886,21 +800,13 @@ fn write_outputs(
             dir,
             "shapes.npz",
             &[
-                NpyArray {
-                    name: "time",
-                    shape: vec![n_t],
-                    data: &time,
-                },
+                NpyArray { name: "time", shape: vec![n_t], data: &time },
                 NpyArray {
                     name: "position_collection",
                     shape: vec![1, n_t, 3, n_nodes],
                     data: &pos,
                 },
-                NpyArray {
-                    name: "radius_collection",
-                    shape: vec![1, n_t, n_nodes],
-                    data: &rad,
-                },
+                NpyArray { name: "radius_collection", shape: vec![1, n_t, n_nodes], data: &rad },
             ],
         )?);
         let stride = (n_t / 24).max(1);
@@ -915,17 +821,9 @@ fn write_outputs(
             kinetic: rec.samples.iter().map(|x| x.energy.kinetic()).collect(),
             switches: t.switch_times.iter().skip(1).copied().collect(),
         };
-        files.extend(crate::figures::save(
-            &Figure::Energy(&energy_fig),
-            dir,
-            "energy",
-        )?);
+        files.extend(crate::figures::save(&Figure::Energy(&energy_fig), dir, "energy")?);
     }
     files.extend(crate::figures::save(&Figure::Arm(&arm_fig), dir, "arm")?);
-    files.extend(crate::figures::save(
-        &Figure::Activations(&act_fig),
-        dir,
-        "activations",
-    )?);
+    files.extend(crate::figures::save(&Figure::Activations(&act_fig), dir, "activations")?);
     Ok(files)
 }

@@ -72,10 +72,7 @@ pub fn run(scenario: &Scenario) -> Result<StaticsSummary, PipelineError> {
             .enumerate()
             .map(|(m, n)| (*n, activations.profile(m)))
             .collect(),
-        parameters: Parameters {
-            arm: scenario.arm.clone(),
-            muscles: scenario.muscles,
-        },
+        parameters: Parameters { arm: scenario.arm.clone(), muscles: scenario.muscles },
     })
 }
 

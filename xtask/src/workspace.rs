@@ -64,10 +64,8 @@ impl std::str::FromStr for Shard {
     fn from_str(s: &str) -> Result<Self, String> {
         let bad = || format!("--shard {s:?}: allowed I/N with integers 0 ≤ I < N (e.g. 0/4)");
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
-        let (index, count) = (
-            i.trim().parse().map_err(|_| bad())?,
-            n.trim().parse().map_err(|_| bad())?,
-        );
+        let (index, count) =
+            (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
         if count == 0 || index >= count {
             return Err(bad());
         }
@@ -114,78 +112,38 @@ fn rows_cols(grid: &Grid) -> (usize, usize) {
 /// The corners of cell (row, col), m, counter-clockwise.
 pub fn cell(grid: &Grid, row: usize, col: usize) -> [[f64; 2]; 4] {
     match *grid {
-        Grid::Cartesian {
-            x_range,
-            y_range,
-            nx,
-            ny,
-        } => {
-            let (dx, dy) = (
-                (x_range[1] - x_range[0]) / nx as f64,
-                (y_range[1] - y_range[0]) / ny as f64,
-            );
+        Grid::Cartesian { x_range, y_range, nx, ny } => {
+            let (dx, dy) =
+                ((x_range[1] - x_range[0]) / nx as f64, (y_range[1] - y_range[0]) / ny as f64);
             let (x0, y0) = (x_range[0] + col as f64 * dx, y_range[0] + row as f64 * dy);
             [[x0, y0], [x0 + dx, y0], [x0 + dx, y0 + dy], [x0, y0 + dy]]
         }
-        Grid::Polar {
-            r_range,
-            theta_range,
-            nr,
-            ntheta,
-        } => {
+        Grid::Polar { r_range, theta_range, nr, ntheta } => {
             let (dr, dt) = (
                 (r_range[1] - r_range[0]) / nr as f64,
                 (theta_range[1] - theta_range[0]) / ntheta as f64,
             );
-            let (r0, t0) = (
-                r_range[0] + row as f64 * dr,
-                theta_range[0] + col as f64 * dt,
-            );
+            let (r0, t0) = (r_range[0] + row as f64 * dr, theta_range[0] + col as f64 * dt);
             let at = |r: f64, t: f64| [r * t.cos(), r * t.sin()];
-            [
-                at(r0, t0),
-                at(r0, t0 + dt),
-                at(r0 + dr, t0 + dt),
-                at(r0 + dr, t0),
-            ]
+            [at(r0, t0), at(r0, t0 + dt), at(r0 + dr, t0 + dt), at(r0 + dr, t0)]
         }
     }
 }
 
 fn centre_and_area(grid: &Grid, row: usize, col: usize) -> ([f64; 2], f64) {
     match *grid {
-        Grid::Cartesian {
-            x_range,
-            y_range,
-            nx,
-            ny,
-        } => {
-            let (dx, dy) = (
-                (x_range[1] - x_range[0]) / nx as f64,
-                (y_range[1] - y_range[0]) / ny as f64,
-            );
-            (
-                [
-                    x_range[0] + (col as f64 + 0.5) * dx,
-                    y_range[0] + (row as f64 + 0.5) * dy,
-                ],
-                dx * dy,
-            )
+        Grid::Cartesian { x_range, y_range, nx, ny } => {
+            let (dx, dy) =
+                ((x_range[1] - x_range[0]) / nx as f64, (y_range[1] - y_range[0]) / ny as f64);
+            ([x_range[0] + (col as f64 + 0.5) * dx, y_range[0] + (row as f64 + 0.5) * dy], dx * dy)
         }
-        Grid::Polar {
-            r_range,
-            theta_range,
-            nr,
-            ntheta,
-        } => {
+        Grid::Polar { r_range, theta_range, nr, ntheta } => {
             let (dr, dt) = (
                 (r_range[1] - r_range[0]) / nr as f64,
                 (theta_range[1] - theta_range[0]) / ntheta as f64,
             );
-            let (r, t) = (
-                r_range[0] + (row as f64 + 0.5) * dr,
-                theta_range[0] + (col as f64 + 0.5) * dt,
-            );
+            let (r, t) =
+                (r_range[0] + (row as f64 + 0.5) * dr, theta_range[0] + (col as f64 + 0.5) * dt);
             ([r * t.cos(), r * t.sin()], r * dr * dt)
         }
     }
@@ -202,21 +160,12 @@ fn point(
     let tip = sol.static_tip();
     let l = energy.arm().element_length();
     let effort: Vec<f64> = (0..energy.muscle_count())
-        .map(|m| {
-            0.5 * l
-                * sol
-                    .activations
-                    .profile(m)
-                    .iter()
-                    .map(|a| a * a)
-                    .sum::<f64>()
-        })
+        .map(|m| 0.5 * l * sol.activations.profile(m).iter().map(|a| a * a).sum::<f64>())
         .collect();
-    let (best, &e) =
-        effort.iter().enumerate().fold(
-            (0, &0.0),
-            |acc, (m, e)| if *e > *acc.1 { (m, e) } else { acc },
-        );
+    let (best, &e) = effort
+        .iter()
+        .enumerate()
+        .fold((0, &0.0), |acc, (m, e)| if *e > *acc.1 { (m, e) } else { acc });
     Point {
         index,
         row,
@@ -229,11 +178,7 @@ fn point(
         cost_task_m: sol.cost.task,
         iterations: sol.report.iterations,
         converged: sol.report.converged,
-        dominant_muscle: if e > 0.0 {
-            MUSCLE_NAMES[best].to_string()
-        } else {
-            "none".to_string()
-        },
+        dominant_muscle: if e > 0.0 { MUSCLE_NAMES[best].to_string() } else { "none".to_string() },
         effort_lm_top_m: effort[0],
         effort_lm_bottom_m: effort[1],
         effort_tm_m: effort[2],
@@ -242,13 +187,7 @@ fn point(
 
 /// Solves the rows of the grid in `shard` and returns their points in index order.
 pub fn solve(scenario: &Scenario, shard: Shard) -> Result<(Vec<Point>, f64), PipelineError> {
-    let Task::Workspace {
-        grid,
-        mu_tip,
-        warm_start,
-        reach_tolerance,
-    } = &scenario.task
-    else {
+    let Task::Workspace { grid, mu_tip, warm_start, reach_tolerance } = &scenario.task else {
         return Err(PipelineError::WrongTask {
             file: scenario.source.clone(),
             expected: "workspace",
@@ -315,9 +254,7 @@ pub fn solve(scenario: &Scenario, shard: Shard) -> Result<(Vec<Point>, f64), Pip
         }
         Ok(out)
     };
-    let mine: Vec<usize> = (0..rows)
-        .filter(|r| r % shard.count == shard.index)
-        .collect();
+    let mine: Vec<usize> = (0..rows).filter(|r| r % shard.count == shard.index).collect();
     let results: Vec<Result<Vec<Point>, PipelineError>> =
         mine.par_iter().map(|&r| solve_row(r)).collect();
     let mut points = Vec::with_capacity(mine.len() * cols);
@@ -354,10 +291,8 @@ fn to_csv(points: &[Point]) -> String {
 }
 
 fn from_csv(path: &Path) -> Result<Vec<Point>, PipelineError> {
-    let text = std::fs::read_to_string(path).map_err(|source| PipelineError::Output {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| PipelineError::Output { path: path.to_path_buf(), source })?;
     let bad = |line: usize, what: &str| {
         PipelineError::Merge(format!("{}: line {}: {what}", path.display(), line + 1))
     };
@@ -372,13 +307,10 @@ fn from_csv(path: &Path) -> Result<Vec<Point>, PipelineError> {
             if f.len() != 15 {
                 return Err(bad(k + 1, "expected 15 fields"));
             }
-            let num = |i: usize| {
-                f[i].parse::<f64>()
-                    .map_err(|_| bad(k + 1, "a number does not parse"))
-            };
+            let num =
+                |i: usize| f[i].parse::<f64>().map_err(|_| bad(k + 1, "a number does not parse"));
             let int = |i: usize| {
-                f[i].parse::<usize>()
-                    .map_err(|_| bad(k + 1, "an integer does not parse"))
+                f[i].parse::<usize>().map_err(|_| bad(k + 1, "an integer does not parse"))
             };
             Ok(Point {
                 index: int(0)?,
@@ -424,11 +356,7 @@ fn write_all(
     arm_length: f64,
     arm_radius: [f64; 2],
 ) -> Result<Vec<PathBuf>, PipelineError> {
-    let mut files = vec![write_atomic(
-        out,
-        "workspace.csv",
-        to_csv(points).as_bytes(),
-    )?];
+    let mut files = vec![write_atomic(out, "workspace.csv", to_csv(points).as_bytes())?];
     let cells: Vec<[[f64; 2]; 4]> = points.iter().map(|p| cell(grid, p.row, p.col)).collect();
     let (rows, cols) = rows_cols(grid);
     let mut reach = vec![None; rows * cols];
@@ -466,18 +394,11 @@ fn write_all(
             "Static tip error, log10(m); the {:.0} mm contour in black",
             tolerance * 1e3
         ),
-        values: points
-            .iter()
-            .map(|p| p.static_tip_error_m.max(1e-9).log10())
-            .collect(),
+        values: points.iter().map(|p| p.static_tip_error_m.max(1e-9).log10()).collect(),
         legend: "log10 tip error (m)".into(),
         ..base.clone()
     };
-    files.extend(crate::figures::save(
-        &Figure::Map(&error),
-        out,
-        "tip_error",
-    )?);
+    files.extend(crate::figures::save(&Figure::Map(&error), out, "tip_error")?);
     let effort = MapFigure {
         title: "Muscle effort ½∫Σα² ds (m) of the optimal reach".into(),
         values: points.iter().map(|p| p.cost_activation_m).collect(),
@@ -493,11 +414,7 @@ fn write_all(
             .collect(),
         ..base
     };
-    files.extend(crate::figures::save(
-        &Figure::Map(&dominant),
-        out,
-        "dominant_muscle",
-    )?);
+    files.extend(crate::figures::save(&Figure::Map(&dominant), out, "dominant_muscle")?);
     files.push(write_json(out, "summary.json", summary)?);
     Ok(files)
 }
@@ -512,10 +429,8 @@ fn summarise(
 ) -> WorkspaceSummary {
     let (rows, cols) = rows_cols(grid);
     let cells = (0..rows).filter(|r| r % shard.count == shard.index).count() * cols;
-    let reachable: Vec<&Point> = points
-        .iter()
-        .filter(|p| p.static_tip_error_m <= tolerance)
-        .collect();
+    let reachable: Vec<&Point> =
+        points.iter().filter(|p| p.static_tip_error_m <= tolerance).collect();
     WorkspaceSummary {
         grid: serde_json::to_value(grid).expect("a grid serialises"),
         shard,
@@ -524,10 +439,7 @@ fn summarise(
         converged: points.iter().filter(|p| p.converged).count(),
         reachable: reachable.len(),
         reach_tolerance_m: tolerance,
-        reachable_area_m2: reachable
-            .iter()
-            .map(|p| centre_and_area(grid, p.row, p.col).1)
-            .sum(),
+        reachable_area_m2: reachable.iter().map(|p| centre_and_area(grid, p.row, p.col).1).sum(),
         seconds,
         threads: rayon::current_num_threads(),
         peak_memory_bytes: peak_memory_bytes(),
@@ -542,12 +454,7 @@ pub fn run_file(
     shard: Shard,
 ) -> Result<(WorkspaceSummary, Vec<PathBuf>), PipelineError> {
     let scenario = Scenario::load(scenario_path)?;
-    let Task::Workspace {
-        grid,
-        reach_tolerance,
-        ..
-    } = &scenario.task
-    else {
+    let Task::Workspace { grid, reach_tolerance, .. } = &scenario.task else {
         return Err(PipelineError::WrongTask {
             file: scenario.source.clone(),
             expected: "workspace",
@@ -555,14 +462,7 @@ pub fn run_file(
         });
     };
     let (points, seconds) = solve(&scenario, shard)?;
-    let summary = summarise(
-        grid,
-        &points,
-        *reach_tolerance,
-        shard,
-        seconds,
-        parameters(&scenario),
-    );
+    let summary = summarise(grid, &points, *reach_tolerance, shard, seconds, parameters(&scenario));
     let files = write_all(
         out,
         grid,
@@ -587,10 +487,8 @@ pub fn merge(
     let mut summaries_excluded = 0;
     for dir in dirs {
         let path = dir.join("summary.json");
-        let text = std::fs::read_to_string(&path).map_err(|source| PipelineError::Output {
-            path: path.clone(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(&path)
+            .map_err(|source| PipelineError::Output { path: path.clone(), source })?;
         let s: WorkspaceSummary = serde_json::from_str(&text)
             .map_err(|e| PipelineError::Merge(format!("{}: {e}", path.display())))?;
         if let Some(f) = &first {
@@ -615,9 +513,7 @@ pub fn merge(
     points.sort_by_key(|p| p.index);
     let (rows, cols) = rows_cols(&grid);
     if points.windows(2).any(|w| w[0].index == w[1].index) {
-        return Err(PipelineError::Merge(
-            "a target appears in more than one shard".into(),
-        ));
+        return Err(PipelineError::Merge("a target appears in more than one shard".into()));
     }
     if points.len() + summaries_excluded != rows * cols {
         return Err(PipelineError::Merge(format!(
@@ -679,10 +575,7 @@ mod tests {
 
     #[test]
     fn shards_parse_and_refuse_bad_forms() {
-        assert_eq!(
-            "1/4".parse::<Shard>().unwrap(),
-            Shard { index: 1, count: 4 }
-        );
+        assert_eq!("1/4".parse::<Shard>().unwrap(), Shard { index: 1, count: 4 });
         for bad in ["4/4", "1", "a/b", "0/0", "-1/3"] {
             assert!(bad.parse::<Shard>().is_err(), "{bad}");
         }
@@ -690,12 +583,7 @@ mod tests {
 
     #[test]
     fn cells_tile_the_grid_and_areas_sum_to_its_area() {
-        let g = Grid::Cartesian {
-            x_range: [-0.2, 0.2],
-            y_range: [-0.1, 0.3],
-            nx: 6,
-            ny: 4,
-        };
+        let g = Grid::Cartesian { x_range: [-0.2, 0.2], y_range: [-0.1, 0.3], nx: 6, ny: 4 };
         let total: f64 = (0..4)
             .flat_map(|r| (0..6).map(move |c| (r, c)))
             .map(|(r, c)| centre_and_area(&g, r, c).1)

@@ -27,14 +27,8 @@ record_fps = 50.0
 fn short_reach_writes_every_output_with_the_documented_schema_and_settles_on_each_target() {
     let scenario = Scenario::parse(SHORT_REACH, Path::new("short-reach.toml")).unwrap();
     let out = temp_dir("reach");
-    let outcome = run_scenario(
-        "reach",
-        &scenario,
-        &out,
-        &RunOptions::default(),
-        &mut Silent,
-    )
-    .unwrap();
+    let outcome =
+        run_scenario("reach", &scenario, &out, &RunOptions::default(), &mut Silent).unwrap();
     for name in [
         "summary.json",
         "trajectory.csv",
@@ -63,14 +57,8 @@ fn short_reach_writes_every_output_with_the_documented_schema_and_settles_on_eac
     let solutions = json["solutions"].as_array().unwrap();
     assert_eq!(solutions.len(), 2);
     for sol in solutions {
-        for key in [
-            "target",
-            "activations",
-            "static_tip",
-            "static_tip_error",
-            "cost",
-            "optimizer",
-        ] {
+        for key in ["target", "activations", "static_tip", "static_tip_error", "cost", "optimizer"]
+        {
             assert!(!sol[key].is_null(), "solutions[].{key} missing");
         }
         for m in ["lm_top", "lm_bottom", "tm"] {
@@ -79,13 +67,7 @@ fn short_reach_writes_every_output_with_the_documented_schema_and_settles_on_eac
         for k in ["total", "activation", "task"] {
             assert!(sol["cost"][k].is_f64());
         }
-        for k in [
-            "method",
-            "iterations",
-            "converged",
-            "kkt_residual",
-            "seconds",
-        ] {
+        for k in ["method", "iterations", "converged", "kkt_residual", "seconds"] {
             assert!(!sol["optimizer"][k].is_null(), "optimizer.{k} missing");
         }
         assert!(
@@ -101,10 +83,7 @@ fn short_reach_writes_every_output_with_the_documented_schema_and_settles_on_eac
     assert!(sim["seconds"].as_f64().unwrap() > 0.0);
     assert_eq!(sim["tip_before_switch"].as_array().unwrap().len(), 2);
     for e in sim["settled_tip_error"].as_array().unwrap() {
-        assert!(
-            e.as_f64().unwrap() < 1e-3,
-            "simulated tip {e} m from the static tip"
-        );
+        assert!(e.as_f64().unwrap() < 1e-3, "simulated tip {e} m from the static tip");
     }
     assert_eq!(sim["energy_monotone"], serde_json::json!([true, true]));
 
@@ -125,16 +104,10 @@ fn statics_only_reach_writes_no_simulation_and_reports_an_unreachable_target_as_
     let text = "[arm]\nelements = 16\n[task]\nkind = \"reach\"\ntargets = [[0.3, 0.0]]\n";
     let scenario = Scenario::parse(text, Path::new("far.toml")).unwrap();
     let out = temp_dir("far");
-    let options = RunOptions {
-        statics_only: true,
-        ..RunOptions::default()
-    };
+    let options = RunOptions { statics_only: true, ..RunOptions::default() };
     let outcome = run_scenario("reach", &scenario, &out, &options, &mut Silent).unwrap();
     let sol = &outcome.summary.solutions[0];
-    assert!(
-        sol.static_tip_error.unwrap() > 0.05,
-        "an arm of 0.2 m cannot reach 0.3 m"
-    );
+    assert!(sol.static_tip_error.unwrap() > 0.05, "an arm of 0.2 m cannot reach 0.3 m");
     assert!(outcome.summary.simulation.is_none());
     assert!(!out.join("trajectory.csv").exists());
     assert!(out.join("summary.json").is_file());
@@ -143,13 +116,8 @@ fn statics_only_reach_writes_no_simulation_and_reports_an_unreachable_target_as_
 #[test]
 fn running_a_statics_scenario_as_reach_is_refused_naming_the_field() {
     let scenario = Scenario::parse("", Path::new("statics.toml")).unwrap();
-    let err = run_scenario(
-        "reach",
-        &scenario,
-        &temp_dir("wrong"),
-        &RunOptions::default(),
-        &mut Silent,
-    )
-    .unwrap_err();
+    let err =
+        run_scenario("reach", &scenario, &temp_dir("wrong"), &RunOptions::default(), &mut Silent)
+            .unwrap_err();
     assert!(err.to_string().contains("task.kind"), "{err}");
 }

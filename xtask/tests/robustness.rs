@@ -114,34 +114,15 @@ fn a_diverging_run_ends_with_an_error_and_keeps_finite_results_with_its_status()
     let text = "[arm]\nelements = 20\n[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\ndt = 5e-3\nfinal_time = 1.0\nallow_unstable_time_step = true\n";
     let scenario = Scenario::parse(text, Path::new("unstable.toml")).unwrap();
     let out = temp_dir("diverge");
-    let outcome = run_scenario(
-        "reach",
-        &scenario,
-        &out,
-        &RunOptions::default(),
-        &mut Silent,
-    )
-    .unwrap();
-    let failure = outcome
-        .failure
-        .expect("Δt = 5e-3 s is far above the limit: the run diverges");
-    assert!(
-        failure.contains("diverged at step") && failure.contains("element"),
-        "{failure}"
-    );
+    let outcome =
+        run_scenario("reach", &scenario, &out, &RunOptions::default(), &mut Silent).unwrap();
+    let failure = outcome.failure.expect("Δt = 5e-3 s is far above the limit: the run diverges");
+    assert!(failure.contains("diverged at step") && failure.contains("element"), "{failure}");
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
-    assert!(
-        summary.contains("\"status\": \"failed: the simulation diverged"),
-        "{summary}"
-    );
+    assert!(summary.contains("\"status\": \"failed: the simulation diverged"), "{summary}");
     for file in ["summary.json", "trajectory.csv", "activations.csv"] {
-        let text = std::fs::read_to_string(out.join(file))
-            .unwrap()
-            .to_lowercase();
-        assert!(
-            !text.contains("nan") && !text.contains("inf"),
-            "{file} holds a non-finite number"
-        );
+        let text = std::fs::read_to_string(out.join(file)).unwrap().to_lowercase();
+        assert!(!text.contains("nan") && !text.contains("inf"), "{file} holds a non-finite number");
     }
 }
 
@@ -150,19 +131,10 @@ fn an_unstable_time_step_is_refused_before_any_work_naming_the_field_and_the_lim
     let text = "[arm]\nelements = 20\n[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\ndt = 5e-3\n";
     let scenario = Scenario::parse(text, Path::new("unstable.toml")).unwrap();
     let out = temp_dir("refused");
-    let err = run_scenario(
-        "reach",
-        &scenario,
-        &out,
-        &RunOptions::default(),
-        &mut Silent,
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(
-        err.contains("simulation.dt") && err.contains("stability limit"),
-        "{err}"
-    );
+    let err = run_scenario("reach", &scenario, &out, &RunOptions::default(), &mut Silent)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("simulation.dt") && err.contains("stability limit"), "{err}");
     assert!(!out.exists(), "nothing is written for a refused scenario");
 }
 
@@ -171,15 +143,9 @@ fn a_recording_above_the_limit_is_refused_with_its_estimate_and_the_option_that_
     let text = "[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\nfinal_time = 100.0\nrecord_fps = 100000.0\n";
     let scenario = Scenario::parse(text, Path::new("huge.toml")).unwrap();
     let out = temp_dir("huge");
-    let err = run_scenario(
-        "reach",
-        &scenario,
-        &out,
-        &RunOptions::default(),
-        &mut Silent,
-    )
-    .unwrap_err()
-    .to_string();
+    let err = run_scenario("reach", &scenario, &out, &RunOptions::default(), &mut Silent)
+        .unwrap_err()
+        .to_string();
     assert!(
         err.contains("GiB")
             && err.contains("--max-recording-gib")
@@ -237,7 +203,8 @@ mod optimiser_edges {
     use rod_kinematics::Arm;
 
     fn energy() -> StoredEnergy {
-        StoredEnergy::octopus(Arm { elements: 20, ..Arm::default() }, &MuscleParameters::default()).unwrap()
+        StoredEnergy::octopus(Arm { elements: 20, ..Arm::default() }, &MuscleParameters::default())
+            .unwrap()
     }
 
     #[test]
@@ -256,7 +223,10 @@ mod optimiser_edges {
     fn a_target_on_the_workspace_boundary_is_reached_at_the_arms_full_extension() {
         // Uniform TM = 1 stretches the arm to its longest; its tip is on the boundary.
         let e = energy();
-        let longest = statics_solver::solve(&e, &Activations::uniform(&[0.0, 0.0, 1.0], 20).unwrap()).unwrap().tip();
+        let longest =
+            statics_solver::solve(&e, &Activations::uniform(&[0.0, 0.0, 1.0], 20).unwrap())
+                .unwrap()
+                .tip();
         let problem = Problem::new(e, Reach::paper([longest.x, longest.y]).unwrap()).unwrap();
         let sol = optimize(&problem, &OptimizerOptions::default()).unwrap();
         let tip = sol.static_tip();

@@ -38,21 +38,10 @@ fn bad_scenario_names_file_field_value_and_what_is_allowed_and_writes_nothing() 
     )
     .unwrap();
     let out = dir.join("out");
-    let err = xtask::statics::run_file(&file, &out)
-        .unwrap_err()
-        .to_string();
+    let err = xtask::statics::run_file(&file, &out).unwrap_err().to_string();
     assert!(err.contains("bad.toml"), "{err}");
-    assert!(
-        err.contains("arm.length") && err.contains("-0.2") && err.contains("> 0"),
-        "{err}"
-    );
-    assert!(
-        err.contains("activations.lm_top") && err.contains("exactly 10"),
-        "{err}"
-    );
-    assert!(
-        err.contains("activations.tm") && err.contains("nan"),
-        "{err}"
-    );
+    assert!(err.contains("arm.length") && err.contains("-0.2") && err.contains("> 0"), "{err}");
+    assert!(err.contains("activations.lm_top") && err.contains("exactly 10"), "{err}");
+    assert!(err.contains("activations.tm") && err.contains("nan"), "{err}");
     assert!(!out.exists(), "no output folder for a refused scenario");
 }

@@ -33,20 +33,11 @@ fn sharded_maps_merge_into_exactly_the_unsharded_map() {
     let (merged, files) = merge(&shard_dirs, &dir.join("merged")).unwrap();
     assert!(files.iter().any(|f| f.ends_with("tip_error.png")));
     let csv = |d: &str| std::fs::read_to_string(dir.join(d).join("workspace.csv")).unwrap();
-    assert_eq!(
-        csv("whole"),
-        csv("merged"),
-        "the merged map differs from the unsharded one"
-    );
-    assert_eq!(
-        (merged.targets, merged.reachable),
-        (whole.targets, whole.reachable)
-    );
+    assert_eq!(csv("whole"), csv("merged"), "the merged map differs from the unsharded one");
+    assert_eq!((merged.targets, merged.reachable), (whole.targets, whole.reachable));
     assert!((merged.reachable_area_m2 - whole.reachable_area_m2).abs() == 0.0);
 
     // An incomplete set of shards is refused, naming the coverage.
-    let err = merge(&shard_dirs[..2], &dir.join("partial"))
-        .unwrap_err()
-        .to_string();
+    let err = merge(&shard_dirs[..2], &dir.join("partial")).unwrap_err().to_string();
     assert!(err.contains("cover"), "{err}");
 }

@@ -13,11 +13,8 @@ use nalgebra::Vector2;
 use rod_kinematics::Arm;
 
 /// MODEL.md §6 reference optimal costs, m.
-const PAPER: [([f64; 2], f64); 3] = [
-    ([0.12, 0.14], 1.824083e-3),
-    ([0.16, 0.06], 5.549019e-4),
-    ([0.02, -0.02], 1.031039e-2),
-];
+const PAPER: [([f64; 2], f64); 3] =
+    [([0.12, 0.14], 1.824083e-3), ([0.16, 0.06], 5.549019e-4), ([0.02, -0.02], 1.031039e-2)];
 
 fn main() {
     let energy = StoredEnergy::octopus(Arm::default(), &MuscleParameters::default()).unwrap();

@@ -39,10 +39,7 @@ pub fn task_gradient(
     sensitivity: &Sensitivity,
     node_gradients: &[Vector3<f64>],
 ) -> Vec<f64> {
-    to_activations(
-        sensitivity,
-        &strain_gradient(element_length, eq, node_gradients),
-    )
+    to_activations(sensitivity, &strain_gradient(element_length, eq, node_gradients))
 }
 
 /// `∂(c · q_node)/∂α_mj` (element-major) for the linear functional `c · q_node`: one row

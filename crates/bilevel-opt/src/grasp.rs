@@ -36,10 +36,7 @@ impl Disc {
                 allowed: "a radius > 0 m",
             });
         }
-        Ok(Self {
-            center: Vector2::new(center[0], center[1]),
-            radius,
-        })
+        Ok(Self { center: Vector2::new(center[0], center[1]), radius })
     }
 
     fn validate(&self, arm: &Arm) -> Result<(), TaskError> {
@@ -117,10 +114,7 @@ impl Task for Obstacle {
         for i in 1..poses.len() {
             if self.disc.surface_gap(&poses[i], radii[i]) < 0.0 {
                 let n = outward(&self.disc, &poses[i]);
-                rows.push(CurvatureRow {
-                    node: i,
-                    direction: Vector3::new(n.x, n.y, 0.0) * s,
-                });
+                rows.push(CurvatureRow { node: i, direction: Vector3::new(n.x, n.y, 0.0) * s });
             }
         }
     }
@@ -226,10 +220,7 @@ impl Task for Grasp {
         [1e-3, 1e-2, 1e-1]
             .iter()
             .map(|f| {
-                let obstacle = Obstacle {
-                    xi: self.obstacle.xi * f,
-                    ..self.obstacle
-                };
+                let obstacle = Obstacle { xi: self.obstacle.xi * f, ..self.obstacle };
                 Box::new(Grasp { obstacle, ..*self }) as Box<dyn Task>
             })
             .collect()
@@ -278,11 +269,8 @@ impl GraspDiagnostics {
     /// from `s_from` (m) to the tip.
     pub fn of(disc: &Disc, arm: &Arm, poses: &[Pose], s_from: f64) -> Self {
         let radii = arm.node_radii();
-        let gaps: Vec<f64> = poses
-            .iter()
-            .zip(&radii)
-            .map(|(q, &r)| disc.surface_gap(q, r))
-            .collect();
+        let gaps: Vec<f64> =
+            poses.iter().zip(&radii).map(|(q, &r)| disc.surface_gap(q, r)).collect();
         let l = arm.element_length();
         let angle = |q: &Pose| {
             let d = q.position() - disc.center;

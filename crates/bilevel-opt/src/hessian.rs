@@ -81,10 +81,7 @@ impl HessianOperator {
     /// `out = ∇²J v`.
     pub fn apply_into(&self, v: &[f64], out: &mut [f64]) {
         let n = self.muscles * self.elements;
-        assert!(
-            v.len() == n && out.len() == n,
-            "HessianOperator::apply: wrong length"
-        );
+        assert!(v.len() == n && out.len() == n, "HessianOperator::apply: wrong length");
         match self.muscles {
             3 => self.apply_fixed::<3>(v, out),
             _ => self.apply_generic(v, out),
@@ -218,10 +215,7 @@ impl Problem {
             let el = self.energy().element(j);
             let s = eval.sensitivity.element(j);
             let y = eval.strain_gradient[j];
-            let v = eq.stiffness[j]
-                .lu()
-                .solve(&y)
-                .unwrap_or_else(Vector3::zeros);
+            let v = eq.stiffness[j].lu().solve(&y).unwrap_or_else(Vector3::zeros);
             let w = &eq.strains[j];
             fibre.clear();
             fibre.extend(el.fibers.iter().map(|f| {

@@ -98,14 +98,7 @@ impl Problem {
         let l = self.arm().element_length();
         let activation = 0.5 * l * activations.as_slice().iter().map(|a| a * a).sum::<f64>();
         let task = self.task.cost(self.arm(), &eq.poses);
-        Ok((
-            Cost {
-                total: activation + task,
-                activation,
-                task,
-            },
-            eq,
-        ))
+        Ok((Cost { total: activation + task, activation, task }, eq))
     }
 
     /// `J(α)` and its exact gradient by the adjoint sweep.
@@ -113,8 +106,7 @@ impl Problem {
         let (cost, equilibrium) = self.cost(activations)?;
         let sensitivity = equilibrium.sensitivity(&self.energy);
         let mut node_gradients = vec![Vector3::zeros(); equilibrium.poses.len()];
-        self.task
-            .add_gradient(self.arm(), &equilibrium.poses, &mut node_gradients);
+        self.task.add_gradient(self.arm(), &equilibrium.poses, &mut node_gradients);
         let l = self.arm().element_length();
         let strain_gradient = strain_gradient(l, &equilibrium, &node_gradients);
         let mut gradient = to_activations(&sensitivity, &strain_gradient);
@@ -137,18 +129,11 @@ impl Problem {
     /// is `ℓ I + Gᵀ G`. Returned row-major with its row count.
     pub fn curvature_jacobian(&self, eval: &Evaluation) -> (usize, Vec<f64>) {
         let mut rows: Vec<CurvatureRow> = Vec::new();
-        self.task
-            .add_curvature(self.arm(), &eval.equilibrium.poses, &mut rows);
+        self.task.add_curvature(self.arm(), &eval.equilibrium.poses, &mut rows);
         let l = self.arm().element_length();
         let mut out = Vec::with_capacity(rows.len() * self.variables());
         for row in &rows {
-            out.extend(node_row(
-                l,
-                &eval.equilibrium,
-                &eval.sensitivity,
-                row.node,
-                &row.direction,
-            ));
+            out.extend(node_row(l, &eval.equilibrium, &eval.sensitivity, row.node, &row.direction));
         }
         (rows.len(), out)
     }

@@ -23,10 +23,7 @@ impl Reach {
         finite("target.x", target[0])?;
         finite("target.y", target[1])?;
         non_negative("mu_tip", mu_tip)?;
-        Ok(Self {
-            target: Vector2::new(target[0], target[1]),
-            mu_tip,
-        })
+        Ok(Self { target: Vector2::new(target[0], target[1]), mu_tip })
     }
 
     /// The paper's reach of `target` (m), `μ_tip = 1e5` 1/m.
@@ -79,12 +76,7 @@ impl Task for Reach {
     fn relaxations(&self) -> Vec<Box<dyn Task>> {
         [1e-3, 1e-2, 1e-1]
             .iter()
-            .map(|f| {
-                Box::new(Reach {
-                    mu_tip: self.mu_tip * f,
-                    ..*self
-                }) as Box<dyn Task>
-            })
+            .map(|f| Box::new(Reach { mu_tip: self.mu_tip * f, ..*self }) as Box<dyn Task>)
             .collect()
     }
 
@@ -92,13 +84,7 @@ impl Task for Reach {
         // The tip cost is quadratic in r_N: its Hessian μ diag(1, 1, 0) exactly.
         let node = poses.len() - 1;
         let s = self.mu_tip.sqrt();
-        rows.push(CurvatureRow {
-            node,
-            direction: Vector3::new(s, 0.0, 0.0),
-        });
-        rows.push(CurvatureRow {
-            node,
-            direction: Vector3::new(0.0, s, 0.0),
-        });
+        rows.push(CurvatureRow { node, direction: Vector3::new(s, 0.0, 0.0) });
+        rows.push(CurvatureRow { node, direction: Vector3::new(0.0, s, 0.0) });
     }
 }

@@ -130,11 +130,7 @@ impl Task for TaskSum {
 }
 
 pub(crate) fn finite(name: &'static str, value: f64) -> Result<f64, TaskError> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(TaskError::NotFinite { name, value })
-    }
+    if value.is_finite() { Ok(value) } else { Err(TaskError::NotFinite { name, value }) }
 }
 
 pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<f64, TaskError> {
@@ -142,10 +138,6 @@ pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<f64, TaskEr
     if value >= 0.0 {
         Ok(value)
     } else {
-        Err(TaskError::OutOfRange {
-            name,
-            value,
-            allowed: "a number ≥ 0",
-        })
+        Err(TaskError::OutOfRange { name, value, allowed: "a number ≥ 0" })
     }
 }

@@ -10,14 +10,8 @@ const SEED: u64 = 2021;
 use rod_kinematics::Arm;
 
 fn energy(n: usize) -> StoredEnergy {
-    StoredEnergy::octopus(
-        Arm {
-            elements: n,
-            ..Arm::default()
-        },
-        &MuscleParameters::default(),
-    )
-    .unwrap()
+    StoredEnergy::octopus(Arm { elements: n, ..Arm::default() }, &MuscleParameters::default())
+        .unwrap()
 }
 
 /// Activations strictly inside (0.05, 0.95), so that ±h stays feasible.
@@ -27,10 +21,7 @@ fn interior(n: usize) -> impl Strategy<Value = Vec<f64>> {
 
 fn near_kink(p: &Problem, a: &Activations, margin: f64) -> bool {
     let eq = statics_solver::solve(p.energy(), a).unwrap();
-    eq.strains
-        .iter()
-        .enumerate()
-        .any(|(j, w)| p.energy().element(j).near_kink(w, margin))
+    eq.strains.iter().enumerate().any(|(j, w)| p.energy().element(j).near_kink(w, margin))
 }
 
 fn shifted(a: &Activations, i: usize, d: f64) -> Activations {

@@ -35,14 +35,10 @@ fn a_centreline_hugging_the_sphere_counts_as_full_contact_with_its_wrap_angle() 
 fn the_straight_arm_has_no_contact_and_a_penetrating_node_is_measured() {
     let arm = Arm::default();
     let grasp = paper_grasp();
-    let mut poses: Vec<Pose> = (0..=arm.elements)
-        .map(|i| Pose::new(arm.node_s(i), 0.0, 0.0))
-        .collect();
+    let mut poses: Vec<Pose> =
+        (0..=arm.elements).map(|i| Pose::new(arm.node_s(i), 0.0, 0.0)).collect();
     let d = grasp.diagnostics(&arm, &poses);
-    assert_eq!(
-        (d.contact_fraction, d.max_penetration, d.wrap_angle),
-        (0.0, 0.0, 0.0)
-    );
+    assert_eq!((d.contact_fraction, d.max_penetration, d.wrap_angle), (0.0, 0.0, 0.0));
     assert!(d.first_contact_s.is_none());
     // Put the tip node 1 mm inside the sphere's surface (its own radius included).
     let r_tip = arm.radius_at(arm.length);
@@ -72,8 +68,5 @@ fn object_overlapping_the_base_or_with_bad_radius_is_an_error() {
     assert!(Grasp::paper([f64::NAN, 0.12], 0.02).is_err());
     let energy = StoredEnergy::octopus(Arm::default(), &MuscleParameters::default()).unwrap();
     let err = Problem::new(energy, Grasp::paper([0.01, 0.0], 0.02).unwrap()).unwrap_err();
-    assert!(
-        err.to_string().contains("overlaps the clamped base"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("overlaps the clamped base"), "{err}");
 }

@@ -10,14 +10,8 @@ const SEED: u64 = 2021;
 use rod_kinematics::Arm;
 
 fn energy(n: usize) -> StoredEnergy {
-    StoredEnergy::octopus(
-        Arm {
-            elements: n,
-            ..Arm::default()
-        },
-        &MuscleParameters::default(),
-    )
-    .unwrap()
+    StoredEnergy::octopus(Arm { elements: n, ..Arm::default() }, &MuscleParameters::default())
+        .unwrap()
 }
 
 proptest! {

@@ -15,14 +15,8 @@ use rod_kinematics::Arm;
 use std::sync::OnceLock;
 
 fn energy(n: usize) -> StoredEnergy {
-    StoredEnergy::octopus(
-        Arm {
-            elements: n,
-            ..Arm::default()
-        },
-        &MuscleParameters::default(),
-    )
-    .unwrap()
+    StoredEnergy::octopus(Arm { elements: n, ..Arm::default() }, &MuscleParameters::default())
+        .unwrap()
 }
 
 fn tip_error(sol: &bilevel_opt::Solution, target: [f64; 2]) -> f64 {
@@ -92,18 +86,10 @@ fn forward_backward_and_the_default_reach_the_same_cost_on_a_coarse_problem() {
         ..OptimizerOptions::new(Method::ForwardBackward)
     };
     let fb = optimize(&problem, &fb_options).unwrap();
-    println!(
-        "newton {:?}\nforward-backward {:?}",
-        newton.report, fb.report
-    );
+    println!("newton {:?}\nforward-backward {:?}", newton.report, fb.report);
     assert!(newton.report.converged && fb.report.converged);
     let rel = (fb.cost.total / newton.cost.total - 1.0).abs();
-    assert!(
-        rel <= 1e-6,
-        "J: newton {:e}, forward-backward {:e}",
-        newton.cost.total,
-        fb.cost.total
-    );
+    assert!(rel <= 1e-6, "J: newton {:e}, forward-backward {:e}", newton.cost.total, fb.cost.total);
     assert!(fb.report.iterations >= 100 * newton.report.iterations);
 }
 
@@ -121,33 +107,21 @@ fn unreachable_target_converges_with_a_large_tip_error() {
 
 #[test]
 fn a_target_at_the_base_or_not_a_number_is_a_clear_error() {
-    assert!(matches!(
-        Reach::paper([f64::NAN, 0.1]),
-        Err(TaskError::NotFinite { .. })
-    ));
-    assert!(matches!(
-        Reach::paper([0.1, f64::INFINITY]),
-        Err(TaskError::NotFinite { .. })
-    ));
+    assert!(matches!(Reach::paper([f64::NAN, 0.1]), Err(TaskError::NotFinite { .. })));
+    assert!(matches!(Reach::paper([0.1, f64::INFINITY]), Err(TaskError::NotFinite { .. })));
     let err = Problem::new(energy(10), Reach::paper([0.0, 0.0]).unwrap()).unwrap_err();
     assert!(matches!(err, TaskError::TargetAtBase { .. }));
     assert!(err.to_string().contains("base"), "{err}");
     assert!(Reach::new([0.1, 0.1], -1.0).is_err());
     assert!("simplex".parse::<Method>().is_err());
-    let bad = OptimizerOptions {
-        tolerance: f64::NAN,
-        ..OptimizerOptions::default()
-    };
+    let bad = OptimizerOptions { tolerance: f64::NAN, ..OptimizerOptions::default() };
     let p = Problem::new(energy(10), Reach::paper([0.1, 0.1]).unwrap()).unwrap();
     assert!(optimize(&p, &bad).is_err());
 }
 
 /// MODEL.md §6: best-of-many-starts optimal costs of an independent (exact-arc) model.
-const PAPER: [([f64; 2], f64); 3] = [
-    ([0.12, 0.14], 1.824083e-3),
-    ([0.16, 0.06], 5.549019e-4),
-    ([0.02, -0.02], 1.031039e-2),
-];
+const PAPER: [([f64; 2], f64); 3] =
+    [([0.12, 0.14], 1.824083e-3), ([0.16, 0.06], 5.549019e-4), ([0.02, -0.02], 1.031039e-2)];
 
 #[test]
 fn paper_targets_are_reached_within_a_millimetre_at_the_reference_cost() {
@@ -168,9 +142,7 @@ fn paper_targets_are_reached_within_a_millimetre_at_the_reference_cost() {
 }
 
 fn lcg(state: &mut u64) -> f64 {
-    *state = state
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
+    *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
     (*state >> 11) as f64 / (1u64 << 53) as f64
 }
 

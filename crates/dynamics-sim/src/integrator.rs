@@ -505,7 +505,9 @@ impl Simulator {
                 tip,
             });
             if recording.options.shape {
-                recording.shapes.extend((0..=self.state.elements()).map(|i| self.state.node_pose(i)));
+                recording
+                    .shapes
+                    .extend((0..=self.state.elements()).map(|i| self.state.node_pose(i)));
             }
         }
         while recording.pending.first().is_some_and(|p| p.1 == step) {

@@ -12,7 +12,9 @@ pub struct Activations {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ActivationError {
     /// A value is NaN, infinite or outside `[0, 1]`.
-    #[error("activation of muscle {muscle} in element {element} is {value}; allowed: a number in [0, 1]")]
+    #[error(
+        "activation of muscle {muscle} in element {element} is {value}; allowed: a number in [0, 1]"
+    )]
     OutOfRange {
         /// Muscle index.
         muscle: usize,

@@ -157,11 +157,7 @@ impl ForceLength {
     /// value from inside the range is returned).
     #[inline]
     pub fn slope(&self, z: f64) -> f64 {
-        if z >= self.lower && z <= self.upper {
-            self.force_and_slope(z).1
-        } else {
-            0.0
-        }
+        if z >= self.lower && z <= self.upper { self.force_and_slope(z).1 } else { 0.0 }
     }
 
     /// `F_l(z) = ∫_0^z f_l`.

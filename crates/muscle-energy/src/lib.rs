@@ -28,7 +28,7 @@ pub use batch::{BatchError, StrainColumns, StressBatch, StressColumns};
 pub use elastic::ElasticStiffness;
 pub use force_length::{CurveError, ForceLength};
 pub use muscle::{
-    Fiber, Longitudinal, Muscle, MuscleParameters, Side, Transverse, octopus_muscles, LM_BOTTOM,
-    LM_TOP, MUSCLE_NAMES, TM,
+    Fiber, LM_BOTTOM, LM_TOP, Longitudinal, MUSCLE_NAMES, Muscle, MuscleParameters, Side, TM,
+    Transverse, octopus_muscles,
 };
 pub use stored_energy::{ElementEnergy, StoredEnergy};

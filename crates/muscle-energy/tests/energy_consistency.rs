@@ -1,7 +1,7 @@
 //! Property tests of the stored energy: the analytic derivatives are the derivatives.
 
 use muscle_energy::{
-    LM_BOTTOM, LM_TOP, Longitudinal, MuscleParameters, Muscle, Side, StoredEnergy, TM, Transverse,
+    LM_BOTTOM, LM_TOP, Longitudinal, Muscle, MuscleParameters, Side, StoredEnergy, TM, Transverse,
 };
 use proptest::prelude::*;
 use rod_kinematics::{Arm, Strain};

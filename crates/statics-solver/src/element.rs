@@ -16,10 +16,7 @@ pub struct NewtonOptions {
 
 impl Default for NewtonOptions {
     fn default() -> Self {
-        Self {
-            tolerance: 1e-13,
-            max_iterations: 60,
-        }
+        Self { tolerance: 1e-13, max_iterations: 60 }
     }
 }
 
@@ -51,9 +48,7 @@ pub struct NotConverged {
 
 fn scaled_residual(el: &ElementEnergy<'_>, p: &Vector3<f64>) -> f64 {
     let k = &el.elastic;
-    (p.x.abs() / k.ea)
-        .max(p.y.abs() / k.ga)
-        .max(p.z.abs() / (k.ea * el.section.radius))
+    (p.x.abs() / k.ea).max(p.y.abs() / k.ga).max(p.z.abs() / (k.ea * el.section.radius))
 }
 
 /// Solves `P(w; u) = 0` for one element from the rest strain.
@@ -120,18 +115,10 @@ pub fn solve_element(
             t *= 0.5;
         }
         if !accepted {
-            return Err(NotConverged {
-                strain: w,
-                scaled_residual: res,
-                iterations: iteration,
-            });
+            return Err(NotConverged { strain: w, scaled_residual: res, iterations: iteration });
         }
     }
-    Err(NotConverged {
-        strain: w,
-        scaled_residual: res,
-        iterations: options.max_iterations,
-    })
+    Err(NotConverged { strain: w, scaled_residual: res, iterations: options.max_iterations })
 }
 
 /// `Q⁻¹ b` by an LDLᵀ factorisation of the symmetric 3×3 `Q`, or `None` if `Q` is not

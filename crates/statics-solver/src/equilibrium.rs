@@ -86,10 +86,7 @@ impl Sensitivity {
 impl Equilibrium {
     /// The tip pose `q_N`.
     pub fn tip(&self) -> Pose {
-        *self
-            .poses
-            .last()
-            .expect("an equilibrium has N + 1 ≥ 3 poses")
+        *self.poses.last().expect("an equilibrium has N + 1 ≥ 3 poses")
     }
 
     /// Largest `|P|` component over all elements (N or N·m), the residual in SI.
@@ -99,10 +96,7 @@ impl Equilibrium {
 
     /// Length of the deformed centreline, m.
     pub fn arm_length(&self) -> f64 {
-        self.poses
-            .windows(2)
-            .map(|p| (p[1].position() - p[0].position()).norm())
-            .sum()
+        self.poses.windows(2).map(|p| (p[1].position() - p[0].position()).norm()).sum()
     }
 
     /// `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j` at this equilibrium.
@@ -117,10 +111,7 @@ impl Equilibrium {
                 columns.push(-lu.solve(&rhs).unwrap_or_else(Vector3::zeros));
             }
         }
-        Sensitivity {
-            muscles: m,
-            columns,
-        }
+        Sensitivity { muscles: m, columns }
     }
 }
 
@@ -178,12 +169,5 @@ pub fn solve_with(
         stiffness.push(sol.stiffness);
     }
     let poses = integrate(energy.arm().element_length(), &strains);
-    Ok(Equilibrium {
-        strains,
-        poses,
-        residuals,
-        stiffness,
-        indefinite_elements,
-        iterations,
-    })
+    Ok(Equilibrium { strains, poses, residuals, stiffness, indefinite_elements, iterations })
 }

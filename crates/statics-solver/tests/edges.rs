@@ -14,16 +14,8 @@ fn every_combination_of_full_and_zero_activation_has_a_finite_stable_equilibrium
     for mask in 0..8u32 {
         let u: Vec<f64> = (0..3).map(|m| f64::from((mask >> m) & 1)).collect();
         let eq = solve(&e, &Activations::uniform(&u, 100).unwrap()).unwrap();
-        assert!(
-            eq.max_residual() < 1e-12,
-            "activations {u:?}: residual {}",
-            eq.max_residual()
-        );
-        assert!(
-            eq.poses
-                .iter()
-                .all(|p| p.x.is_finite() && p.y.is_finite() && p.theta.is_finite())
-        );
+        assert!(eq.max_residual() < 1e-12, "activations {u:?}: residual {}", eq.max_residual());
+        assert!(eq.poses.iter().all(|p| p.x.is_finite() && p.y.is_finite() && p.theta.is_finite()));
         assert!(
             eq.indefinite_elements.is_empty(),
             "activations {u:?}: indefinite Q in {:?}",
@@ -37,18 +29,8 @@ fn a_muscle_so_strong_that_its_fibre_would_shorten_past_the_kink_rests_on_it_or_
     // With a 20× stronger LM_t the fibre would shorten below 0.6, where f_l drops to 0:
     // the energy's minimiser then sits on the kink (P jumps across zero there). The solver
     // either converges to it within tolerance or reports the element; it never returns NaN.
-    let strong = MuscleParameters {
-        lm_max_stress: 20.0 * 19_890.0,
-        ..MuscleParameters::default()
-    };
-    let e = StoredEnergy::octopus(
-        Arm {
-            elements: 10,
-            ..Arm::default()
-        },
-        &strong,
-    )
-    .unwrap();
+    let strong = MuscleParameters { lm_max_stress: 20.0 * 19_890.0, ..MuscleParameters::default() };
+    let e = StoredEnergy::octopus(Arm { elements: 10, ..Arm::default() }, &strong).unwrap();
     let a = Activations::uniform(&[1.0, 0.0, 0.0], 10).unwrap();
     match solve(&e, &a) {
         Ok(eq) => {
@@ -57,11 +39,7 @@ fn a_muscle_so_strong_that_its_fibre_would_shorten_past_the_kink_rests_on_it_or_
                 "strong LM_t: converged, element 0 fibre stretch {}",
                 w.nu1 - 2.0 / 3.0 * e.element(0).section.radius * w.kappa
             );
-            assert!(
-                eq.strains
-                    .iter()
-                    .all(|w| w.nu1.is_finite() && w.kappa.is_finite())
-            );
+            assert!(eq.strains.iter().all(|w| w.nu1.is_finite() && w.kappa.is_finite()));
         }
         Err(err) => {
             println!("strong LM_t: {err}");

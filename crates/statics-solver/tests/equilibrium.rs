@@ -6,14 +6,8 @@ use rod_kinematics::{Arm, Strain};
 use statics_solver::solve;
 
 fn arm(n: usize) -> StoredEnergy {
-    StoredEnergy::octopus(
-        Arm {
-            elements: n,
-            ..Arm::default()
-        },
-        &MuscleParameters::default(),
-    )
-    .unwrap()
+    StoredEnergy::octopus(Arm { elements: n, ..Arm::default() }, &MuscleParameters::default())
+        .unwrap()
 }
 
 fn uniform(lm_top: f64, lm_bottom: f64, tm: f64, n: usize) -> Activations {
@@ -49,10 +43,7 @@ fn uniform_top_longitudinal_activation_curls_toward_plus_y_to_the_reference() {
     let tip = eq.tip();
     // MODEL.md §6: a spiral, tip (0.00596, 0.03132) m, θ = 12.6339 rad, within 0.05 mm.
     println!("LM_t = 1 tip: {tip:?}");
-    assert!(
-        (tip.x - 0.00596).abs() < 5e-5 && (tip.y - 0.03132).abs() < 5e-5,
-        "{tip:?}"
-    );
+    assert!((tip.x - 0.00596).abs() < 5e-5 && (tip.y - 0.03132).abs() < 5e-5, "{tip:?}");
     assert!((tip.theta - 12.6339).abs() < 1e-2, "{tip:?}");
     assert!(eq.poses[10].y > 0.0 && eq.strains.iter().all(|w| w.kappa > 0.0));
     assert!(eq.max_residual() < 1e-12);

@@ -215,22 +215,17 @@ impl ScenarioError {
 impl Scenario {
     /// Reads and checks the scenario in `path`.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ScenarioError::Io { file: path.to_path_buf(), source })?;
         Self::parse(&text, path)
     }
 
     /// Checks the scenario text `text`, naming `path` in messages.
     pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
         let file = path.to_path_buf();
-        let table: toml::Table =
-            text.parse()
-                .map_err(|e: toml::de::Error| ScenarioError::Syntax {
-                    file: file.clone(),
-                    message: e.to_string(),
-                })?;
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            ScenarioError::Syntax { file: file.clone(), message: e.to_string() }
+        })?;
         let mut problems = Problems::default();
         let mut root = Section::root(&table);
         let mut section = |name: &str, problems: &mut Problems| root.section(name, problems);
@@ -281,20 +276,9 @@ impl Scenario {
         task_section.finish(&mut problems);
         root.finish(&mut problems);
         if problems.0.is_empty() {
-            Ok(Scenario {
-                source: file,
-                arm,
-                muscles,
-                damping,
-                task,
-                optimizer,
-                simulation,
-            })
+            Ok(Scenario { source: file, arm, muscles, damping, task, optimizer, simulation })
         } else {
-            Err(ScenarioError::Invalid {
-                file,
-                problems: problems.0,
-            })
+            Err(ScenarioError::Invalid { file, problems: problems.0 })
         }
     }
 }
@@ -312,13 +296,7 @@ fn read_arm(s: &mut Section<'_>, p: &mut Problems) -> Arm {
     let arm = Arm {
         elements,
         length: s.number("length", d.length, "a finite number > 0 (m)", pos, p),
-        radius_base: s.number(
-            "radius_base",
-            d.radius_base,
-            "a finite number > 0 (m)",
-            pos,
-            p,
-        ),
+        radius_base: s.number("radius_base", d.radius_base, "a finite number > 0 (m)", pos, p),
         radius_tip: s.number(
             "radius_tip",
             d.radius_tip,
@@ -356,10 +334,7 @@ fn read_arm(s: &mut Section<'_>, p: &mut Problems) -> Arm {
         p.push(
             s.field("radius_base"),
             arm.radius_base.to_string(),
-            format!(
-                "a radius ≤ length / 2 = {} m (a slender rod)",
-                0.5 * arm.length
-            ),
+            format!("a radius ≤ length / 2 = {} m (a slender rod)", 0.5 * arm.length),
         );
     }
     arm
@@ -387,15 +362,11 @@ fn read_muscles(s: &mut Section<'_>, p: &mut Problems) -> MuscleParameters {
 }
 
 fn read_damping(s: &mut Section<'_>, p: &mut Problems) -> Damping {
-    let model = match s.choice(
-        "model",
-        "mass-proportional",
-        &["mass-proportional", "per-length"],
-        p,
-    ) {
-        "per-length" => DampingModel::PerLength,
-        _ => DampingModel::MassProportional,
-    };
+    let model =
+        match s.choice("model", "mass-proportional", &["mass-proportional", "per-length"], p) {
+            "per-length" => DampingModel::PerLength,
+            _ => DampingModel::MassProportional,
+        };
     let nonneg = |x: f64| x >= 0.0;
     Damping {
         model,
@@ -426,13 +397,7 @@ fn read_simulation(s: &mut Section<'_>, p: &mut Problems) -> Simulation {
     let sim = Simulation {
         dt: s.number("dt", 1e-5, "a finite number > 0 (s)", |x| x > 0.0, p),
         final_time: s.number("final_time", 6.0, "a finite number > 0 (s)", |x| x > 0.0, p),
-        record_fps: s.number(
-            "record_fps",
-            100.0,
-            "a finite number > 0 (1/s)",
-            |x| x > 0.0,
-            p,
-        ),
+        record_fps: s.number("record_fps", 100.0, "a finite number > 0 (1/s)", |x| x > 0.0, p),
         allow_unstable_time_step: s.boolean("allow_unstable_time_step", false, p),
     };
     if sim.dt >= sim.final_time {
@@ -458,11 +423,7 @@ fn read_switch_times(
         Some(t) => t,
     };
     if times.len() != count {
-        p.push(
-            &field,
-            format!("{times:?}"),
-            format!("{count} times (s), one per target"),
-        );
+        p.push(&field, format!("{times:?}"), format!("{count} times (s), one per target"));
     } else if times.first().is_some_and(|t| *t != 0.0) {
         p.push(
             &field,
@@ -470,11 +431,7 @@ fn read_switch_times(
             "times starting at 0 s (the first activations act from the start)",
         );
     } else if times.windows(2).any(|w| w[1] <= w[0]) {
-        p.push(
-            &field,
-            format!("{times:?}"),
-            "strictly increasing times (s)",
-        );
+        p.push(&field, format!("{times:?}"), "strictly increasing times (s)");
     } else if times.last().is_some_and(|t| *t >= sim.final_time) {
         p.push(
             &field,
@@ -500,22 +457,12 @@ fn read_reach(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems
     let mu_tip = s.number("mu_tip", 1e5, "a finite number > 0 (1/m)", |x| x > 0.0, p);
     let count = targets.len().max(1);
     let switch_times = read_switch_times(s, count, sim.final_time / count as f64, sim, p);
-    Task::Reach {
-        targets,
-        mu_tip,
-        switch_times,
-    }
+    Task::Reach { targets, mu_tip, switch_times }
 }
 
 fn read_grasp(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems) -> Task {
     let object_center = s.point("object_center", [0.12, 0.12], p);
-    let object_radius = s.number(
-        "object_radius",
-        0.02,
-        "a finite number > 0 (m)",
-        |x| x > 0.0,
-        p,
-    );
+    let object_radius = s.number("object_radius", 0.02, "a finite number > 0 (m)", |x| x > 0.0, p);
     let mu_grasp = s.number("mu_grasp", 1e5, "a finite number > 0 (1/m)", |x| x > 0.0, p);
     let grasp_from = s.number(
         "grasp_from",
@@ -552,11 +499,7 @@ fn read_grasp(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems
 fn read_range(s: &mut Section<'_>, name: &str, default: [f64; 2], p: &mut Problems) -> [f64; 2] {
     let r = s.point(name, default, p);
     if r[1] <= r[0] {
-        p.push(
-            s.field(name),
-            format!("{r:?}"),
-            "a range [low, high] with low < high",
-        );
+        p.push(s.field(name), format!("{r:?}"), "a range [low, high] with low < high");
     }
     r
 }
@@ -609,14 +552,7 @@ fn read_activations(s: &mut Section<'_>, n: usize, p: &mut Problems) -> Activati
     let profiles: Vec<Vec<f64>> = MUSCLE_NAMES
         .iter()
         .map(|name| {
-            s.number_or_array(
-                name,
-                0.0,
-                n,
-                "a number in [0, 1]",
-                |x| (0.0..=1.0).contains(&x),
-                p,
-            )
+            s.number_or_array(name, 0.0, n, "a number in [0, 1]", |x| (0.0..=1.0).contains(&x), p)
         })
         .collect();
     Activations::from_profiles(&profiles)
@@ -635,12 +571,7 @@ mod tests {
     fn empty_scenario_is_the_paper_arm_at_rest() {
         let s = parse("").unwrap();
         assert_eq!(s.arm, Arm::default());
-        assert_eq!(
-            s.task,
-            Task::Statics {
-                activations: Activations::zeros(3, 100)
-            }
-        );
+        assert_eq!(s.task, Task::Statics { activations: Activations::zeros(3, 100) });
         assert_eq!(s.damping.model, DampingModel::MassProportional);
     }
 
@@ -684,18 +615,9 @@ mod tests {
 
     #[test]
     fn wrong_types_and_syntax_errors_are_errors() {
-        assert!(matches!(
-            parse("[arm]\nelements = 10.5\n"),
-            Err(ScenarioError::Invalid { .. })
-        ));
+        assert!(matches!(parse("[arm]\nelements = 10.5\n"), Err(ScenarioError::Invalid { .. })));
         assert!(matches!(parse("[arm\n"), Err(ScenarioError::Syntax { .. })));
-        assert!(matches!(
-            parse("arm = 3\n"),
-            Err(ScenarioError::Invalid { .. })
-        ));
-        assert!(matches!(
-            parse("[task]\nkind = \"swim\"\n"),
-            Err(ScenarioError::Invalid { .. })
-        ));
+        assert!(matches!(parse("arm = 3\n"), Err(ScenarioError::Invalid { .. })));
+        assert!(matches!(parse("[task]\nkind = \"swim\"\n"), Err(ScenarioError::Invalid { .. })));
     }
 }

@@ -18,11 +18,7 @@ pub struct FieldError {
 
 impl std::fmt::Display for FieldError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "field `{}` = {}: allowed {}",
-            self.field, self.value, self.allowed
-        )
+        write!(f, "field `{}` = {}: allowed {}", self.field, self.value, self.allowed)
     }
 }
 
@@ -65,11 +61,7 @@ pub struct Section<'a> {
 impl<'a> Section<'a> {
     /// The root table.
     pub fn root(table: &'a Table) -> Self {
-        Self {
-            path: String::new(),
-            table: Some(table),
-            used: BTreeSet::new(),
-        }
+        Self { path: String::new(), table: Some(table), used: BTreeSet::new() }
     }
 
     /// Sub-table `name` (absent is allowed: every key then takes its default).
@@ -84,11 +76,7 @@ impl<'a> Section<'a> {
                 None
             }
         };
-        Section {
-            path,
-            table,
-            used: BTreeSet::new(),
-        }
+        Section { path, table, used: BTreeSet::new() }
     }
 
     /// Whether the section exists in the file.
@@ -102,11 +90,7 @@ impl<'a> Section<'a> {
     }
 
     fn child(&self, name: &str) -> String {
-        if self.path.is_empty() {
-            name.to_string()
-        } else {
-            format!("{}.{}", self.path, name)
-        }
+        if self.path.is_empty() { name.to_string() } else { format!("{}.{}", self.path, name) }
     }
 
     /// The TOML path of key `name` in this section.
@@ -155,11 +139,7 @@ impl<'a> Section<'a> {
             None => default,
             Some(Value::Integer(i)) if (min..=max).contains(i) => *i,
             Some(v) => {
-                problems.push(
-                    self.field(name),
-                    show(v),
-                    format!("an integer from {min} to {max}"),
-                );
+                problems.push(self.field(name), show(v), format!("an integer from {min} to {max}"));
                 default
             }
         }
@@ -187,18 +167,12 @@ impl<'a> Section<'a> {
     ) -> &'static str {
         match self.raw(name) {
             None => default,
-            Some(Value::String(s)) if choices.contains(&s.as_str()) => choices
-                .iter()
-                .find(|c| **c == s.as_str())
-                .copied()
-                .unwrap_or(default),
+            Some(Value::String(s)) if choices.contains(&s.as_str()) => {
+                choices.iter().find(|c| **c == s.as_str()).copied().unwrap_or(default)
+            }
             Some(v) => {
                 let list: Vec<String> = choices.iter().map(|c| format!("{c:?}")).collect();
-                problems.push(
-                    self.field(name),
-                    show(v),
-                    format!("one of {}", list.join(", ")),
-                );
+                problems.push(self.field(name), show(v), format!("one of {}", list.join(", ")));
                 default
             }
         }
@@ -307,10 +281,8 @@ impl<'a> Section<'a> {
             problems.push(field, show(v), "an array of finite numbers");
             return None;
         };
-        let xs: Option<Vec<f64>> = a
-            .iter()
-            .map(|x| as_number(x).filter(|x| x.is_finite()))
-            .collect();
+        let xs: Option<Vec<f64>> =
+            a.iter().map(|x| as_number(x).filter(|x| x.is_finite())).collect();
         if xs.is_none() {
             problems.push(field, show(v), "an array of finite numbers");
         }
