@@ -2,7 +2,7 @@
 //! and the costate backward, step the activations along `∂Ĥ/∂α = −∇_L J` with step `η`,
 //! and clip them to `[0, 1]`.
 
-use super::{Method, OptimizeError, OptimizerOptions, Report, Solution, kkt_residual};
+use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
 use crate::problem::Problem;
 use muscle_energy::Activations;
 
@@ -30,19 +30,12 @@ pub(super) fn run(
         iterations += 1;
         residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
     }
-    Ok(Solution {
-        report: Report {
-            method: Method::ForwardBackward,
-            iterations,
-            evaluations: iterations + 1,
-            converged: residual <= options.tolerance,
-            kkt_residual: residual,
-            seconds: 0.0,
-            starts: 1,
-        },
-        activations: eval.activations,
-        cost: eval.cost,
-        gradient: eval.gradient,
-        equilibrium: eval.equilibrium,
-    })
+    Ok(Solution::from_evaluation(
+        eval,
+        Method::ForwardBackward,
+        iterations,
+        iterations + 1,
+        residual,
+        options.tolerance,
+    ))
 }

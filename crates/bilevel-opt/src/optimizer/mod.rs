@@ -10,7 +10,7 @@
 mod forward_backward;
 mod newton;
 
-use crate::problem::{Cost, Problem};
+use crate::problem::{Cost, Evaluation, Problem};
 use muscle_energy::Activations;
 use rod_kinematics::Pose;
 use statics_solver::{Equilibrium, StaticsError};
@@ -88,13 +88,7 @@ impl OptimizerOptions {
             Method::ProjectedNewton => 200,
             Method::ForwardBackward => 100_000,
         };
-        Self {
-            method,
-            tolerance: 1e-8,
-            max_iterations,
-            step: 1e-8,
-            extra_starts: 0,
-        }
+        Self { method, tolerance: 1e-8, max_iterations, step: 1e-8, extra_starts: 0 }
     }
 }
 
@@ -167,6 +161,34 @@ pub struct Solution {
 }
 
 impl Solution {
+    /// The solution at `eval` after one start of `method`: `iterations` steps,
+    /// `evaluations` of `J`, final KKT `residual` against tolerance `tolerance` (the
+    /// wall time is filled in by the caller).
+    pub(crate) fn from_evaluation(
+        eval: Evaluation,
+        method: Method,
+        iterations: usize,
+        evaluations: usize,
+        residual: f64,
+        tolerance: f64,
+    ) -> Self {
+        Solution {
+            report: Report {
+                method,
+                iterations,
+                evaluations,
+                converged: residual <= tolerance,
+                kkt_residual: residual,
+                seconds: 0.0,
+                starts: 1,
+            },
+            activations: eval.activations,
+            cost: eval.cost,
+            gradient: eval.gradient,
+            equilibrium: eval.equilibrium,
+        }
+    }
+
     /// The static tip pose `(x, y, θ)` (m, m, rad).
     pub fn static_tip(&self) -> Pose {
         self.equilibrium.tip()
@@ -207,16 +229,10 @@ fn check(problem: &Problem, options: &OptimizerOptions) -> Result<(), OptimizeEr
 /// reaches for the paper's targets.
 pub fn default_starts(muscles: usize, elements: usize, extra: usize) -> Vec<Activations> {
     let mut starts = vec![Activations::zeros(muscles, elements)];
-    let shapes: [[f64; 3]; 4] = [
-        [0.3, 0.0, 0.0],
-        [0.0, 0.3, 0.0],
-        [0.0, 0.0, 0.5],
-        [0.6, 0.0, 0.3],
-    ];
+    let shapes: [[f64; 3]; 4] =
+        [[0.3, 0.0, 0.0], [0.0, 0.3, 0.0], [0.0, 0.0, 0.5], [0.6, 0.0, 0.3]];
     for shape in shapes.iter().take(extra) {
-        let per: Vec<f64> = (0..muscles)
-            .map(|m| shape.get(m).copied().unwrap_or(0.0))
-            .collect();
+        let per: Vec<f64> = (0..muscles).map(|m| shape.get(m).copied().unwrap_or(0.0)).collect();
         starts.push(Activations::uniform(&per, elements).expect("values lie in [0, 1]"));
     }
     starts
@@ -226,11 +242,8 @@ pub fn default_starts(muscles: usize, elements: usize, extra: usize) -> Vec<Acti
 /// wins. Iterations, evaluations and time are summed over starts.
 pub fn optimize(problem: &Problem, options: &OptimizerOptions) -> Result<Solution, OptimizeError> {
     let clock = std::time::Instant::now();
-    let starts = default_starts(
-        problem.muscles(),
-        problem.energy().elements(),
-        options.extra_starts,
-    );
+    let starts =
+        default_starts(problem.muscles(), problem.energy().elements(), options.extra_starts);
     let mut best: Option<Solution> = None;
     let (mut iterations, mut evaluations) = (0, 0);
     for start in &starts {

@@ -19,7 +19,7 @@
 //! [`crate::Task::relaxations`] are solved first (continuation), each to a KKT residual of
 //! 1e-3, each stage with the full iteration budget.
 
-use super::{Method, OptimizeError, OptimizerOptions, Report, Solution, kkt_residual};
+use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
 use crate::hessian::HessianOperator;
 use crate::problem::{Evaluation, Problem};
 use muscle_energy::Activations;
@@ -58,13 +58,7 @@ pub(super) fn run(
     iterations += stage.iterations;
     evaluations += stage.evaluations;
     let residual = kkt_residual(stage.eval.activations.as_slice(), &stage.eval.gradient, l);
-    Ok(finish(
-        stage.eval,
-        iterations,
-        evaluations,
-        residual,
-        options.tolerance,
-    ))
+    Ok(finish(stage.eval, iterations, evaluations, residual, options.tolerance))
 }
 
 struct Stage {
@@ -117,11 +111,7 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
             }
         }
     }
-    Stage {
-        eval,
-        iterations,
-        evaluations,
-    }
+    Stage { eval, iterations, evaluations }
 }
 
 /// How a step is proposed.
@@ -178,9 +168,8 @@ fn propose<'h>(
             let model = |s: &[f64]| dot(g, s) + 0.5 * (h.quadratic(s) + nu * dot(s, s));
             let cauchy = cauchy_step(h, x, g, l, nu, &model);
             let at_cauchy: Vec<f64> = x.iter().zip(&cauchy).map(|(a, d)| a + d).collect();
-            let free: Vec<usize> = (0..n)
-                .filter(|&i| at_cauchy[i] > 0.0 && at_cauchy[i] < 1.0)
-                .collect();
+            let free: Vec<usize> =
+                (0..n).filter(|&i| at_cauchy[i] > 0.0 && at_cauchy[i] < 1.0).collect();
             let factor = Factor::new(h, &free, nu)?;
             let mut model_gradient = h.apply(&cauchy);
             for i in 0..n {
@@ -226,11 +215,7 @@ fn try_step(
         return (None, 0);
     }
     let roundoff = 1e-14 * eval.cost.total.abs().max(f64::MIN_POSITIVE);
-    let mut cand: Vec<f64> = x
-        .iter()
-        .zip(step)
-        .map(|(a, d)| (a + d).clamp(0.0, 1.0))
-        .collect();
+    let mut cand: Vec<f64> = x.iter().zip(step).map(|(a, d)| (a + d).clamp(0.0, 1.0)).collect();
     let mut used = 0;
     // The trial, then second-order corrections: Newton steps from the trial on the same
     // factorisation, which pull the iterate back onto the stiff task manifold (the tip on
@@ -287,16 +272,9 @@ fn cauchy_step(
     let d: Vec<f64> = g.iter().map(|gi| -gi / l).collect();
     let curvature = h.quadratic(&d) + nu * dot(&d, &d);
     let slope = dot(g, &d);
-    let mut tau = if curvature > 0.0 {
-        -slope / curvature
-    } else {
-        1.0
-    };
+    let mut tau = if curvature > 0.0 { -slope / curvature } else { 1.0 };
     let path = |tau: f64| -> Vec<f64> {
-        x.iter()
-            .zip(&d)
-            .map(|(a, di)| (a + tau * di).clamp(0.0, 1.0) - a)
-            .collect()
+        x.iter().zip(&d).map(|(a, di)| (a + tau * di).clamp(0.0, 1.0) - a).collect()
     };
     let ok = |s: &[f64]| model(s) <= 0.01 * dot(g, s);
     let mut s = path(tau);
@@ -328,21 +306,7 @@ fn finish(
     residual: f64,
     tol: f64,
 ) -> Solution {
-    Solution {
-        report: Report {
-            method: Method::ProjectedNewton,
-            iterations,
-            evaluations,
-            converged: residual <= tol,
-            kkt_residual: residual,
-            seconds: 0.0,
-            starts: 1,
-        },
-        activations: eval.activations,
-        cost: eval.cost,
-        gradient: eval.gradient,
-        equilibrium: eval.equilibrium,
-    }
+    Solution::from_evaluation(eval, Method::ProjectedNewton, iterations, evaluations, residual, tol)
 }
 
 /// `(H_FF + ν I)⁻¹` on the free variables by preconditioned conjugate gradients. The
@@ -387,13 +351,7 @@ impl<'a> Factor<'a> {
             dot + if a == b { c } else { 0.0 }
         });
         let schur = if k > 0 { Some(s.cholesky()?) } else { None };
-        Some(Self {
-            op,
-            free: free.to_vec(),
-            nu,
-            rows: g,
-            schur,
-        })
+        Some(Self { op, free: free.to_vec(), nu, rows: g, schur })
     }
 
     fn scratch(&self) -> Scratch {
@@ -411,11 +369,7 @@ impl<'a> Factor<'a> {
         out.iter_mut().zip(r).for_each(|(o, x)| *o = x / c);
         let Some(schur) = &self.schur else { return };
         for (k, y) in w.small.iter_mut().enumerate() {
-            *y = self.rows[k * nf..(k + 1) * nf]
-                .iter()
-                .zip(r)
-                .map(|(a, b)| a * b)
-                .sum();
+            *y = self.rows[k * nf..(k + 1) * nf].iter().zip(r).map(|(a, b)| a * b).sum();
         }
         schur.solve_mut(&mut w.small);
         for (k, y) in w.small.iter().enumerate() {
