@@ -1,7 +1,7 @@
 //! Statics at the edges of the model: full activation and strains on the kink of `F_l`.
 
 use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
-use rod_kinematics::{Arm, Strain};
+use rod_kinematics::Arm;
 use statics_solver::{NewtonOptions, solve, solve_element};
 
 fn arm() -> StoredEnergy {
@@ -63,5 +63,4 @@ fn a_muscle_so_strong_that_its_fibre_would_shorten_past_the_kink_rests_on_it_or_
     assert!(w.nu1.is_finite() && w.kappa.is_finite());
     let z = w.nu1 - 2.0 / 3.0 * el.section.radius * w.kappa;
     assert!((0.55..1.0).contains(&z), "fibre stretch {z}");
-    let _ = Strain::REST;
 }

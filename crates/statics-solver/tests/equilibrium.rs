@@ -1,6 +1,6 @@
 //! The static equilibrium against the paper's propositions and MODEL.md §6.
 
-use muscle_energy::{Activations, LM_BOTTOM, LM_TOP, MuscleParameters, StoredEnergy, TM};
+use muscle_energy::{Activations, LM_BOTTOM, LM_TOP, MuscleParameters, StoredEnergy};
 use proptest::prelude::*;
 use rod_kinematics::{Arm, Strain};
 use statics_solver::solve;
@@ -153,7 +153,6 @@ proptest! {
 fn transverse_muscle_alone_never_bends() {
     let eq = solve(&arm(50), &uniform(0.0, 0.0, 0.6, 50)).unwrap();
     assert!(eq.poses.iter().all(|p| p.y == 0.0 && p.theta == 0.0));
-    let _ = TM;
 }
 
 #[test]
