@@ -198,14 +198,26 @@ impl ArmFigure {
     }
 }
 
-fn draw_shape<DB: DrawingBackend>(
-    chart: &mut ChartContext<
-        '_,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-    shape: &ArmShape,
+type Chart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// The series legend every figure uses: a light box with a black border.
+fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    font_size: u32,
 ) -> DrawResult<DB> {
+    chart
+        .configure_series_labels()
+        .label_font(style_for(true, font_size))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+}
+
+fn draw_shape<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, shape: &ArmShape) -> DrawResult<DB> {
     let side = |i: usize, sign: f64, frac: f64| {
         let [x, y, th] = shape.nodes[i];
         let r = shape.radii[i] * frac * sign;
@@ -297,12 +309,7 @@ impl ActivationFigure {
                 }
             }
             if text && !self.sets.is_empty() {
-                chart
-                    .configure_series_labels()
-                    .label_font(style_for(text, 12))
-                    .background_style(WHITE.mix(0.8))
-                    .border_style(BLACK)
-                    .draw()?;
+                draw_legend(&mut chart, 12)?;
             }
         }
         root.present()
@@ -353,12 +360,7 @@ impl EnergyFigure {
         if text {
             k.label("T (kinetic)")
                 .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], TARGET.stroke_width(3)));
-            chart
-                .configure_series_labels()
-                .label_font(style_for(text, 14))
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()?;
+            draw_legend(&mut chart, 14)?;
         }
         root.present()
     }

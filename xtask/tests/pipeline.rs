@@ -1,14 +1,10 @@
 //! The main job end to end, through the library, on a short scenario.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use xtask::pipeline::{RunOptions, Silent, run_scenario};
 use xtask::scenario::Scenario;
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("octoarm-pipeline-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
 
 const SHORT_REACH: &str = r#"
 [arm]
@@ -26,7 +22,7 @@ record_fps = 50.0
 #[test]
 fn short_reach_writes_every_output_with_the_documented_schema_and_settles_on_each_target() {
     let scenario = Scenario::parse(SHORT_REACH, Path::new("short-reach.toml")).unwrap();
-    let out = temp_dir("reach");
+    let out = common::fresh_dir("pipeline-reach");
     let outcome =
         run_scenario("reach", &scenario, &out, &RunOptions::default(), &mut Silent).unwrap();
     for name in [
@@ -103,7 +99,7 @@ fn short_reach_writes_every_output_with_the_documented_schema_and_settles_on_eac
 fn statics_only_reach_writes_no_simulation_and_reports_an_unreachable_target_as_a_result() {
     let text = "[arm]\nelements = 16\n[task]\nkind = \"reach\"\ntargets = [[0.3, 0.0]]\n";
     let scenario = Scenario::parse(text, Path::new("far.toml")).unwrap();
-    let out = temp_dir("far");
+    let out = common::fresh_dir("pipeline-far");
     let options = RunOptions { statics_only: true, ..RunOptions::default() };
     let outcome = run_scenario("reach", &scenario, &out, &options, &mut Silent).unwrap();
     let sol = &outcome.summary.solutions[0];
@@ -116,8 +112,13 @@ fn statics_only_reach_writes_no_simulation_and_reports_an_unreachable_target_as_
 #[test]
 fn running_a_statics_scenario_as_reach_is_refused_naming_the_field() {
     let scenario = Scenario::parse("", Path::new("statics.toml")).unwrap();
-    let err =
-        run_scenario("reach", &scenario, &temp_dir("wrong"), &RunOptions::default(), &mut Silent)
-            .unwrap_err();
+    let err = run_scenario(
+        "reach",
+        &scenario,
+        &common::fresh_dir("pipeline-wrong"),
+        &RunOptions::default(),
+        &mut Silent,
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("task.kind"), "{err}");
 }

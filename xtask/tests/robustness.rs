@@ -1,16 +1,12 @@
 //! Bad input, numerical trouble and interrupted runs never cost a user their results.
 
+mod common;
+
 use proptest::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use xtask::pipeline::{RunOptions, Silent, run_scenario};
 use xtask::scenario::Scenario;
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("octoarm-robust-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
 
 const VALID: &str = r#"[arm]
 elements = 12
@@ -113,7 +109,7 @@ proptest! {
 fn a_diverging_run_ends_with_an_error_and_keeps_finite_results_with_its_status() {
     let text = "[arm]\nelements = 20\n[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\ndt = 5e-3\nfinal_time = 1.0\nallow_unstable_time_step = true\n";
     let scenario = Scenario::parse(text, Path::new("unstable.toml")).unwrap();
-    let out = temp_dir("diverge");
+    let out = common::fresh_dir("robustness-diverge");
     let outcome =
         run_scenario("reach", &scenario, &out, &RunOptions::default(), &mut Silent).unwrap();
     let failure = outcome.failure.expect("Δt = 5e-3 s is far above the limit: the run diverges");
@@ -130,7 +126,7 @@ fn a_diverging_run_ends_with_an_error_and_keeps_finite_results_with_its_status()
 fn an_unstable_time_step_is_refused_before_any_work_naming_the_field_and_the_limit() {
     let text = "[arm]\nelements = 20\n[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\ndt = 5e-3\n";
     let scenario = Scenario::parse(text, Path::new("unstable.toml")).unwrap();
-    let out = temp_dir("refused");
+    let out = common::fresh_dir("robustness-refused");
     let err = run_scenario("reach", &scenario, &out, &RunOptions::default(), &mut Silent)
         .unwrap_err()
         .to_string();
@@ -142,7 +138,7 @@ fn an_unstable_time_step_is_refused_before_any_work_naming_the_field_and_the_lim
 fn a_recording_above_the_limit_is_refused_with_its_estimate_and_the_option_that_lifts_it() {
     let text = "[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\nfinal_time = 100.0\nrecord_fps = 100000.0\n";
     let scenario = Scenario::parse(text, Path::new("huge.toml")).unwrap();
-    let out = temp_dir("huge");
+    let out = common::fresh_dir("robustness-huge");
     let err = run_scenario("reach", &scenario, &out, &RunOptions::default(), &mut Silent)
         .unwrap_err()
         .to_string();
@@ -170,7 +166,7 @@ fn summary_without_timing(path: &Path) -> serde_json::Value {
 
 #[test]
 fn the_same_scenario_gives_bit_identical_numbers_for_any_thread_count() {
-    let dir = temp_dir("determinism");
+    let dir = common::fresh_dir("robustness-determinism");
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("short.toml");
     std::fs::write(&file, VALID).unwrap();

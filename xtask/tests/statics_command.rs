@@ -1,17 +1,10 @@
 //! `cargo xtask statics` as a user runs it, through the library.
 
-use std::path::PathBuf;
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("octoarm-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod common;
 
 #[test]
 fn default_statics_scenario_writes_a_summary_with_the_documented_schema() {
-    let out = temp_dir("statics");
+    let out = common::empty_dir("statics_command-statics");
     let (summary, path) =
         xtask::statics::run_file(&xtask::paths::default_scenario("statics"), &out).unwrap();
     let json: serde_json::Value =
@@ -30,7 +23,7 @@ fn default_statics_scenario_writes_a_summary_with_the_documented_schema() {
 
 #[test]
 fn bad_scenario_names_file_field_value_and_what_is_allowed_and_writes_nothing() {
-    let dir = temp_dir("bad");
+    let dir = common::empty_dir("statics_command-bad");
     let file = dir.join("bad.toml");
     std::fs::write(
         &file,

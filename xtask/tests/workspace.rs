@@ -1,20 +1,15 @@
 //! The workspace map: sharding and merging give exactly the unsharded map.
 
+mod common;
+
 use std::path::PathBuf;
 use xtask::workspace::{Shard, merge, run_file};
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("octoarm-workspace-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 const SMALL: &str = "[arm]\nelements = 16\n[task]\nkind = \"workspace\"\nnx = 5\nny = 4\n";
 
 #[test]
 fn sharded_maps_merge_into_exactly_the_unsharded_map() {
-    let dir = temp_dir("shards");
+    let dir = common::empty_dir("workspace-shards");
     let file = dir.join("small.toml");
     std::fs::write(&file, SMALL).unwrap();
     let (whole, _) = run_file(&file, &dir.join("whole"), Shard { index: 0, count: 1 }).unwrap();

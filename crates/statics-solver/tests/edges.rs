@@ -28,30 +28,16 @@ fn every_combination_of_full_and_zero_activation_has_a_finite_stable_equilibrium
 fn a_muscle_so_strong_that_its_fibre_would_shorten_past_the_kink_rests_on_it_or_says_where() {
     // With a 20× stronger LM_t the fibre would shorten below 0.6, where f_l drops to 0:
     // the energy's minimiser then sits on the kink (P jumps across zero there). The solver
-    // either converges to it within tolerance or reports the element; it never returns NaN.
+    // reports the element and the kink; it never returns NaN.
     let strong = MuscleParameters { lm_max_stress: 20.0 * 19_890.0, ..MuscleParameters::default() };
     let e = StoredEnergy::octopus(Arm { elements: 10, ..Arm::default() }, &strong).unwrap();
     let a = Activations::uniform(&[1.0, 0.0, 0.0], 10).unwrap();
-    match solve(&e, &a) {
-        Ok(eq) => {
-            let w = eq.strains[0];
-            println!(
-                "strong LM_t: converged, element 0 fibre stretch {}",
-                w.nu1 - 2.0 / 3.0 * e.element(0).section.radius * w.kappa
-            );
-            assert!(eq.strains.iter().all(|w| w.nu1.is_finite() && w.kappa.is_finite()));
-        }
-        Err(err) => {
-            println!("strong LM_t: {err}");
-            let msg = err.to_string();
-            assert!(
-                msg.contains("element 0")
-                    && msg.contains("did not converge")
-                    && msg.contains("kink"),
-                "{msg}"
-            );
-        }
-    }
+    // With these parameters the solver does not converge; it must say where and why.
+    let msg = solve(&e, &a).expect_err("no P = 0 solution exists on the kink").to_string();
+    assert!(
+        msg.contains("element 0") && msg.contains("did not converge") && msg.contains("kink"),
+        "{msg}"
+    );
     // Started on the kink itself, the element solve stays finite and descends.
     let el = e.element(0);
     let options = NewtonOptions::default();
