@@ -1,6 +1,6 @@
 //! The whole arm's equilibrium: every element solved, the shape integrated.
 
-use crate::element::{NewtonOptions, solve_element};
+use crate::element::{NewtonOptions, solve_element, solve_positive_definite};
 use muscle_energy::{Activations, StoredEnergy};
 use nalgebra::{Matrix3, Vector3};
 use rod_kinematics::{Pose, Strain, integrate};
@@ -105,14 +105,19 @@ impl Equilibrium {
         let mut columns = Vec::with_capacity(m * self.strains.len());
         for (j, (w, q)) in self.strains.iter().zip(&self.stiffness).enumerate() {
             let el = energy.element(j);
-            let lu = q.lu();
             for k in 0..m {
                 let rhs = el.muscle_stress(w, k);
-                columns.push(-lu.solve(&rhs).unwrap_or_else(Vector3::zeros));
+                columns.push(-solve_stiffness(q, &rhs));
             }
         }
         Sensitivity { muscles: m, columns }
     }
+}
+
+/// `Q⁻¹ b` for an element stiffness `Q`: LDLᵀ where `Q` is positive definite (almost
+/// always at an equilibrium), LU otherwise, and zero if `Q` is singular.
+pub fn solve_stiffness(q: &Matrix3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
+    solve_positive_definite(q, b).unwrap_or_else(|| q.lu().solve(b).unwrap_or_else(Vector3::zeros))
 }
 
 /// The equilibrium for `activations`, with the default Newton options.
@@ -129,6 +134,33 @@ pub fn solve_with(
     activations: &Activations,
     options: &NewtonOptions,
 ) -> Result<Equilibrium, StaticsError> {
+    solve_elements(energy, activations, options, None)
+}
+
+/// [`solve`], taking from `previous` — the equilibrium for `previous_activations` — every
+/// element whose activations are bit-for-bit unchanged. Each element's equilibrium
+/// depends on its own activations only, so the result equals [`solve`]'s except for
+/// [`Equilibrium::iterations`], which counts only the Newton iterations done here. An
+/// optimiser that moves some activations per step saves the solves of the rest.
+pub fn solve_reusing(
+    energy: &StoredEnergy,
+    activations: &Activations,
+    previous_activations: &Activations,
+    previous: &Equilibrium,
+) -> Result<Equilibrium, StaticsError> {
+    let fits = previous_activations.muscles() == activations.muscles()
+        && previous_activations.elements() == activations.elements()
+        && previous.strains.len() == activations.elements();
+    let reuse = fits.then_some((previous_activations, previous));
+    solve_elements(energy, activations, &NewtonOptions::default(), reuse)
+}
+
+fn solve_elements(
+    energy: &StoredEnergy,
+    activations: &Activations,
+    options: &NewtonOptions,
+    reuse: Option<(&Activations, &Equilibrium)>,
+) -> Result<Equilibrium, StaticsError> {
     let n = energy.elements();
     if activations.muscles() != energy.muscle_count() || activations.elements() != n {
         return Err(StaticsError::Shape {
@@ -144,6 +176,17 @@ pub fn solve_with(
     let mut indefinite_elements = Vec::new();
     let mut iterations = 0;
     for j in 0..n {
+        if let Some((before, eq)) = reuse {
+            if before.element(j) == activations.element(j) {
+                strains.push(eq.strains[j]);
+                residuals.push(eq.residuals[j]);
+                stiffness.push(eq.stiffness[j]);
+                if eq.indefinite_elements.binary_search(&j).is_ok() {
+                    indefinite_elements.push(j);
+                }
+                continue;
+            }
+        }
         let el = energy.element(j);
         let sol = solve_element(&el, activations.element(j), options).map_err(|e| {
             StaticsError::NotConverged {

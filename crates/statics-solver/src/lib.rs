@@ -17,4 +17,6 @@ pub mod equilibrium;
 pub use element::{
     ElementSolution, NewtonOptions, NotConverged, solve_element, solve_positive_definite,
 };
-pub use equilibrium::{Equilibrium, Sensitivity, StaticsError, solve, solve_with};
+pub use equilibrium::{
+    Equilibrium, Sensitivity, StaticsError, solve, solve_reusing, solve_stiffness, solve_with,
+};

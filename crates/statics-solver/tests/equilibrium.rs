@@ -3,7 +3,7 @@
 use muscle_energy::{Activations, LM_BOTTOM, LM_TOP, MuscleParameters, StoredEnergy};
 use proptest::prelude::*;
 use rod_kinematics::{Arm, Strain};
-use statics_solver::solve;
+use statics_solver::{solve, solve_reusing};
 
 fn arm(n: usize) -> StoredEnergy {
     StoredEnergy::octopus(Arm { elements: n, ..Arm::default() }, &MuscleParameters::default())
@@ -159,4 +159,31 @@ fn transverse_muscle_alone_never_bends() {
 fn activations_of_the_wrong_shape_are_an_error_not_a_panic() {
     let err = solve(&arm(10), &Activations::zeros(3, 11)).unwrap_err();
     assert!(err.to_string().contains("11 elements"), "{err}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    /// Re-solving only the elements whose activations changed gives bit-for-bit the
+    /// fresh solve: each element's equilibrium depends on its own activations only.
+    #[test]
+    fn reusing_unchanged_elements_gives_exactly_the_fresh_solve(
+        before in profile(60), after in profile(60), changed in prop::collection::vec(any::<bool>(), 20)
+    ) {
+        let e = arm(20);
+        let a = Activations::from_element_major(3, before).unwrap();
+        let mixed: Vec<f64> = (0..60)
+            .map(|i| if changed[i / 3] { after[i] } else { a.as_slice()[i] })
+            .collect();
+        let b = Activations::from_element_major(3, mixed).unwrap();
+        let previous = solve(&e, &a).unwrap();
+        let reused = solve_reusing(&e, &b, &a, &previous).unwrap();
+        let fresh = solve(&e, &b).unwrap();
+        prop_assert_eq!(&reused.strains, &fresh.strains);
+        prop_assert_eq!(&reused.poses, &fresh.poses);
+        prop_assert_eq!(&reused.residuals, &fresh.residuals);
+        prop_assert_eq!(&reused.stiffness, &fresh.stiffness);
+        prop_assert_eq!(&reused.indefinite_elements, &fresh.indefinite_elements);
+        prop_assert!(reused.iterations <= fresh.iterations);
+    }
 }
