@@ -19,7 +19,7 @@
 use crate::problem::{Evaluation, Problem};
 use faer::Mat;
 use muscle_energy::ForceLength;
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector2;
 
 fn second_slope(curve: &ForceLength, z: f64) -> f64 {
     const H: f64 = 1e-5;
@@ -95,7 +95,7 @@ impl HessianOperator {
         }
     }
 
-    /// `ℓ v + D v + K v` for `M` muscles known at compile time (the paper's arm: 3).
+    /// `ℓ v + D v + K v` for `M ≥ 2` muscles known at compile time (the paper's arm: 3).
     fn apply_fixed<const M: usize>(&self, v: &[f64], out: &mut [f64]) {
         let l = self.element_length;
         let (v, _) = v.as_chunks::<M>();
@@ -103,38 +103,35 @@ impl HessianOperator {
         let (blocks, _) = self.blocks.as_chunks::<M>();
         let (sk, _) = self.curvature_rows.as_chunks::<M>();
         let (cross, _) = self.cross.as_chunks::<M>();
-        let ne = self.elements;
-        let mut phi = vec![0.0; ne];
-        let mut z = vec![0.0; ne];
-        // ℓ v + D v; and, for K v = Sκᵀ L_hᵀ (F φ + U v) + Uᵀ φ with φ = L_h Sκ v,
-        // (L_h a)_j = ℓ Σ_{i<j} a_i + ℓ a_j / 2 (the midpoint angles θ̄_j), the prefix sum.
+        // K v = Sκᵀ L_hᵀ (F φ + U v) + Uᵀ φ with φ = L_h Sκ v, where
+        // (L_h a)_j = ℓ Σ_{i<j} a_i + ℓ a_j / 2 (the midpoint angles θ̄_j): a prefix sum,
+        // then a suffix sum. The forward pass parks φ_j and z_j = F_j φ_j + (U v)_j in
+        // out[j][0..2]; the backward pass reads them before writing out[j].
         let mut prefix = 0.0;
-        for j in 0..ne {
-            let x = &v[j];
-            let o = &mut out[j];
+        for j in 0..self.elements {
+            let (mut a, mut c) = (0.0, 0.0);
             for m in 0..M {
-                let row = &blocks[j * M + m];
+                a += sk[j][m] * v[j][m];
+                c += cross[j][m] * v[j][m];
+            }
+            let phi = l * (prefix + 0.5 * a);
+            prefix += a;
+            out[j][0] = phi;
+            out[j][1] = self.bend[j] * phi + c;
+        }
+        let mut suffix = 0.0;
+        for i in (0..self.elements).rev() {
+            let (phi, z) = (out[i][0], out[i][1]);
+            let psi = l * (suffix + 0.5 * z);
+            suffix += z;
+            let x = &v[i];
+            for m in 0..M {
+                let row = &blocks[i * M + m];
                 let mut acc = l * x[m];
                 for k in 0..M {
                     acc += row[k] * x[k];
                 }
-                o[m] = acc;
-            }
-            let (mut a, mut c) = (0.0, 0.0);
-            for m in 0..M {
-                a += sk[j][m] * x[m];
-                c += cross[j][m] * x[m];
-            }
-            phi[j] = l * (prefix + 0.5 * a);
-            prefix += a;
-            z[j] = self.bend[j] * phi[j] + c;
-        }
-        let mut suffix = 0.0;
-        for i in (0..ne).rev() {
-            let psi = l * (suffix + 0.5 * z[i]);
-            suffix += z[i];
-            for m in 0..M {
-                out[i][m] += sk[i][m] * psi + cross[i][m] * phi[i];
+                out[i][m] = acc + (sk[i][m] * psi + cross[i][m] * phi);
             }
         }
     }
@@ -215,7 +212,7 @@ impl Problem {
             let el = self.energy().element(j);
             let s = eval.sensitivity.element(j);
             let y = eval.strain_gradient[j];
-            let v = eq.stiffness[j].lu().solve(&y).unwrap_or_else(Vector3::zeros);
+            let v = statics_solver::solve_stiffness(&eq.stiffness[j], &y);
             let w = &eq.strains[j];
             fibre.clear();
             fibre.extend(el.fibers.iter().map(|f| {

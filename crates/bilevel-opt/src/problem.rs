@@ -6,7 +6,7 @@ use crate::task::{CurvatureRow, Task, TaskError};
 use muscle_energy::{Activations, StoredEnergy};
 use nalgebra::Vector3;
 use rod_kinematics::Arm;
-use statics_solver::{Equilibrium, Sensitivity, StaticsError, solve};
+use statics_solver::{Equilibrium, Sensitivity, StaticsError, solve, solve_reusing};
 
 /// The cost `J(α)` and its parts, all in m (the unit of `½ ∫ α² ds`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -94,7 +94,18 @@ impl Problem {
 
     /// `J(α)` with the equilibrium it comes from.
     pub fn cost(&self, activations: &Activations) -> Result<(Cost, Equilibrium), StaticsError> {
-        let eq = solve(&self.energy, activations)?;
+        self.cost_near(activations, None)
+    }
+
+    fn cost_near(
+        &self,
+        activations: &Activations,
+        near: Option<&Evaluation>,
+    ) -> Result<(Cost, Equilibrium), StaticsError> {
+        let eq = match near {
+            Some(e) => solve_reusing(&self.energy, activations, &e.activations, &e.equilibrium)?,
+            None => solve(&self.energy, activations)?,
+        };
         let l = self.arm().element_length();
         let activation = 0.5 * l * activations.as_slice().iter().map(|a| a * a).sum::<f64>();
         let task = self.task.cost(self.arm(), &eq.poses);
@@ -103,7 +114,18 @@ impl Problem {
 
     /// `J(α)` and its exact gradient by the adjoint sweep.
     pub fn evaluate(&self, activations: &Activations) -> Result<Evaluation, StaticsError> {
-        let (cost, equilibrium) = self.cost(activations)?;
+        self.evaluate_near(activations, None)
+    }
+
+    /// [`Problem::evaluate`], re-solving the statics only in the elements whose
+    /// activations differ from those of `near` (the same result; see
+    /// [`statics_solver::solve_reusing`]).
+    pub fn evaluate_near(
+        &self,
+        activations: &Activations,
+        near: Option<&Evaluation>,
+    ) -> Result<Evaluation, StaticsError> {
+        let (cost, equilibrium) = self.cost_near(activations, near)?;
         let sensitivity = equilibrium.sensitivity(&self.energy);
         let mut node_gradients = vec![Vector3::zeros(); equilibrium.poses.len()];
         self.task.add_gradient(self.arm(), &equilibrium.poses, &mut node_gradients);

@@ -3,21 +3,24 @@
 //! The model at `α` is `m(s) = gᵀs + ½ sᵀ(H + νI)s`, `H = ∇²J` applied matrix-free
 //! ([`crate::HessianOperator`]). Each iteration tries two steps, in order:
 //!
-//! 1. the semismooth Newton (primal–dual active set) step on `α = Π(α − ∇_L J)`:
-//!    variables whose projected-gradient step leaves `[0, 1]` go to that bound, the rest
-//!    solve the Newton system given those moves — many bounds change at once;
+//! 1. the active-set Newton step (Bertsekas' projected Newton): the binding variables — at
+//!    a bound, with the gradient pushing outward — stay there; the others take the Newton
+//!    step on the model; those it carries out of `[0, 1]` are fixed at the bound they cross
+//!    and the rest re-solved, up to [`FIXING_ROUNDS`] times — many bounds change at once;
 //! 2. if that is rejected, the generalised Cauchy point along `Π(α − τ ∇_L J)` (Moré–Toraldo
 //!    sufficient decrease), then Newton on the variables it leaves free, searched along the
 //!    projection — always a descent step for the model, so the method cannot stall.
 //!
-//! Free blocks `H_FF + νI` are solved by conjugate gradients preconditioned with
-//! `(ℓ + ν)I + G_Fᵀ G_F` (Woodbury); non-positive curvature means "indefinite" and raises
-//! `ν`. A step is accepted when `J` falls by at least 1e-4 of the model's predicted fall —
-//! if the trial itself does not, up to two second-order corrections (Newton steps from the
-//! trial on the same free block) are tried first — and `ν` follows Nielsen's gain-ratio
-//! rule. A trial whose statics fail is rejected like any other. The task's
-//! [`crate::Task::relaxations`] are solved first (continuation), each to a KKT residual of
-//! 1e-3, each stage with the full iteration budget.
+//! Free blocks `H_FF + νI` are solved by conjugate gradients (relative residual 1e-6, an
+//! inexact Newton step) preconditioned with `(ℓ + ν)I + G_Fᵀ G_F` (Woodbury); a direction of
+//! non-positive curvature means "indefinite" and raises `ν` past the curvature found. A
+//! step is accepted when `J` falls by at least 1e-4 of the model's predicted fall — if the
+//! trial itself does not, up to two second-order corrections (Newton steps from the trial
+//! on the same free block) are tried first — and `ν` follows Nielsen's gain-ratio rule.
+//! Trials re-solve the statics only where the activations changed
+//! ([`Problem::evaluate_near`]). A trial whose statics fail is rejected like any other. The
+//! task's [`crate::Task::relaxations`] are solved first (continuation), each to a KKT
+//! residual of 1e-3, each stage with the full iteration budget.
 
 use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
 use crate::hessian::HessianOperator;
@@ -33,6 +36,9 @@ const ACCEPT: f64 = 1e-4;
 const CORRECTIONS: usize = 2;
 /// KKT tolerance of the continuation stages ([`crate::Task::relaxations`]).
 const STAGE_TOLERANCE: f64 = 1e-3;
+/// Times the active-set step re-solves after fixing the variables its Newton step carries
+/// out of `[0, 1]`.
+const FIXING_ROUNDS: usize = 8;
 
 pub(super) fn run(
     problem: &Problem,
@@ -82,11 +88,16 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
             if nu > MAX_DAMPING * l {
                 break 'outer;
             }
-            let mut indefinite = false;
+            // The most negative curvature `pᵀ(H_FF + νI)p / pᵀp` CG met, if any.
+            let mut indefinite: Option<f64> = None;
             for kind in [StepKind::ActiveSet, StepKind::Cauchy] {
-                let Some((step, factor)) = propose(kind, &h, &eval, l, nu) else {
-                    indefinite = true;
-                    continue;
+                let (step, factor) = match propose(kind, &h, &eval, l, nu) {
+                    Ok(proposal) => proposal,
+                    Err(Indefinite { curvature }) => {
+                        let worst = indefinite.unwrap_or(0.0);
+                        indefinite = Some(if curvature < worst { curvature } else { worst });
+                        continue;
+                    }
                 };
                 let (result, used) = try_step(problem, &eval, &step, &factor, &h, nu, residual);
                 evaluations += used;
@@ -101,10 +112,10 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
                     continue 'outer;
                 }
             }
-            if indefinite {
-                // Shift by a geometric sequence from 1e-2 ℓ (the activation cost's own
-                // curvature is ℓ).
-                nu = (4.0 * nu).max(1e-2 * l);
+            if let Some(curvature) = indefinite {
+                // Shift past the negative curvature found (twice it), and at least by a
+                // geometric sequence from 1e-2 ℓ (the activation cost's own curvature is ℓ).
+                nu = (4.0 * nu).max(1e-2 * l).max(nu - 2.0 * curvature);
             } else {
                 nu = (nu * growth).max(1e-9 * l);
                 growth *= 2.0;
@@ -127,42 +138,62 @@ enum StepKind {
 }
 
 /// A step of kind `kind` for the damped model `gᵀs + ½ sᵀ(H + νI)s` at `eval`, with the
-/// factorisation of its free block; `None` if that block is indefinite.
+/// factorisation of its free block; an error if that block is indefinite.
 fn propose<'h>(
     kind: StepKind,
     h: &'h HessianOperator,
     eval: &Evaluation,
     l: f64,
     nu: f64,
-) -> Option<(Vec<f64>, Factor<'h>)> {
+) -> Result<(Vec<f64>, Factor<'h>), Indefinite> {
     let x = eval.activations.as_slice();
     let g = &eval.gradient;
     let n = x.len();
     match kind {
         StepKind::ActiveSet => {
+            // Binding: at a bound, with the gradient pushing outward.
             let mut base = vec![0.0; n];
-            let mut free = Vec::with_capacity(n);
-            for i in 0..n {
-                let z = x[i] - g[i] / l;
-                if z <= 0.0 {
-                    base[i] = -x[i];
-                } else if z >= 1.0 {
-                    base[i] = 1.0 - x[i];
-                } else {
-                    free.push(i);
+            let mut free: Vec<usize> = (0..n)
+                .filter(|&i| !((x[i] <= 0.0 && g[i] > 0.0) || (x[i] >= 1.0 && g[i] < 0.0)))
+                .collect();
+            let mut round = 1;
+            let mut guess: Option<Vec<f64>> = None;
+            loop {
+                let factor = Factor::new(h, &free, nu);
+                let mut rhs = h.apply(&base);
+                for i in 0..n {
+                    rhs[i] += g[i];
                 }
+                let pf = factor.solve_from(&rhs, guess.as_deref())?;
+                let leaves = |(fi, &i): (usize, &usize)| !(0.0..=1.0).contains(&(x[i] + pf[fi]));
+                if round == FIXING_ROUNDS || !free.iter().enumerate().any(leaves) {
+                    let mut step = base;
+                    for (fi, &i) in free.iter().enumerate() {
+                        step[i] = (x[i] + pf[fi]).clamp(0.0, 1.0) - x[i];
+                    }
+                    return Ok((step, factor));
+                }
+                // Fix the variables the step carries out of [0, 1] at the bound they
+                // cross, and let the others compensate.
+                let mut still = Vec::with_capacity(free.len());
+                for (fi, &i) in free.iter().enumerate() {
+                    let y = x[i] + pf[fi];
+                    if y < 0.0 {
+                        base[i] = -x[i];
+                    } else if y > 1.0 {
+                        base[i] = 1.0 - x[i];
+                    } else {
+                        still.push(i);
+                    }
+                }
+                let mut previous = vec![0.0; n];
+                for (fi, &i) in free.iter().enumerate() {
+                    previous[i] = pf[fi];
+                }
+                guess = Some(previous);
+                free = still;
+                round += 1;
             }
-            let factor = Factor::new(h, &free, nu)?;
-            let mut rhs = h.apply(&base);
-            for i in 0..n {
-                rhs[i] += g[i];
-            }
-            let pf = factor.solve(&rhs)?;
-            let mut step = base;
-            for (fi, &i) in free.iter().enumerate() {
-                step[i] = (x[i] + pf[fi]).clamp(0.0, 1.0) - x[i];
-            }
-            Some((step, factor))
         }
         StepKind::Cauchy => {
             let model = |s: &[f64]| dot(g, s) + 0.5 * (h.quadratic(s) + nu * dot(s, s));
@@ -170,7 +201,7 @@ fn propose<'h>(
             let at_cauchy: Vec<f64> = x.iter().zip(&cauchy).map(|(a, d)| a + d).collect();
             let free: Vec<usize> =
                 (0..n).filter(|&i| at_cauchy[i] > 0.0 && at_cauchy[i] < 1.0).collect();
-            let factor = Factor::new(h, &free, nu)?;
+            let factor = Factor::new(h, &free, nu);
             let mut model_gradient = h.apply(&cauchy);
             for i in 0..n {
                 model_gradient[i] += g[i] + nu * cauchy[i];
@@ -186,11 +217,11 @@ fn propose<'h>(
                     s[i] = (at_cauchy[i] + t * pf[fi]).clamp(0.0, 1.0) - x[i];
                 }
                 if model(&s) <= m_cauchy {
-                    return Some((s, factor));
+                    return Ok((s, factor));
                 }
                 t *= 0.5;
             }
-            Some((cauchy, factor))
+            Ok((cauchy, factor))
         }
     }
 }
@@ -225,7 +256,7 @@ fn try_step(
             break;
         };
         used += 1;
-        let Ok(te) = problem.evaluate(&c) else {
+        let Ok(te) = problem.evaluate_near(&c, Some(eval)) else {
             break;
         };
         let actual = eval.cost.total - te.cost.total;
@@ -242,7 +273,7 @@ fn try_step(
             return (better.then_some((te, None)), used);
         }
         let xt = te.activations.as_slice();
-        let Some(corr) = factor.solve(&te.gradient) else {
+        let Ok(corr) = factor.solve(&te.gradient) else {
             break;
         };
         let mut next = xt.to_vec();
@@ -322,8 +353,15 @@ struct Factor<'a> {
     schur: Option<nalgebra::Cholesky<f64, nalgebra::Dyn>>,
 }
 
+/// CG met the direction `p` with `pᵀ(H_FF + νI)p ≤ 0`.
+#[derive(Clone, Copy, Debug)]
+struct Indefinite {
+    /// `pᵀ(H_FF + νI)p / pᵀp` (≤ 0; NaN when the arithmetic broke down).
+    curvature: f64,
+}
+
 /// Relative residual at which CG stops.
-const CG_TOLERANCE: f64 = 1e-11;
+const CG_TOLERANCE: f64 = 1e-6;
 
 /// Work vectors of one CG solve.
 struct Scratch {
@@ -333,7 +371,7 @@ struct Scratch {
 }
 
 impl<'a> Factor<'a> {
-    fn new(op: &'a HessianOperator, free: &[usize], nu: f64) -> Option<Self> {
+    fn new(op: &'a HessianOperator, free: &[usize], nu: f64) -> Self {
         let (k, rows) = op.rows();
         let n = op.dimension();
         let nf = free.len();
@@ -350,8 +388,9 @@ impl<'a> Factor<'a> {
                 .sum();
             dot + if a == b { c } else { 0.0 }
         });
-        let schur = if k > 0 { Some(s.cholesky()?) } else { None };
-        Some(Self { op, free: free.to_vec(), nu, rows: g, schur })
+        // Positive definite for finite rows; NaN rows surface in CG instead.
+        let schur = if k > 0 { s.cholesky() } else { None };
+        Self { op, free: free.to_vec(), nu, rows: g, schur }
     }
 
     fn scratch(&self) -> Scratch {
@@ -389,18 +428,33 @@ impl<'a> Factor<'a> {
         }
     }
 
-    /// `p_F = −(H_FF + ν I)⁻¹ g_F`; `None` when CG meets non-positive curvature (the
+    /// `p_F = −(H_FF + ν I)⁻¹ g_F`; an error when CG meets non-positive curvature (the
     /// damped free block is not positive definite).
-    fn solve(&self, g: &[f64]) -> Option<Vec<f64>> {
+    fn solve(&self, g: &[f64]) -> Result<Vec<f64>, Indefinite> {
+        self.solve_from(g, None)
+    }
+
+    /// [`Self::solve`] with CG started from `guess` (indexed by variable, like `g`) where
+    /// that is closer than zero.
+    fn solve_from(&self, g: &[f64], guess: Option<&[f64]>) -> Result<Vec<f64>, Indefinite> {
         let nf = self.free.len();
         let b: Vec<f64> = self.free.iter().map(|&i| -g[i]).collect();
         let b_norm = dot(&b, &b).sqrt();
         let mut x = vec![0.0; nf];
         if b_norm == 0.0 {
-            return Some(x);
+            return Ok(x);
         }
         let mut w = self.scratch();
         let mut r = b;
+        if let Some(guess) = guess {
+            let x0: Vec<f64> = self.free.iter().map(|&i| guess[i]).collect();
+            let mut ax = vec![0.0; nf];
+            self.apply(&x0, &mut ax, &mut w);
+            let r0: Vec<f64> = r.iter().zip(&ax).map(|(b, a)| b - a).collect();
+            if dot(&r0, &r0).sqrt() < b_norm {
+                (x, r) = (x0, r0);
+            }
+        }
         let mut z = vec![0.0; nf];
         self.precondition(&r, &mut z, &mut w);
         let mut p = z.clone();
@@ -410,7 +464,7 @@ impl<'a> Factor<'a> {
             self.apply(&p, &mut ap, &mut w);
             let pap = dot(&p, &ap);
             if pap.is_nan() || pap <= 0.0 {
-                return None;
+                return Err(Indefinite { curvature: pap / dot(&p, &p) });
             }
             let step = rz / pap;
             for f in 0..nf {
@@ -428,6 +482,10 @@ impl<'a> Factor<'a> {
                 p[f] = z[f] + beta * p[f];
             }
         }
-        x.iter().all(|v| v.is_finite()).then_some(x)
+        if x.iter().all(|v| v.is_finite()) {
+            Ok(x)
+        } else {
+            Err(Indefinite { curvature: f64::NAN })
+        }
     }
 }
