@@ -1,15 +1,19 @@
 //! `cargo xtask workspace`: where the arm can reach, at what effort, with which muscles.
 //! Every target of a grid is solved by the default optimiser; rows run in parallel
-//! (rayon), each row left to right, each target from α = 0 (and, if that misses, from
-//! one-muscle starts) and optionally from its left neighbour's optimum, keeping the best. The result depends only on the grid, never
-//! on the thread count or the sharding (`--shard I/N` takes the rows `r ≡ I mod N`).
+//! (rayon), each row left to right, each target from its left neighbour's optimum (the
+//! first of a row, or every target with `warm_start = false`, from α = 0), and retried
+//! from the one-muscle starts if it stops on the mirror-symmetric saddle short of the
+//! target. The result depends only on the grid, never on the thread count or the sharding
+//! (`--shard I/N` takes whole rows, `r ≡ I mod N`).
 
 use crate::PipelineError;
 use crate::figures::{Figure, MapFigure};
 use crate::output::{write_atomic, write_json};
 use crate::scenario::{Grid, Scenario, Task};
-use bilevel_opt::{OptimizerOptions, Problem, Reach, Solution, TaskError, optimize, optimize_from};
-use muscle_energy::{MUSCLE_NAMES, StoredEnergy};
+use bilevel_opt::{
+    OptimizerOptions, Problem, Reach, Solution, TaskError, default_starts, optimize_from,
+};
+use muscle_energy::{Activations, LM_BOTTOM, LM_TOP, MUSCLE_NAMES, StoredEnergy};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -185,6 +189,12 @@ fn point(
     }
 }
 
+/// Whether the top and bottom longitudinal muscles carry the same activations.
+fn mirror_symmetric(sol: &Solution) -> bool {
+    let (top, bottom) = (sol.activations.profile(LM_TOP), sol.activations.profile(LM_BOTTOM));
+    top.iter().zip(&bottom).all(|(t, b)| (t - b).abs() <= 1e-6)
+}
+
 /// Solves the rows of the grid in `shard` and returns their points in index order.
 pub fn solve(scenario: &Scenario, shard: Shard) -> Result<(Vec<Point>, f64), PipelineError> {
     let Task::Workspace { grid, mu_tip, warm_start, reach_tolerance } = &scenario.task else {
@@ -221,26 +231,35 @@ pub fn solve(scenario: &Scenario, shard: Shard) -> Result<(Vec<Point>, f64), Pip
                 Err(TaskError::TargetAtBase { .. }) => continue,
                 Err(e) => return Err(fail(e.to_string())),
             };
-            let mut best = optimize(&problem, &options).map_err(|e| fail(e.to_string()))?;
-            if let (true, Some(prev)) = (*warm_start, &previous) {
-                let warm = optimize_from(&problem, &options, &prev.activations)
-                    .map_err(|e| fail(e.to_string()))?;
-                if warm.cost.total < best.cost.total {
-                    best = warm;
+            // From the left neighbour's optimum (6.7 mm away on the default grid, and
+            // inside its basin far more often than α = 0) or, first in the row, from α = 0.
+            let zero = Activations::zeros(energy.muscle_count(), energy.elements());
+            let start = match (&previous, *warm_start) {
+                (Some(prev), true) => &prev.activations,
+                _ => &zero,
+            };
+            let mut best =
+                optimize_from(&problem, &options, start).map_err(|e| fail(e.to_string()))?;
+            for extra in
+                default_starts(energy.muscle_count(), energy.elements(), options.extra_starts)
+                    .iter()
+                    .skip(1)
+            {
+                let other =
+                    optimize_from(&problem, &options, extra).map_err(|e| fail(e.to_string()))?;
+                if other.cost.total < best.cost.total {
+                    best = other;
                 }
             }
-            // α = 0 is a saddle for targets on the arm's axis behind it (the top and bottom
-            // muscles are symmetric there): a target missed from α = 0 is retried from
-            // the principled one-muscle starts, keeping the lowest J.
-            let missed = |s: &Solution| {
-                let tip = s.static_tip();
-                (tip.x - target[0]).hypot(tip.y - target[1]) > *reach_tolerance
-            };
-            if missed(&best) {
+            // Near the arm's axis the top and bottom muscles' gradients are mirror images,
+            // so from α = 0 the optimiser can stay on the mirror-symmetric manifold
+            // (LM_t = LM_b) and stop at a saddle there. A target missed that way is retried
+            // from the one-muscle starts LM_t = 0.3 and LM_b = 0.3, keeping the lowest J.
+            let tip = best.static_tip();
+            let missed = (tip.x - target[0]).hypot(tip.y - target[1]) > *reach_tolerance;
+            if missed && mirror_symmetric(&best) {
                 for start in
-                    bilevel_opt::default_starts(energy.muscle_count(), energy.elements(), 3)
-                        .iter()
-                        .skip(1)
+                    default_starts(energy.muscle_count(), energy.elements(), 2).iter().skip(1)
                 {
                     let retry = optimize_from(&problem, &options, start)
                         .map_err(|e| fail(e.to_string()))?;

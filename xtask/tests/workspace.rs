@@ -36,3 +36,20 @@ fn sharded_maps_merge_into_exactly_the_unsharded_map() {
     let err = merge(&shard_dirs[..2], &dir.join("partial")).unwrap_err().to_string();
     assert!(err.contains("cover"), "{err}");
 }
+
+/// Behind the arm, 3.3 mm off its axis, α = 0 leads the optimiser onto the mirror-symmetric
+/// saddle (LM_t = LM_b = 1, the tip 0.25 m short); the retry from the one-muscle starts
+/// reaches the target bending with the top muscle only, toward the target's side.
+#[test]
+fn a_target_just_off_the_axis_behind_the_arm_is_reached_past_the_mirror_saddle() {
+    let dir = common::empty_dir("workspace-saddle");
+    let file = dir.join("strip.toml");
+    let cell = "[task]\nkind = \"workspace\"\nx_range = [-0.1133, -0.1067]\ny_range = [0.0, 0.0067]\nnx = 1\nny = 1\n";
+    std::fs::write(&file, cell).unwrap();
+    let (summary, _) = run_file(&file, &dir.join("out"), Shard { index: 0, count: 1 }).unwrap();
+    assert_eq!((summary.targets, summary.reachable), (1, 1));
+    let csv = std::fs::read_to_string(dir.join("out").join("workspace.csv")).unwrap();
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let (top, bottom): (f64, f64) = (row[12].parse().unwrap(), row[13].parse().unwrap());
+    assert!(top > 0.0 && bottom == 0.0, "the bend is not one-sided toward +y: {csv}");
+}

@@ -77,8 +77,8 @@ pub enum Task {
         /// `reach_tolerance`: a target counts as reachable when the static tip is within
         /// this distance of it, m.
         reach_tolerance: f64,
-        /// `warm_start`: also start each target from its left neighbour's optimum (the
-        /// better of the two is kept).
+        /// `warm_start`: start each target from its left neighbour's optimum (true, the
+        /// default) or every target from α = 0.
         warm_start: bool,
     },
     /// `kind = "grasp"`: wrap the distal arm around a circular object.
@@ -544,7 +544,7 @@ fn read_workspace(s: &mut Section<'_>, p: &mut Problems) -> Task {
             |x| x > 0.0,
             p,
         ),
-        warm_start: s.boolean("warm_start", false, p),
+        warm_start: s.boolean("warm_start", true, p),
     }
 }
 
