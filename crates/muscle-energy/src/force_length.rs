@@ -143,14 +143,83 @@ impl ForceLength {
     /// `(f_l(z), f_l'(z))` in one pass.
     #[inline]
     pub fn force_and_slope(&self, z: f64) -> (f64, f64) {
-        // Evaluated everywhere, then selected: branch-free, so it can vectorise.
+        // The Horner loop unrolled for the degree (one branch, predictable, instead of a
+        // loop counter per coefficient); the same operations in the same order.
+        match self.degree {
+            0 => self.force_and_slope_of_degree::<0>(z),
+            1 => self.force_and_slope_of_degree::<1>(z),
+            2 => self.force_and_slope_of_degree::<2>(z),
+            3 => self.force_and_slope_of_degree::<3>(z),
+            4 => self.force_and_slope_of_degree::<4>(z),
+            _ => self.force_and_slope_of_degree::<MAX_DEGREE>(z),
+        }
+    }
+
+    /// [`ForceLength::force_and_slope`] for a curve of degree `D`: evaluated everywhere,
+    /// then selected, so it is branch-free.
+    #[inline(always)]
+    fn force_and_slope_of_degree<const D: usize>(&self, z: f64) -> (f64, f64) {
         let (mut p, mut dp) = (0.0, 0.0);
-        for k in (0..=self.degree).rev() {
+        for k in (0..=D.min(MAX_DEGREE)).rev() {
             dp = dp * z + p;
             p = p * z + self.coefficients[k];
         }
         let inside = z >= self.lower && z <= self.upper;
         (if inside { p } else { 0.0 }, if inside { dp } else { 0.0 })
+    }
+
+    /// [`ForceLength::force_and_slope`] at `L` stretches at once, bit for bit the same
+    /// per lane; written lane-wise so that it vectorises.
+    #[inline]
+    pub fn force_and_slope_lanes<const L: usize>(&self, z: &[f64; L]) -> ([f64; L], [f64; L]) {
+        match self.degree {
+            0 => self.force_and_slope_lanes_of_degree::<0, L>(z),
+            1 => self.force_and_slope_lanes_of_degree::<1, L>(z),
+            2 => self.force_and_slope_lanes_of_degree::<2, L>(z),
+            3 => self.force_and_slope_lanes_of_degree::<3, L>(z),
+            4 => self.force_and_slope_lanes_of_degree::<4, L>(z),
+            _ => self.force_and_slope_lanes_of_degree::<MAX_DEGREE, L>(z),
+        }
+    }
+
+    #[inline(always)]
+    fn force_and_slope_lanes_of_degree<const D: usize, const L: usize>(
+        &self,
+        z: &[f64; L],
+    ) -> ([f64; L], [f64; L]) {
+        let (mut p, mut dp) = ([0.0; L], [0.0; L]);
+        for k in (0..=D.min(MAX_DEGREE)).rev() {
+            for l in 0..L {
+                dp[l] = dp[l] * z[l] + p[l];
+                p[l] = p[l] * z[l] + self.coefficients[k];
+            }
+        }
+        for l in 0..L {
+            let inside = z[l] >= self.lower && z[l] <= self.upper;
+            p[l] = if inside { p[l] } else { 0.0 };
+            dp[l] = if inside { dp[l] } else { 0.0 };
+        }
+        (p, dp)
+    }
+
+    /// [`ForceLength::integral`] at `L` stretches at once, bit for bit the same per lane.
+    #[inline]
+    pub fn integral_lanes<const L: usize>(&self, z: &[f64; L]) -> [f64; L] {
+        let mut y = [0.0; L];
+        for l in 0..L {
+            y[l] = z[l].clamp(self.lower, self.upper);
+        }
+        let mut acc = [0.0; L];
+        for k in (0..=self.degree).rev() {
+            let c = self.coefficients[k] / (k + 1) as f64;
+            for l in 0..L {
+                acc[l] = acc[l] * y[l] + c;
+            }
+        }
+        for l in 0..L {
+            acc[l] = acc[l] * y[l] - self.antiderivative_at_lower;
+        }
+        acc
     }
 
     /// `f_l'(z)` (zero outside the active range; undefined at the kinks, where the

@@ -124,13 +124,22 @@ impl ElementEnergy<'_> {
     pub fn stress_and_stiffness(&self, w: &Strain, u: &[f64]) -> (Vector3<f64>, Matrix3<f64>) {
         let k = &self.elastic;
         let mut p = Vector3::new(k.ea * (w.nu1 - 1.0), k.ga * w.nu2, k.ei * w.kappa);
-        let mut q = Matrix3::from_diagonal(&Vector3::new(k.ea, k.ga, k.ei));
+        // The upper triangle of Q: q00, q01, q02, q11, q12, q22.
+        let mut q = [k.ea, 0.0, 0.0, k.ga, 0.0, k.ei];
         for (f, &a) in self.fibers.iter().zip(u) {
             let (force, slope) = f.curve.force_and_slope(f.stretch(w));
             let scale = a * f.capacity;
-            p += f.gradient * (scale * force);
-            q += f.gradient * f.gradient.transpose() * (scale * slope);
+            let g = &f.gradient;
+            p += g * (scale * force);
+            let s = scale * slope;
+            q[0] += g.x * g.x * s;
+            q[1] += g.x * g.y * s;
+            q[2] += g.x * g.z * s;
+            q[3] += g.y * g.y * s;
+            q[4] += g.y * g.z * s;
+            q[5] += g.z * g.z * s;
         }
+        let q = Matrix3::new(q[0], q[1], q[2], q[1], q[3], q[4], q[2], q[4], q[5]);
         (p, q)
     }
 

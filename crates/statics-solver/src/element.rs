@@ -46,9 +46,39 @@ pub struct NotConverged {
     pub iterations: usize,
 }
 
-fn scaled_residual(el: &ElementEnergy<'_>, p: &Vector3<f64>) -> f64 {
+pub(crate) fn scaled_residual(el: &ElementEnergy<'_>, p: &Vector3<f64>) -> f64 {
     let k = &el.elastic;
     (p.x.abs() / k.ea).max(p.y.abs() / k.ga).max(p.z.abs() / (k.ea * el.section.radius))
+}
+
+/// Step lengths `1, ½, ¼, …` the line search tries before giving up.
+pub(crate) const LINE_SEARCH_STEPS: usize = 60;
+
+/// Newton's state for one element at the top of an iteration.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct State {
+    pub(crate) w: Strain,
+    pub(crate) p: Vector3<f64>,
+    pub(crate) q: Matrix3<f64>,
+    pub(crate) res: f64,
+    pub(crate) iteration: usize,
+}
+
+impl State {
+    fn at(el: &ElementEnergy<'_>, u: &[f64], w: Strain, iteration: usize) -> Self {
+        let (p, q) = el.stress_and_stiffness(&w, u);
+        Self { w, p, q, res: scaled_residual(el, &p), iteration }
+    }
+
+    pub(crate) fn solution(&self, positive_definite: bool) -> ElementSolution {
+        ElementSolution {
+            strain: self.w,
+            residual: self.p,
+            stiffness: self.q,
+            iterations: self.iteration,
+            positive_definite,
+        }
+    }
 }
 
 /// Solves `P(w; u) = 0` for one element from the rest strain.
@@ -63,11 +93,39 @@ pub fn solve_element(
     u: &[f64],
     options: &NewtonOptions,
 ) -> Result<ElementSolution, NotConverged> {
-    let mut w = Strain::REST;
-    let (mut p, mut q) = el.stress_and_stiffness(&w, u);
-    let mut res = scaled_residual(el, &p);
+    newton(el, u, options, State::at(el, u, Strain::REST, 0))
+}
+
+/// The line search's acceptance test of the step `t d` from `here` to `trial` (whose
+/// scaled residual is `res_trial`): Armijo on `W`, or, once the energy difference is at
+/// round-off, a lower residual.
+#[inline]
+pub(crate) fn passes_energy_test(
+    el: &ElementEnergy<'_>,
+    u: &[f64],
+    here: &State,
+    trial: &Strain,
+    d: &Vector3<f64>,
+    t: f64,
+    res_trial: f64,
+) -> bool {
+    let energy = el.energy(&here.w, u);
+    let e_trial = el.energy(trial, u);
+    let roundoff = 8.0 * f64::EPSILON * (energy.abs() + e_trial.abs());
+    e_trial - energy <= 1e-4 * t * here.p.dot(d)
+        || (e_trial - energy <= roundoff && res_trial < here.res)
+}
+
+/// The safeguarded Newton iteration of [`solve_element`] from `state`.
+pub(crate) fn newton(
+    el: &ElementEnergy<'_>,
+    u: &[f64],
+    options: &NewtonOptions,
+    state: State,
+) -> Result<ElementSolution, NotConverged> {
+    let State { mut w, mut p, mut q, mut res, iteration: first } = state;
     let diag = Vector3::new(el.elastic.ea, el.elastic.ga, el.elastic.ei);
-    for iteration in 0..=options.max_iterations {
+    for iteration in first..=options.max_iterations {
         let newton = solve_positive_definite(&q, &p);
         if res <= options.tolerance {
             return Ok(ElementSolution {
@@ -95,19 +153,14 @@ pub fn solve_element(
             (w, p, q, res) = (full, p_full, q_full, res_full);
             continue;
         }
-        let energy = el.energy(&w, u);
-        let slope = p.dot(&d);
+        let here = State { w, p, q, res, iteration };
         let mut t = 1.0;
         let mut accepted = false;
-        for _ in 0..60 {
+        for _ in 0..LINE_SEARCH_STEPS {
             let trial = Strain::from_vector(&(x + d * t));
-            let e_trial = el.energy(&trial, u);
             let (p_trial, q_trial) = el.stress_and_stiffness(&trial, u);
             let res_trial = scaled_residual(el, &p_trial);
-            let roundoff = 8.0 * f64::EPSILON * (energy.abs() + e_trial.abs());
-            if e_trial - energy <= 1e-4 * t * slope
-                || (e_trial - energy <= roundoff && res_trial < res)
-            {
+            if passes_energy_test(el, u, &here, &trial, &d, t, res_trial) {
                 (w, p, q, res) = (trial, p_trial, q_trial, res_trial);
                 accepted = true;
                 break;

@@ -1,6 +1,8 @@
 //! The whole arm's equilibrium: every element solved, the shape integrated.
 
-use crate::element::{NewtonOptions, solve_element, solve_positive_definite};
+use crate::element::{ElementSolution, NewtonOptions, NotConverged, solve_positive_definite};
+use crate::lockstep::solve_elements;
+use muscle_energy::ElementEnergy;
 use muscle_energy::{Activations, StoredEnergy};
 use nalgebra::{Matrix3, Vector3};
 use rod_kinematics::{Pose, Strain, integrate};
@@ -134,7 +136,7 @@ pub fn solve_with(
     activations: &Activations,
     options: &NewtonOptions,
 ) -> Result<Equilibrium, StaticsError> {
-    solve_elements(energy, activations, options, None)
+    solve_arm(energy, activations, options, None)
 }
 
 /// [`solve`], taking from `previous` — the equilibrium for `previous_activations` — every
@@ -152,10 +154,30 @@ pub fn solve_reusing(
         && previous_activations.elements() == activations.elements()
         && previous.strains.len() == activations.elements();
     let reuse = fits.then_some((previous_activations, previous));
-    solve_elements(energy, activations, &NewtonOptions::default(), reuse)
+    solve_arm(energy, activations, &NewtonOptions::default(), reuse)
 }
 
-fn solve_elements(
+/// Elements solved together by [`solve_elements`] (the CPU overlaps their chains).
+const LANES: usize = 8;
+
+fn not_converged(energy: &StoredEnergy, j: usize, e: &NotConverged) -> StaticsError {
+    let el = energy.element(j);
+    StaticsError::NotConverged {
+        element: j,
+        s: el.section.s,
+        residual: e.scaled_residual,
+        iterations: e.iterations,
+        nu1: e.strain.nu1,
+        nu2: e.strain.nu2,
+        kappa: e.strain.kappa,
+        kink: el.fibers.iter().find_map(|f| {
+            let z = f.stretch(&e.strain);
+            f.curve.kinks().into_iter().find(|k| (z - k).abs() < 0.02)
+        }),
+    }
+}
+
+fn solve_arm(
     energy: &StoredEnergy,
     activations: &Activations,
     options: &NewtonOptions,
@@ -170,46 +192,47 @@ fn solve_elements(
             got_elements: activations.elements(),
         });
     }
+    let unchanged =
+        |j: usize| reuse.is_some_and(|(before, _)| before.element(j) == activations.element(j));
+    // Solve the changed elements, LANES at a time, then assemble in element order.
+    let todo: Vec<usize> = (0..n).filter(|&j| !unchanged(j)).collect();
+    let mut solved: Vec<Option<ElementSolution>> = vec![None; n];
+    let mut record =
+        |j: usize, r: Result<ElementSolution, NotConverged>| -> Result<(), StaticsError> {
+            solved[j] = Some(r.map_err(|e| not_converged(energy, j, &e))?);
+            Ok(())
+        };
+    let jobs: Vec<(ElementEnergy<'_>, &[f64])> =
+        todo.iter().map(|&j| (energy.element(j), activations.element(j))).collect();
+    for (&j, r) in todo.iter().zip(solve_elements::<LANES>(&jobs, options)) {
+        record(j, r)?;
+    }
     let mut strains = Vec::with_capacity(n);
     let mut residuals = Vec::with_capacity(n);
     let mut stiffness = Vec::with_capacity(n);
     let mut indefinite_elements = Vec::new();
     let mut iterations = 0;
-    for j in 0..n {
-        if let Some((before, eq)) = reuse {
-            if before.element(j) == activations.element(j) {
+    for (j, sol) in solved.into_iter().enumerate() {
+        match (sol, reuse) {
+            (Some(sol), _) => {
+                if !sol.positive_definite {
+                    indefinite_elements.push(j);
+                }
+                iterations += sol.iterations;
+                strains.push(sol.strain);
+                residuals.push(sol.residual);
+                stiffness.push(sol.stiffness);
+            }
+            (None, Some((_, eq))) => {
                 strains.push(eq.strains[j]);
                 residuals.push(eq.residuals[j]);
                 stiffness.push(eq.stiffness[j]);
                 if eq.indefinite_elements.binary_search(&j).is_ok() {
                     indefinite_elements.push(j);
                 }
-                continue;
             }
+            (None, None) => unreachable!("every element is solved or reused"),
         }
-        let el = energy.element(j);
-        let sol = solve_element(&el, activations.element(j), options).map_err(|e| {
-            StaticsError::NotConverged {
-                element: j,
-                s: el.section.s,
-                residual: e.scaled_residual,
-                iterations: e.iterations,
-                nu1: e.strain.nu1,
-                nu2: e.strain.nu2,
-                kappa: e.strain.kappa,
-                kink: el.fibers.iter().find_map(|f| {
-                    let z = f.stretch(&e.strain);
-                    f.curve.kinks().into_iter().find(|k| (z - k).abs() < 0.02)
-                }),
-            }
-        })?;
-        if !sol.positive_definite {
-            indefinite_elements.push(j);
-        }
-        iterations += sol.iterations;
-        strains.push(sol.strain);
-        residuals.push(sol.residual);
-        stiffness.push(sol.stiffness);
     }
     let poses = integrate(energy.arm().element_length(), &strains);
     Ok(Equilibrium { strains, poses, residuals, stiffness, indefinite_elements, iterations })

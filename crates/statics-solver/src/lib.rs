@@ -13,6 +13,7 @@
 
 pub mod element;
 pub mod equilibrium;
+pub mod lockstep;
 
 pub use element::{
     ElementSolution, NewtonOptions, NotConverged, solve_element, solve_positive_definite,
@@ -20,3 +21,4 @@ pub use element::{
 pub use equilibrium::{
     Equilibrium, Sensitivity, StaticsError, solve, solve_reusing, solve_stiffness, solve_with,
 };
+pub use lockstep::solve_elements;

@@ -3,7 +3,7 @@
 use muscle_energy::{Activations, LM_BOTTOM, LM_TOP, MuscleParameters, StoredEnergy};
 use proptest::prelude::*;
 use rod_kinematics::{Arm, Strain};
-use statics_solver::{solve, solve_reusing};
+use statics_solver::{NewtonOptions, solve, solve_element, solve_elements, solve_reusing};
 
 fn arm(n: usize) -> StoredEnergy {
     StoredEnergy::octopus(Arm { elements: n, ..Arm::default() }, &MuscleParameters::default())
@@ -185,5 +185,34 @@ proptest! {
         prop_assert_eq!(&reused.stiffness, &fresh.stiffness);
         prop_assert_eq!(&reused.indefinite_elements, &fresh.indefinite_elements);
         prop_assert!(reused.iterations <= fresh.iterations);
+    }
+}
+
+fn activation() -> impl Strategy<Value = f64> {
+    prop_oneof![Just(0.0), Just(1.0), 0.0..=1.0f64]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// The lockstep solver (elements in SIMD lanes, refilled as they finish) gives bit for
+    /// bit the one-element solver's strains, residuals, stiffness, iteration counts and
+    /// failures, for any mix of activations and any number of lanes.
+    #[test]
+    fn lockstep_solves_equal_the_scalar_solves_bit_for_bit(
+        values in prop::collection::vec(activation(), 3 * 37), strong in any::<bool>()
+    ) {
+        let muscles = if strong {
+            MuscleParameters { lm_max_stress: 20.0 * MuscleParameters::default().lm_max_stress, ..MuscleParameters::default() }
+        } else {
+            MuscleParameters::default()
+        };
+        let e = StoredEnergy::octopus(Arm { elements: 37, ..Arm::default() }, &muscles).unwrap();
+        let a = Activations::from_element_major(3, values).unwrap();
+        let options = NewtonOptions::default();
+        let jobs: Vec<_> = (0..37).map(|j| (e.element(j), a.element(j))).collect();
+        let scalar: Vec<_> = jobs.iter().map(|(el, u)| solve_element(el, u, &options)).collect();
+        prop_assert_eq!(&solve_elements::<8>(&jobs, &options), &scalar);
+        prop_assert_eq!(&solve_elements::<3>(&jobs, &options), &scalar);
     }
 }
