@@ -12,28 +12,12 @@
 //!   prefix-sum (semiseparable) blocks, applied in O(N M²) by one prefix and one suffix
 //!   sum ([`HessianOperator`]).
 //! - `D`: block diagonal, `D_j = Σ_k (∂T/∂w_jk) ∂²w_jk/∂α_j²`, from differentiating the
-//!   pointwise equilibrium `P(w_j; α_j) = 0` twice. It needs `f_l''`, taken as a central
-//!   difference of `f_l'` (exact up to round-off for the paper's cubic; one-sided next to a
-//!   kink of `f_l`).
+//!   pointwise equilibrium `P(w_j; α_j) = 0` twice. It needs `f_l''`
+//!   ([`muscle_energy::ForceLength::second_slope`]).
 
 use crate::problem::{Evaluation, Problem};
 use faer::Mat;
-use muscle_energy::ForceLength;
 use nalgebra::Vector2;
-
-fn second_slope(curve: &ForceLength, z: f64) -> f64 {
-    const H: f64 = 1e-5;
-    let [lo, hi] = curve.kinks();
-    if z < lo || z > hi {
-        0.0
-    } else if z - H < lo {
-        (curve.slope(z + H) - curve.slope(z)) / H
-    } else if z + H > hi {
-        (curve.slope(z) - curve.slope(z - H)) / H
-    } else {
-        (curve.slope(z + H) - curve.slope(z - H)) / (2.0 * H)
-    }
-}
 
 /// `∇²J` at one point as an operator: `v ↦ ∇²J v` in O(N M² + K M N) without forming
 /// the matrix (`K` curvature rows).
@@ -206,34 +190,30 @@ impl Problem {
         let eq = &eval.equilibrium;
         let alpha = eval.activations.as_slice();
         let mut blocks = vec![0.0; ne * mm * mm];
-        // Per fibre: (capacity f_l', capacity f_l'', ∂ν^m/∂w · Q⁻¹ ∂T/∂w).
-        let mut fibre: Vec<(f64, f64, f64)> = Vec::with_capacity(mm);
+        // Per fibre p: capacity f_l', capacity f_l'', ∂ν^p/∂w · Q⁻¹ ∂T/∂w, and
+        // gs[p][k] = ∂ν^p/∂w · ∂w/∂α_k.
+        let (mut slope, mut curvature, mut lever) = (vec![0.0; mm], vec![0.0; mm], vec![0.0; mm]);
+        let mut gs = vec![0.0; mm * mm];
         for j in 0..ne {
             let el = self.energy().element(j);
             let s = eval.sensitivity.element(j);
-            let y = eval.strain_gradient[j];
-            let v = statics_solver::solve_stiffness(&eq.stiffness[j], &y);
+            let v = statics_solver::solve_stiffness(&eq.stiffness[j], &eval.strain_gradient[j]);
             let w = &eq.strains[j];
-            fibre.clear();
-            fibre.extend(el.fibers.iter().map(|f| {
+            for (p, f) in el.fibers.iter().enumerate() {
                 let z = f.stretch(w);
-                (
-                    f.capacity * f.curve.slope(z),
-                    f.capacity * second_slope(&f.curve, z),
-                    f.gradient.dot(&v),
-                )
-            }));
+                slope[p] = f.capacity * f.curve.slope(z);
+                curvature[p] = alpha[j * mm + p] * f.capacity * f.curve.second_slope(z);
+                lever[p] = f.gradient.dot(&v);
+                for k in 0..mm {
+                    gs[p * mm + k] = f.gradient.dot(&s[k]);
+                }
+            }
             for m in 0..mm {
                 for k in 0..mm {
-                    let (gm, gk) = (&el.fibers[m].gradient, &el.fibers[k].gradient);
-                    let mut d = fibre[k].0 * fibre[k].2 * gk.dot(&s[m])
-                        + fibre[m].0 * fibre[m].2 * gm.dot(&s[k]);
-                    for (p, f) in el.fibers.iter().enumerate() {
-                        d += alpha[j * mm + p]
-                            * fibre[p].1
-                            * f.gradient.dot(&s[k])
-                            * f.gradient.dot(&s[m])
-                            * fibre[p].2;
+                    let mut d =
+                        slope[k] * lever[k] * gs[k * mm + m] + slope[m] * lever[m] * gs[m * mm + k];
+                    for p in 0..mm {
+                        d += curvature[p] * gs[p * mm + k] * gs[p * mm + m] * lever[p];
                     }
                     blocks[(j * mm + m) * mm + k] = -d;
                 }

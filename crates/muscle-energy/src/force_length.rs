@@ -229,6 +229,21 @@ impl ForceLength {
         if z >= self.lower && z <= self.upper { self.force_and_slope(z).1 } else { 0.0 }
     }
 
+    /// `f_l''(z)` (zero outside the active range; at the kinks, the value from inside).
+    #[inline]
+    pub fn second_slope(&self, z: f64) -> f64 {
+        if !(z >= self.lower && z <= self.upper) {
+            return 0.0;
+        }
+        let (mut p, mut dp, mut ddp) = (0.0, 0.0, 0.0);
+        for k in (0..=self.degree).rev() {
+            ddp = ddp * z + 2.0 * dp;
+            dp = dp * z + p;
+            p = p * z + self.coefficients[k];
+        }
+        ddp
+    }
+
     /// `F_l(z) = ∫_0^z f_l`.
     #[inline]
     pub fn integral(&self, z: f64) -> f64 {
@@ -322,6 +337,20 @@ mod tests {
             prop_assert!((fd - f.force(z)).abs() < 1e-8, "z={z} fd={fd} f={}", f.force(z));
             let fd2 = (f.force(z + h) - f.force(z - h)) / (2.0 * h);
             prop_assert!((fd2 - f.slope(z)).abs() < 1e-6);
+            let fd3 = (f.slope(z + h) - f.slope(z - h)) / (2.0 * h);
+            prop_assert!((fd3 - f.second_slope(z)).abs() < 1e-6, "z={z} fd={fd3} f''={}", f.second_slope(z));
+        }
+
+        /// The lane-wise evaluations equal the scalar ones bit for bit.
+        #[test]
+        fn lanes_equal_the_scalar_curve_bit_for_bit(z in prop::array::uniform8(0.0..2.2f64)) {
+            let f = ForceLength::hill_cubic();
+            let (force, slope) = f.force_and_slope_lanes(&z);
+            let integral = f.integral_lanes(&z);
+            for l in 0..8 {
+                prop_assert_eq!((force[l], slope[l]), f.force_and_slope(z[l]));
+                prop_assert_eq!(integral[l], f.integral(z[l]));
+            }
         }
     }
 }
