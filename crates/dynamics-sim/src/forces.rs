@@ -13,6 +13,7 @@
 //! zero.
 
 use crate::contact::Contact;
+use crate::fma::mul_add;
 use crate::trig::sin_cos;
 use muscle_energy::{StoredEnergy, StrainColumns, StressBatch, StressColumns};
 use rod_kinematics::Strain;
@@ -72,10 +73,10 @@ impl Forces {
         let (sin, cos) = (&mut self.sin[..n], &mut self.cos[..n]);
         for j in 0..n {
             let (s, c) = sin_cos(0.5 * (t0[j] + t1[j]));
-            let ex = 1.0 + (ux1[j] - ux0[j]) * inv_l;
+            let ex = mul_add(ux1[j] - ux0[j], inv_l, 1.0);
             let ey = (y1[j] - y0[j]) * inv_l;
-            nu1[j] = c * ex + s * ey;
-            nu2[j] = c * ey - s * ex;
+            nu1[j] = mul_add(c, ex, s * ey);
+            nu2[j] = mul_add(c, ey, -(s * ex));
             kappa[j] = (t1[j] - t0[j]) * inv_l;
             sin[j] = s;
             cos[j] = c;
@@ -96,9 +97,9 @@ impl Forces {
         let (fx, fy) = (&mut self.fx[..n], &mut self.fy[..n]);
         let (tail, head) = (&mut self.couple_tail[..n], &mut self.couple_head[..n]);
         for j in 0..n {
-            fx[j] = cos[j] * n1[j] - sin[j] * n2[j];
-            fy[j] = sin[j] * n1[j] + cos[j] * n2[j];
-            let tau = half_l * (n1[j] * nu2[j] - n2[j] * nu1[j]);
+            fx[j] = mul_add(cos[j], n1[j], -(sin[j] * n2[j]));
+            fy[j] = mul_add(sin[j], n1[j], cos[j] * n2[j]);
+            let tau = half_l * mul_add(n1[j], nu2[j], -(n2[j] * nu1[j]));
             tail[j] = m[j] - tau;
             head[j] = m[j] + tau;
         }

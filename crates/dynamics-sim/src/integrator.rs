@@ -7,6 +7,7 @@
 use crate::contact::{Contact, Obstacle};
 use crate::damping::{Damping, Kick};
 use crate::error::SimError;
+use crate::fma::mul_add;
 use crate::forces::Forces;
 use crate::recorder::{Energy, Probe, Recording, Sample, Sampling};
 use crate::schedule::{Schedule, Segment};
@@ -333,9 +334,9 @@ impl Simulator {
             let (ux, y, th) = (&mut s.ux[1..=n], &mut s.y[1..=n], &mut s.theta[1..=n]);
             let (vx, vy, om) = (&s.vx[1..=n], &s.vy[1..=n], &s.omega[1..=n]);
             for k in 0..n {
-                ux[k] += half * vx[k];
-                y[k] += half * vy[k];
-                th[k] += half * om[k];
+                ux[k] = mul_add(half, vx[k], ux[k]);
+                y[k] = mul_add(half, vy[k], y[k]);
+                th[k] = mul_add(half, om[k], th[k]);
             }
         }
         self.forces.evaluate(&s.ux, &s.y, &s.theta);
@@ -352,12 +353,12 @@ impl Simulator {
         macro_rules! kick_and_drift {
             ($fx:expr, $fy:expr) => {
                 for k in 0..n {
-                    vx[k] = dt[k] * vx[k] + gt[k] * $fx(k);
-                    vy[k] = dt[k] * vy[k] + gt[k] * $fy(k);
-                    om[k] = dr[k] * om[k] + gr[k] * (ct[k] - ch[k]);
-                    ux[k] += half * vx[k];
-                    y[k] += half * vy[k];
-                    th[k] += half * om[k];
+                    vx[k] = mul_add(dt[k], vx[k], gt[k] * $fx(k));
+                    vy[k] = mul_add(dt[k], vy[k], gt[k] * $fy(k));
+                    om[k] = mul_add(dr[k], om[k], gr[k] * (ct[k] - ch[k]));
+                    ux[k] = mul_add(half, vx[k], ux[k]);
+                    y[k] = mul_add(half, vy[k], y[k]);
+                    th[k] = mul_add(half, om[k], th[k]);
                     bad |= non_finite(ux[k]) | non_finite(y[k]) | non_finite(th[k]);
                 }
             };

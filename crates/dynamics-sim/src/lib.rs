@@ -45,6 +45,7 @@ mod batch;
 mod contact;
 mod damping;
 mod error;
+mod fma;
 mod forces;
 mod integrator;
 mod recorder;

@@ -8,6 +8,8 @@
 // The constants are fdlibm's, digit for digit.
 #![allow(clippy::excessive_precision)]
 
+use crate::fma::mul_add;
+
 const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
 /// `1.5 · 2^52`: adding and subtracting it rounds to the nearest integer, and the low
 /// mantissa bits of the sum hold that integer.
@@ -34,13 +36,14 @@ const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 /// 2 ε absolute, 4 ulp relative away from the zeros); NaN or infinite `x` gives NaN.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    let shifted = x * FRAC_2_PI + ROUNDER;
+    let shifted = mul_add(x, FRAC_2_PI, ROUNDER);
     let quadrant = shifted.to_bits();
     let k = shifted - ROUNDER;
-    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+    let r = mul_add(-k, PIO2_3, mul_add(-k, PIO2_2, mul_add(-k, PIO2_1, x)));
     let z = r * r;
-    let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-    let cos_r = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    let horner = |c: [f64; 6]| c[..5].iter().rev().fold(c[5], |acc, &ck| mul_add(acc, z, ck));
+    let sin_r = mul_add(r * z, horner([S1, S2, S3, S4, S5, S6]), r);
+    let cos_r = mul_add(z * z, horner([C1, C2, C3, C4, C5, C6]), mul_add(-0.5, z, 1.0));
     // Quadrant q: sin x = ±(sin r | cos r), cos x = ±(cos r | sin r).
     let swap = 0u64.wrapping_sub(quadrant & 1);
     let (sb, cb) = (sin_r.to_bits(), cos_r.to_bits());
