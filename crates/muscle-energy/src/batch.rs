@@ -98,6 +98,8 @@ struct FiberColumn {
     sees_nu2: bool,
     /// Whether `∂ν^m/∂κ` is non-zero in some element.
     sees_kappa: bool,
+    /// Whether `drive` is non-zero in some element (a fibre without drive adds `±0`).
+    driven: bool,
 }
 
 /// The stored energy's stiffnesses and fibres as columns, with the current activations
@@ -128,6 +130,7 @@ impl StressBatch {
                 drive: vec![0.0; n],
                 sees_nu2: false,
                 sees_kappa: false,
+                driven: false,
             };
             for j in 0..n {
                 let f = &energy.element(j).fibers[m];
@@ -189,6 +192,7 @@ impl StressBatch {
             {
                 *d = u * cap;
             }
+            col.driven = col.drive.iter().any(|&d| d != 0.0);
         }
         Ok(())
     }
@@ -214,7 +218,7 @@ impl StressBatch {
             n2[j] = self.ga[j] * nu2[j];
             m[j] = self.ei[j] * kappa[j];
         }
-        for f in &self.fibers {
+        for f in self.fibers.iter().filter(|f| f.driven) {
             // Specialised on the curve's degree and on which strains the fibre sees (a
             // gradient component zero in every element contributes exactly nothing).
             macro_rules! pass {
@@ -303,13 +307,18 @@ mod tests {
         fn batch_stress_equals_element_stress_bit_for_bit(
             n in 2usize..40,
             seed in prop::collection::vec((0.4..1.8f64, -0.1..0.1f64, -1.5..1.5f64, 0.0..=1.0f64, 0.0..=1.0f64, 0.0..=1.0f64), 40),
+            // A muscle at rest along the whole arm (3: none), which the batch skips.
+            resting in 0usize..4,
         ) {
             let arm = Arm { elements: n, ..Arm::default() };
             let energy = StoredEnergy::octopus(arm.clone(), &MuscleParameters::default()).unwrap();
             let ws: Vec<Strain> = (0..n)
                 .map(|j| Strain::new(seed[j].0, seed[j].1, seed[j].2 / arm.section(j).radius))
                 .collect();
-            let u: Vec<f64> = (0..n).flat_map(|j| [seed[j].3, seed[j].4, seed[j].5]).collect();
+            let mut u: Vec<f64> = (0..n).flat_map(|j| [seed[j].3, seed[j].4, seed[j].5]).collect();
+            if resting < 3 {
+                u.iter_mut().skip(resting).step_by(3).for_each(|a| *a = 0.0);
+            }
             let act = Activations::from_element_major(3, u).unwrap();
             let mut batch = StressBatch::new(&energy).unwrap();
             batch.set_activations(&act).unwrap();
