@@ -77,6 +77,8 @@ pub struct Simulator {
     gain_t: Vec<f64>,
     decay_r: Vec<f64>,
     gain_r: Vec<f64>,
+    /// The translational and rotational decay when each is the same at every free node.
+    uniform_decay: Option<(f64, f64)>,
     /// Element-major activations in use, and the held piece they are (if any).
     activations: Vec<f64>,
     loaded: Option<usize>,
@@ -136,6 +138,8 @@ impl Simulator {
         };
         let (decay_t, gain_t) = kicks(&lt, &mass.translational);
         let (decay_r, gain_r) = kicks(&lr, &mass.rotational);
+        let same = |c: &[f64]| c[1..].iter().all(|d| d.to_bits() == c[1].to_bits());
+        let uniform_decay = (same(&decay_t) && same(&decay_r)).then(|| (decay_t[1], decay_r[1]));
         let mut forces = Forces::new(StressBatch::new(energy)?, arm.element_length());
         if let Some(obstacle) = parameters.obstacle {
             obstacle.validate()?;
@@ -152,6 +156,7 @@ impl Simulator {
             gain_t,
             decay_r,
             gain_r,
+            uniform_decay,
             activations: Vec::new(),
             loaded: None,
             steps: 0,
@@ -349,17 +354,25 @@ impl Simulator {
         let (ux, y, th) = (&mut s.ux[1..=n], &mut s.y[1..=n], &mut s.theta[1..=n]);
         let (vx, vy, om) = (&mut s.vx[1..=n], &mut s.vy[1..=n], &mut s.omega[1..=n]);
         let mut bad = 0u64;
-        // The same loop with and without the obstacle's nodal forces `cx`, `cy`.
+        // The same loop with and without the obstacle's nodal forces `cx`, `cy`, and with
+        // the decays read per node or, when they are the same at every node (mass-
+        // proportional damping), held in registers.
         macro_rules! kick_and_drift {
             ($fx:expr, $fy:expr) => {
+                match self.uniform_decay {
+                    Some((dt, dr)) => kick_and_drift!($fx, $fy, |_| dt, |_| dr),
+                    None => kick_and_drift!($fx, $fy, |k: usize| dt[k], |k: usize| dr[k]),
+                }
+            };
+            ($fx:expr, $fy:expr, $dt:expr, $dr:expr) => {
                 for k in 0..n {
-                    vx[k] = mul_add(dt[k], vx[k], gt[k] * $fx(k));
-                    vy[k] = mul_add(dt[k], vy[k], gt[k] * $fy(k));
-                    om[k] = mul_add(dr[k], om[k], gr[k] * (ct[k] - ch[k]));
-                    ux[k] = mul_add(half, vx[k], ux[k]);
-                    y[k] = mul_add(half, vy[k], y[k]);
-                    th[k] = mul_add(half, om[k], th[k]);
-                    bad |= non_finite(ux[k]) | non_finite(y[k]) | non_finite(th[k]);
+                    let v = mul_add($dt(k), vx[k], gt[k] * $fx(k));
+                    let w = mul_add($dt(k), vy[k], gt[k] * $fy(k));
+                    let o = mul_add($dr(k), om[k], gr[k] * (ct[k] - ch[k]));
+                    let (a, b, c) =
+                        (mul_add(half, v, ux[k]), mul_add(half, w, y[k]), mul_add(half, o, th[k]));
+                    (vx[k], vy[k], om[k], ux[k], y[k], th[k]) = (v, w, o, a, b, c);
+                    bad |= non_finite(a) | non_finite(b) | non_finite(c);
                 }
             };
         }
