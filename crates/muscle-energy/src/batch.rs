@@ -213,47 +213,58 @@ impl StressBatch {
         check("stress columns", out.len_if_consistent())?;
         let (nu1, nu2, kappa) = (&strains.nu1[..n], &strains.nu2[..n], &strains.kappa[..n]);
         let (n1, n2, m) = (&mut out.n1[..n], &mut out.n2[..n], &mut out.m[..n]);
-        for j in 0..n {
-            n1[j] = self.ea[j] * (nu1[j] - 1.0);
-            n2[j] = self.ga[j] * nu2[j];
-            m[j] = self.ei[j] * kappa[j];
+        let mut driven = self.fibers.iter().filter(|f| f.driven).peekable();
+        if driven.peek().is_none() {
+            for j in 0..n {
+                n1[j] = self.ea[j] * (nu1[j] - 1.0);
+                n2[j] = self.ga[j] * nu2[j];
+                m[j] = self.ei[j] * kappa[j];
+            }
         }
-        for f in self.fibers.iter().filter(|f| f.driven) {
-            // Specialised on the curve's degree and on which strains the fibre sees (a
-            // gradient component zero in every element contributes exactly nothing).
+        for (k, f) in driven.enumerate() {
+            // Specialised on the curve's degree, on which strains the fibre sees (a
+            // gradient component zero in every element contributes exactly nothing) and
+            // on whether the pass starts from the elastic part (the first one) or adds
+            // to the stresses.
             macro_rules! pass {
-                ($d:expr) => {
+                ($d:expr, $first:expr) => {
                     match (f.sees_nu2, f.sees_kappa) {
-                        (false, false) => {
-                            fiber_pass::<$d, false, false>(f, nu1, nu2, kappa, n1, n2, m)
-                        }
-                        (false, true) => {
-                            fiber_pass::<$d, false, true>(f, nu1, nu2, kappa, n1, n2, m)
-                        }
-                        (true, false) => {
-                            fiber_pass::<$d, true, false>(f, nu1, nu2, kappa, n1, n2, m)
-                        }
-                        (true, true) => fiber_pass::<$d, true, true>(f, nu1, nu2, kappa, n1, n2, m),
+                        (false, false) => fiber_pass::<$d, false, false, $first>(
+                            self, f, nu1, nu2, kappa, n1, n2, m,
+                        ),
+                        (false, true) => fiber_pass::<$d, false, true, $first>(
+                            self, f, nu1, nu2, kappa, n1, n2, m,
+                        ),
+                        (true, false) => fiber_pass::<$d, true, false, $first>(
+                            self, f, nu1, nu2, kappa, n1, n2, m,
+                        ),
+                        (true, true) => fiber_pass::<$d, true, true, $first>(
+                            self, f, nu1, nu2, kappa, n1, n2, m,
+                        ),
                     }
                 };
             }
-            if f.curve.degree() == 3 {
-                pass!(3)
-            } else {
-                pass!({ crate::force_length::MAX_DEGREE })
+            const MAX: usize = crate::force_length::MAX_DEGREE;
+            match (f.curve.degree() == 3, k == 0) {
+                (true, true) => pass!(3, true),
+                (true, false) => pass!(3, false),
+                (false, true) => pass!(MAX, true),
+                (false, false) => pass!(MAX, false),
             }
         }
         Ok(())
     }
 }
 
-/// One fibre's contribution `g · u cap f_l(z)` added to every element's stress, for a
-/// curve of degree `D`; the same operations, in the same order, as
-/// [`ElementEnergy::stress`](crate::ElementEnergy::stress), less the terms of gradient
-/// components that are zero everywhere (`NU2`, `KAPPA` false): those add `±0`, which
-/// changes no value.
+/// One fibre's contribution `g · u cap f_l(z)` added to every element's stress (`FIRST`:
+/// to its elastic part, computed here), for a curve of degree `D`; the same operations,
+/// in the same order, as [`ElementEnergy::stress`](crate::ElementEnergy::stress), less
+/// the terms of gradient components that are zero everywhere (`NU2`, `KAPPA` false):
+/// those add `±0`, which changes no value.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn fiber_pass<const D: usize, const NU2: bool, const KAPPA: bool>(
+fn fiber_pass<const D: usize, const NU2: bool, const KAPPA: bool, const FIRST: bool>(
+    batch: &StressBatch,
     f: &FiberColumn,
     nu1: &[f64],
     nu2: &[f64],
@@ -264,6 +275,7 @@ fn fiber_pass<const D: usize, const NU2: bool, const KAPPA: bool>(
 ) {
     let n = n1.len();
     let (nu1, nu2, kappa, n2, m) = (&nu1[..n], &nu2[..n], &kappa[..n], &mut n2[..n], &mut m[..n]);
+    let (ea, ga, ei) = (&batch.ea[..n], &batch.ga[..n], &batch.ei[..n]);
     let (off, gx, gy, gz, drive) =
         (&f.offset[..n], &f.g_nu1[..n], &f.g_nu2[..n], &f.g_kappa[..n], &f.drive[..n]);
     for j in 0..n {
@@ -275,12 +287,21 @@ fn fiber_pass<const D: usize, const NU2: bool, const KAPPA: bool>(
             z += gz[j] * kappa[j];
         }
         let t = drive[j] * f.curve.force_of_degree::<D>(z);
-        n1[j] += gx[j] * t;
+        let (p1, p2, p3) = if FIRST {
+            (ea[j] * (nu1[j] - 1.0), ga[j] * nu2[j], ei[j] * kappa[j])
+        } else {
+            (n1[j], n2[j], m[j])
+        };
+        n1[j] = p1 + gx[j] * t;
         if NU2 {
-            n2[j] += gy[j] * t;
+            n2[j] = p2 + gy[j] * t;
+        } else if FIRST {
+            n2[j] = p2;
         }
         if KAPPA {
-            m[j] += gz[j] * t;
+            m[j] = p3 + gz[j] * t;
+        } else if FIRST {
+            m[j] = p3;
         }
     }
 }
