@@ -63,21 +63,36 @@ impl Forces {
 
     /// Strains of the nodal columns `ux` (`x_i − iℓ`), `y`, `theta` (N + 1 each).
     pub(crate) fn strains_of(&mut self, ux: &[f64], y: &[f64], theta: &[f64]) {
+        self.strains::<false>([ux, y, theta], [ux, y, theta], 0.0);
+    }
+
+    /// The strains at the nodal positions `q + half · v`, `q = [ux, y, theta]` and
+    /// `v = [vx, vy, omega]` (N + 1 each), drifted inside the element loop, without
+    /// writing them anywhere (`DRIFT`); else at `q` (`v` and `half` unused).
+    #[inline(always)]
+    fn strains<const DRIFT: bool>(&mut self, q: [&[f64]; 3], v: [&[f64]; 3], half: f64) {
         let n = self.sin.len();
         let inv_l = self.inv_length;
-        let (ux0, ux1) = (&ux[..n], &ux[1..=n]);
-        let (y0, y1) = (&y[..n], &y[1..=n]);
-        let (t0, t1) = (&theta[..n], &theta[1..=n]);
+        let (ux0, ux1) = (&q[0][..n], &q[0][1..=n]);
+        let (y0, y1) = (&q[1][..n], &q[1][1..=n]);
+        let (t0, t1) = (&q[2][..n], &q[2][1..=n]);
+        let (vx0, vx1) = (&v[0][..n], &v[0][1..=n]);
+        let (vy0, vy1) = (&v[1][..n], &v[1][1..=n]);
+        let (w0, w1) = (&v[2][..n], &v[2][1..=n]);
+        let at = |q: f64, v: f64| if DRIFT { mul_add(half, v, q) } else { q };
         let (nu1, nu2, kappa) =
             (&mut self.strains.nu1[..n], &mut self.strains.nu2[..n], &mut self.strains.kappa[..n]);
         let (sin, cos) = (&mut self.sin[..n], &mut self.cos[..n]);
         for j in 0..n {
-            let (s, c) = sin_cos(0.5 * (t0[j] + t1[j]));
-            let ex = mul_add(ux1[j] - ux0[j], inv_l, 1.0);
-            let ey = (y1[j] - y0[j]) * inv_l;
+            let (x0, x1) = (at(ux0[j], vx0[j]), at(ux1[j], vx1[j]));
+            let (y0, y1) = (at(y0[j], vy0[j]), at(y1[j], vy1[j]));
+            let (t0, t1) = (at(t0[j], w0[j]), at(t1[j], w1[j]));
+            let (s, c) = sin_cos(0.5 * (t0 + t1));
+            let ex = mul_add(x1 - x0, inv_l, 1.0);
+            let ey = (y1 - y0) * inv_l;
             nu1[j] = mul_add(c, ex, s * ey);
             nu2[j] = mul_add(c, ey, -(s * ex));
-            kappa[j] = (t1[j] - t0[j]) * inv_l;
+            kappa[j] = (t1 - t0) * inv_l;
             sin[j] = s;
             cos[j] = c;
         }
@@ -86,7 +101,23 @@ impl Forces {
     /// Evaluates every element's strain, stress and nodal resultants at the given nodal
     /// columns; read the nodal forces with [`Forces::node`].
     pub(crate) fn evaluate(&mut self, ux: &[f64], y: &[f64], theta: &[f64]) {
-        self.strains_of(ux, y, theta);
+        self.strains::<false>([ux, y, theta], [ux, y, theta], 0.0);
+        self.stresses_and_resultants();
+        if let Some(c) = &mut self.contact {
+            let l = self.length;
+            self.contact_energy = c.evaluate(|i| i as f64 * l + ux[i], y);
+        }
+    }
+
+    /// [`Forces::evaluate`] at the positions `q + half · v` of the nodal columns
+    /// `q = [ux, y, theta]` and velocities `v = [vx, vy, omega]`, which are not stored;
+    /// the obstacle (which needs them) is not evaluated.
+    pub(crate) fn evaluate_drifted(&mut self, q: [&[f64]; 3], v: [&[f64]; 3], half: f64) {
+        self.strains::<true>(q, v, half);
+        self.stresses_and_resultants();
+    }
+
+    fn stresses_and_resultants(&mut self) {
         let n = self.sin.len();
         // The columns are built here with the batch's length, so this cannot fail.
         let _ = self.batch.stress_into(&self.strains, &mut self.stress);
@@ -102,10 +133,6 @@ impl Forces {
             let tau = half_l * mul_add(n1[j], nu2[j], -(n2[j] * nu1[j]));
             tail[j] = m[j] - tau;
             head[j] = m[j] + tau;
-        }
-        if let Some(c) = &mut self.contact {
-            let l = self.length;
-            self.contact_energy = c.evaluate(|i| i as f64 * l + ux[i], y);
         }
     }
 

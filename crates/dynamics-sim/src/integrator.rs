@@ -335,7 +335,12 @@ impl Simulator {
         let n = self.state.elements();
         let half = 0.5 * self.parameters.time_step;
         let s = &mut self.state;
-        {
+        // Without an obstacle, the element loop drifts the positions it reads and the kick
+        // redoes the drift, so that the half-drifted positions are never stored; the
+        // obstacle needs them, so with one they are.
+        if self.forces.contact.is_none() {
+            self.forces.evaluate_drifted([&s.ux, &s.y, &s.theta], [&s.vx, &s.vy, &s.omega], half);
+        } else {
             let (ux, y, th) = (&mut s.ux[1..=n], &mut s.y[1..=n], &mut s.theta[1..=n]);
             let (vx, vy, om) = (&s.vx[1..=n], &s.vy[1..=n], &s.omega[1..=n]);
             for k in 0..n {
@@ -343,8 +348,8 @@ impl Simulator {
                 y[k] = mul_add(half, vy[k], y[k]);
                 th[k] = mul_add(half, om[k], th[k]);
             }
+            self.forces.evaluate(&s.ux, &s.y, &s.theta);
         }
-        self.forces.evaluate(&s.ux, &s.y, &s.theta);
         let f = &self.forces;
         let (fx1, fx0) = (&f.fx[1..=n], &f.fx[..n]);
         let (fy1, fy0) = (&f.fy[1..=n], &f.fy[..n]);
@@ -354,34 +359,49 @@ impl Simulator {
         let (ux, y, th) = (&mut s.ux[1..=n], &mut s.y[1..=n], &mut s.theta[1..=n]);
         let (vx, vy, om) = (&mut s.vx[1..=n], &mut s.vy[1..=n], &mut s.omega[1..=n]);
         let mut bad = 0u64;
-        // The same loop with and without the obstacle's nodal forces `cx`, `cy`, and with
-        // the decays read per node or, when they are the same at every node (mass-
-        // proportional damping), held in registers.
+        // The same loop with and without the obstacle (its nodal forces `cx`, `cy`, and
+        // the half-drifted positions stored or not), and with the decays read per node
+        // or, when they are the same at every node (mass-proportional damping), held in
+        // registers.
         macro_rules! kick_and_drift {
-            ($fx:expr, $fy:expr) => {
+            ($fx:expr, $fy:expr, $drifted:expr) => {
                 match self.uniform_decay {
-                    Some((dt, dr)) => kick_and_drift!($fx, $fy, |_| dt, |_| dr),
-                    None => kick_and_drift!($fx, $fy, |k: usize| dt[k], |k: usize| dr[k]),
+                    Some((dt, dr)) => kick_and_drift!($fx, $fy, $drifted, |_| dt, |_| dr),
+                    None => {
+                        kick_and_drift!($fx, $fy, $drifted, |k: usize| dt[k], |k: usize| dr[k])
+                    }
                 }
             };
-            ($fx:expr, $fy:expr, $dt:expr, $dr:expr) => {
+            ($fx:expr, $fy:expr, $drifted:expr, $dt:expr, $dr:expr) => {
                 for k in 0..n {
+                    let (qx, qy, qt) = $drifted(k);
                     let v = mul_add($dt(k), vx[k], gt[k] * $fx(k));
                     let w = mul_add($dt(k), vy[k], gt[k] * $fy(k));
                     let o = mul_add($dr(k), om[k], gr[k] * (ct[k] - ch[k]));
                     let (a, b, c) =
-                        (mul_add(half, v, ux[k]), mul_add(half, w, y[k]), mul_add(half, o, th[k]));
+                        (mul_add(half, v, qx), mul_add(half, w, qy), mul_add(half, o, qt));
                     (vx[k], vy[k], om[k], ux[k], y[k], th[k]) = (v, w, o, a, b, c);
                     bad |= non_finite(a) | non_finite(b) | non_finite(c);
                 }
             };
         }
         match &f.contact {
-            None => kick_and_drift!(|k: usize| fx1[k] - fx0[k], |k: usize| fy1[k] - fy0[k]),
+            None => kick_and_drift!(
+                |k: usize| fx1[k] - fx0[k],
+                |k: usize| fy1[k] - fy0[k],
+                |k: usize| (
+                    mul_add(half, vx[k], ux[k]),
+                    mul_add(half, vy[k], y[k]),
+                    mul_add(half, om[k], th[k])
+                )
+            ),
             Some(c) => {
                 let (cx, cy) = (&c.fx[1..=n], &c.fy[1..=n]);
-                kick_and_drift!(|k: usize| fx1[k] - fx0[k] + cx[k], |k: usize| fy1[k] - fy0[k]
-                    + cy[k])
+                kick_and_drift!(
+                    |k: usize| fx1[k] - fx0[k] + cx[k],
+                    |k: usize| fy1[k] - fy0[k] + cy[k],
+                    |k: usize| (ux[k], y[k], th[k])
+                )
             }
         }
         bad
