@@ -7,6 +7,7 @@
 use crate::contact::{Contact, Obstacle};
 use crate::damping::{Damping, Kick};
 use crate::error::SimError;
+use crate::fma::mul_add;
 use crate::forces::Forces;
 use crate::recorder::{Energy, Probe, Recording, Sample, Sampling};
 use crate::schedule::{Schedule, Segment};
@@ -76,6 +77,8 @@ pub struct Simulator {
     gain_t: Vec<f64>,
     decay_r: Vec<f64>,
     gain_r: Vec<f64>,
+    /// The translational and rotational decay when each is the same at every free node.
+    uniform_decay: Option<(f64, f64)>,
     /// Element-major activations in use, and the held piece they are (if any).
     activations: Vec<f64>,
     loaded: Option<usize>,
@@ -135,6 +138,8 @@ impl Simulator {
         };
         let (decay_t, gain_t) = kicks(&lt, &mass.translational);
         let (decay_r, gain_r) = kicks(&lr, &mass.rotational);
+        let same = |c: &[f64]| c[1..].iter().all(|d| d.to_bits() == c[1].to_bits());
+        let uniform_decay = (same(&decay_t) && same(&decay_r)).then(|| (decay_t[1], decay_r[1]));
         let mut forces = Forces::new(StressBatch::new(energy)?, arm.element_length());
         if let Some(obstacle) = parameters.obstacle {
             obstacle.validate()?;
@@ -151,6 +156,7 @@ impl Simulator {
             gain_t,
             decay_r,
             gain_r,
+            uniform_decay,
             activations: Vec::new(),
             loaded: None,
             steps: 0,
@@ -329,16 +335,21 @@ impl Simulator {
         let n = self.state.elements();
         let half = 0.5 * self.parameters.time_step;
         let s = &mut self.state;
-        {
+        // Without an obstacle, the element loop drifts the positions it reads and the kick
+        // redoes the drift, so that the half-drifted positions are never stored; the
+        // obstacle needs them, so with one they are.
+        if self.forces.contact.is_none() {
+            self.forces.evaluate_drifted([&s.ux, &s.y, &s.theta], [&s.vx, &s.vy, &s.omega], half);
+        } else {
             let (ux, y, th) = (&mut s.ux[1..=n], &mut s.y[1..=n], &mut s.theta[1..=n]);
             let (vx, vy, om) = (&s.vx[1..=n], &s.vy[1..=n], &s.omega[1..=n]);
             for k in 0..n {
-                ux[k] += half * vx[k];
-                y[k] += half * vy[k];
-                th[k] += half * om[k];
+                ux[k] = mul_add(half, vx[k], ux[k]);
+                y[k] = mul_add(half, vy[k], y[k]);
+                th[k] = mul_add(half, om[k], th[k]);
             }
+            self.forces.evaluate(&s.ux, &s.y, &s.theta);
         }
-        self.forces.evaluate(&s.ux, &s.y, &s.theta);
         let f = &self.forces;
         let (fx1, fx0) = (&f.fx[1..=n], &f.fx[..n]);
         let (fy1, fy0) = (&f.fy[1..=n], &f.fy[..n]);
@@ -348,26 +359,49 @@ impl Simulator {
         let (ux, y, th) = (&mut s.ux[1..=n], &mut s.y[1..=n], &mut s.theta[1..=n]);
         let (vx, vy, om) = (&mut s.vx[1..=n], &mut s.vy[1..=n], &mut s.omega[1..=n]);
         let mut bad = 0u64;
-        // The same loop with and without the obstacle's nodal forces `cx`, `cy`.
+        // The same loop with and without the obstacle (its nodal forces `cx`, `cy`, and
+        // the half-drifted positions stored or not), and with the decays read per node
+        // or, when they are the same at every node (mass-proportional damping), held in
+        // registers.
         macro_rules! kick_and_drift {
-            ($fx:expr, $fy:expr) => {
+            ($fx:expr, $fy:expr, $drifted:expr) => {
+                match self.uniform_decay {
+                    Some((dt, dr)) => kick_and_drift!($fx, $fy, $drifted, |_| dt, |_| dr),
+                    None => {
+                        kick_and_drift!($fx, $fy, $drifted, |k: usize| dt[k], |k: usize| dr[k])
+                    }
+                }
+            };
+            ($fx:expr, $fy:expr, $drifted:expr, $dt:expr, $dr:expr) => {
                 for k in 0..n {
-                    vx[k] = dt[k] * vx[k] + gt[k] * $fx(k);
-                    vy[k] = dt[k] * vy[k] + gt[k] * $fy(k);
-                    om[k] = dr[k] * om[k] + gr[k] * (ct[k] - ch[k]);
-                    ux[k] += half * vx[k];
-                    y[k] += half * vy[k];
-                    th[k] += half * om[k];
-                    bad |= non_finite(ux[k]) | non_finite(y[k]) | non_finite(th[k]);
+                    let (qx, qy, qt) = $drifted(k);
+                    let v = mul_add($dt(k), vx[k], gt[k] * $fx(k));
+                    let w = mul_add($dt(k), vy[k], gt[k] * $fy(k));
+                    let o = mul_add($dr(k), om[k], gr[k] * (ct[k] - ch[k]));
+                    let (a, b, c) =
+                        (mul_add(half, v, qx), mul_add(half, w, qy), mul_add(half, o, qt));
+                    (vx[k], vy[k], om[k], ux[k], y[k], th[k]) = (v, w, o, a, b, c);
+                    bad |= non_finite(a) | non_finite(b) | non_finite(c);
                 }
             };
         }
         match &f.contact {
-            None => kick_and_drift!(|k: usize| fx1[k] - fx0[k], |k: usize| fy1[k] - fy0[k]),
+            None => kick_and_drift!(
+                |k: usize| fx1[k] - fx0[k],
+                |k: usize| fy1[k] - fy0[k],
+                |k: usize| (
+                    mul_add(half, vx[k], ux[k]),
+                    mul_add(half, vy[k], y[k]),
+                    mul_add(half, om[k], th[k])
+                )
+            ),
             Some(c) => {
                 let (cx, cy) = (&c.fx[1..=n], &c.fy[1..=n]);
-                kick_and_drift!(|k: usize| fx1[k] - fx0[k] + cx[k], |k: usize| fy1[k] - fy0[k]
-                    + cy[k])
+                kick_and_drift!(
+                    |k: usize| fx1[k] - fx0[k] + cx[k],
+                    |k: usize| fy1[k] - fy0[k] + cy[k],
+                    |k: usize| (ux[k], y[k], th[k])
+                )
             }
         }
         bad
