@@ -19,6 +19,25 @@ use crate::problem::{Evaluation, Problem};
 use faer::Mat;
 use nalgebra::Vector2;
 
+/// `a · b` with eight partial sums, so that it vectorises (a single running sum is one
+/// long dependency chain: 4 cycles per element).
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "dot: lengths differ");
+    let (ac, ar) = a.as_chunks::<8>();
+    let (bc, br) = b.as_chunks::<8>();
+    let mut acc = [0.0; 8];
+    for (x, y) in ac.iter().zip(bc) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut sum = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+    for (x, y) in ar.iter().zip(br) {
+        sum += x * y;
+    }
+    sum
+}
+
 /// `∇²J` at one point as an operator: `v ↦ ∇²J v` in O(N M² + K M N) without forming
 /// the matrix (`K` curvature rows).
 #[derive(Clone, Debug)]
@@ -72,7 +91,7 @@ impl HessianOperator {
         }
         // Gᵀ (G v).
         for row in self.rows.chunks_exact(n).take(self.row_count) {
-            let gv: f64 = row.iter().zip(v).map(|(a, b)| a * b).sum();
+            let gv = dot(row, v);
             for (o, a) in out.iter_mut().zip(row) {
                 *o += a * gv;
             }
@@ -154,7 +173,7 @@ impl HessianOperator {
 
     /// `vᵀ ∇²J v`.
     pub fn quadratic(&self, v: &[f64]) -> f64 {
-        self.apply(v).iter().zip(v).map(|(a, b)| a * b).sum()
+        dot(&self.apply(v), v)
     }
 
     /// The dense matrix, column by column (for tests and diagnostics).

@@ -23,7 +23,7 @@
 //! residual of 1e-3, each stage with the full iteration budget.
 
 use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
-use crate::hessian::HessianOperator;
+use crate::hessian::{HessianOperator, dot};
 use crate::problem::{Evaluation, Problem};
 use muscle_energy::Activations;
 use nalgebra::{DMatrix, DVector};
@@ -285,10 +285,6 @@ fn try_step(
     (None, used)
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
 /// The generalised Cauchy step `Π(x − τ g/ℓ) − x` of the damped model `model`: `τ`
 /// starts at the minimiser along `−g` and is halved (or doubled) until the Moré–Toraldo
 /// sufficient decrease `model(s) ≤ 0.01 gᵀs` just holds.
@@ -381,12 +377,7 @@ impl<'a> Factor<'a> {
         }
         let c = op.element_length() + nu;
         let s = DMatrix::from_fn(k, k, |a, b| {
-            let dot: f64 = g[a * nf..(a + 1) * nf]
-                .iter()
-                .zip(&g[b * nf..(b + 1) * nf])
-                .map(|(x, y)| x * y)
-                .sum();
-            dot + if a == b { c } else { 0.0 }
+            dot(&g[a * nf..(a + 1) * nf], &g[b * nf..(b + 1) * nf]) + if a == b { c } else { 0.0 }
         });
         // Positive definite for finite rows; NaN rows surface in CG instead.
         let schur = if k > 0 { s.cholesky() } else { None };
@@ -408,7 +399,7 @@ impl<'a> Factor<'a> {
         out.iter_mut().zip(r).for_each(|(o, x)| *o = x / c);
         let Some(schur) = &self.schur else { return };
         for (k, y) in w.small.iter_mut().enumerate() {
-            *y = self.rows[k * nf..(k + 1) * nf].iter().zip(r).map(|(a, b)| a * b).sum();
+            *y = dot(&self.rows[k * nf..(k + 1) * nf], r);
         }
         schur.solve_mut(&mut w.small);
         for (k, y) in w.small.iter().enumerate() {
