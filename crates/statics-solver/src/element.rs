@@ -178,26 +178,52 @@ pub(crate) fn newton(
 /// positive definite.
 #[inline]
 pub fn solve_positive_definite(q: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
-    let d0 = q[(0, 0)];
-    if d0 <= 0.0 {
-        return None;
+    Ldlt::of(q).map(|f| f.solve(b))
+}
+
+/// The LDLᵀ factorisation of a symmetric positive definite 3×3 matrix, for several
+/// right-hand sides.
+#[derive(Clone, Copy, Debug)]
+pub struct Ldlt {
+    d: [f64; 3],
+    l10: f64,
+    l20: f64,
+    l21: f64,
+}
+
+impl Ldlt {
+    /// The factorisation of `q` (its lower triangle is read), or `None` if `q` is not
+    /// positive definite.
+    #[inline]
+    pub fn of(q: &Matrix3<f64>) -> Option<Self> {
+        let d0 = q[(0, 0)];
+        if d0 <= 0.0 {
+            return None;
+        }
+        let (l10, l20) = (q[(1, 0)] / d0, q[(2, 0)] / d0);
+        let d1 = q[(1, 1)] - l10 * l10 * d0;
+        if d1 <= 0.0 {
+            return None;
+        }
+        let l21 = (q[(2, 1)] - l20 * l10 * d0) / d1;
+        let d2 = q[(2, 2)] - l20 * l20 * d0 - l21 * l21 * d1;
+        if d2 <= 0.0 {
+            return None;
+        }
+        Some(Self { d: [d0, d1, d2], l10, l20, l21 })
     }
-    let (l10, l20) = (q[(1, 0)] / d0, q[(2, 0)] / d0);
-    let d1 = q[(1, 1)] - l10 * l10 * d0;
-    if d1 <= 0.0 {
-        return None;
+
+    /// `q⁻¹ b`.
+    #[inline]
+    pub fn solve(&self, b: &Vector3<f64>) -> Vector3<f64> {
+        let Self { d: [d0, d1, d2], l10, l20, l21 } = *self;
+        let y1 = b.y - l10 * b.x;
+        let y2 = b.z - l20 * b.x - l21 * y1;
+        let x2 = y2 / d2;
+        let x1 = y1 / d1 - l21 * x2;
+        let x0 = b.x / d0 - l10 * x1 - l20 * x2;
+        Vector3::new(x0, x1, x2)
     }
-    let l21 = (q[(2, 1)] - l20 * l10 * d0) / d1;
-    let d2 = q[(2, 2)] - l20 * l20 * d0 - l21 * l21 * d1;
-    if d2 <= 0.0 {
-        return None;
-    }
-    let y1 = b.y - l10 * b.x;
-    let y2 = b.z - l20 * b.x - l21 * y1;
-    let x2 = y2 / d2;
-    let x1 = y1 / d1 - l21 * x2;
-    let x0 = b.x / d0 - l10 * x1 - l20 * x2;
-    Some(Vector3::new(x0, x1, x2))
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! The whole arm's equilibrium: every element solved, the shape integrated.
 
-use crate::element::{ElementSolution, NewtonOptions, NotConverged, solve_positive_definite};
+use crate::element::{ElementSolution, Ldlt, NewtonOptions, NotConverged, solve_positive_definite};
 use crate::lockstep::solve_elements;
 use muscle_energy::ElementEnergy;
 use muscle_energy::{Activations, StoredEnergy};
@@ -107,9 +107,13 @@ impl Equilibrium {
         let mut columns = Vec::with_capacity(m * self.strains.len());
         for (j, (w, q)) in self.strains.iter().zip(&self.stiffness).enumerate() {
             let el = energy.element(j);
+            let ldlt = Ldlt::of(q);
             for k in 0..m {
                 let rhs = el.muscle_stress(w, k);
-                columns.push(-solve_stiffness(q, &rhs));
+                columns.push(-match &ldlt {
+                    Some(f) => f.solve(&rhs),
+                    None => solve_stiffness(q, &rhs),
+                });
             }
         }
         Sensitivity { muscles: m, columns }

@@ -17,7 +17,7 @@ pub mod equilibrium;
 pub mod lockstep;
 
 pub use element::{
-    ElementSolution, NewtonOptions, NotConverged, solve_element, solve_positive_definite,
+    ElementSolution, Ldlt, NewtonOptions, NotConverged, solve_element, solve_positive_definite,
 };
 pub use equilibrium::{
     Equilibrium, Sensitivity, StaticsError, solve, solve_reusing, solve_stiffness, solve_with,
