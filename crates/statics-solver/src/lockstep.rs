@@ -195,38 +195,19 @@ pub fn solve_elements<const L: usize>(
     let mut direction: [Option<[f64; 3]>; L] = [None; L];
     let mut t = [1.0; L];
     let mut halvings = [0usize; L];
+    // A lane just loaded has its rest state evaluated with the next trials.
+    let mut fresh = [false; L];
     loop {
-        let mut loaded = [false; L];
-        for l in 0..L {
-            if job[l].is_none() {
-                if let Some(i) = next.next() {
-                    let (el, u) = &jobs[i];
-                    lanes.load(l, el, u);
-                    job[l] = Some(i);
-                    (w[0][l], w[1][l], w[2][l]) = (1.0, 0.0, 0.0);
-                    (iteration[l], direction[l]) = (0, None);
-                    loaded[l] = true;
-                }
-            }
-        }
-        if job.iter().all(Option::is_none) {
-            break;
-        }
-        if loaded.contains(&true) {
-            let at_rest = lanes.evaluate(&w);
-            for l in (0..L).filter(|&l| loaded[l]) {
-                copy_lane(&mut here, &at_rest, l);
-            }
-        }
         let mut finish =
             |l: usize, r: Result<ElementSolution, NotConverged>, job: &mut [Option<usize>; L]| {
                 results[job[l].take().expect("an occupied lane")] = Some(r);
             };
-        if (0..L).any(|l| job[l].is_some() && direction[l].is_none()) {
+        let deciding = |l: usize| job[l].is_some() && !fresh[l] && direction[l].is_none();
+        if (0..L).any(deciding) {
             let (x, positive_definite) = solve_positive_definite_lanes(&here);
             for l in 0..L {
                 let Some(i) = job[l] else { continue };
-                if direction[l].is_some() {
+                if fresh[l] || direction[l].is_some() {
                     continue;
                 }
                 let (el, u) = &jobs[i];
@@ -242,6 +223,20 @@ pub fn solve_elements<const L: usize>(
                 }
             }
         }
+        for l in 0..L {
+            if job[l].is_none() {
+                if let Some(i) = next.next() {
+                    let (el, u) = &jobs[i];
+                    lanes.load(l, el, u);
+                    job[l] = Some(i);
+                    (w[0][l], w[1][l], w[2][l]) = (1.0, 0.0, 0.0);
+                    (iteration[l], direction[l], fresh[l]) = (0, None, true);
+                }
+            }
+        }
+        if job.iter().all(Option::is_none) {
+            break;
+        }
         let mut to = w;
         for l in 0..L {
             if let (Some(_), Some(d)) = (job[l], &direction[l]) {
@@ -251,6 +246,12 @@ pub fn solve_elements<const L: usize>(
             }
         }
         let trial = lanes.evaluate(&to);
+        for l in 0..L {
+            if fresh[l] {
+                copy_lane(&mut here, &trial, l);
+                fresh[l] = false;
+            }
+        }
         for l in 0..L {
             let (Some(i), Some(d)) = (job[l], direction[l]) else {
                 continue;
