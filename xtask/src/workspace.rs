@@ -11,9 +11,9 @@ use crate::figures::{Figure, MapFigure};
 use crate::output::{write_atomic, write_json};
 use crate::scenario::{Grid, Scenario, Task};
 use bilevel_opt::{
-    OptimizerOptions, Problem, Reach, Solution, TaskError, default_starts, optimize_from,
+    OptimizerOptions, Problem, Reach, Solution, TaskError, default_starts, optimize_from_starts,
 };
-use muscle_energy::{Activations, LM_BOTTOM, LM_TOP, MUSCLE_NAMES, StoredEnergy};
+use muscle_energy::{LM_BOTTOM, LM_TOP, MUSCLE_NAMES, StoredEnergy};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -40,7 +40,7 @@ pub struct Point {
     pub cost_activation_m: f64,
     /// Task part of `J`, m.
     pub cost_task_m: f64,
-    /// Optimiser iterations.
+    /// Optimiser iterations, summed over every start tried.
     pub iterations: usize,
     /// Whether the optimiser met its tolerance.
     pub converged: bool,
@@ -232,25 +232,15 @@ pub fn solve(scenario: &Scenario, shard: Shard) -> Result<(Vec<Point>, f64), Pip
                 Err(e) => return Err(fail(e.to_string())),
             };
             // From the left neighbour's optimum (6.7 mm away on the default grid, and
-            // inside its basin far more often than α = 0) or, first in the row, from α = 0.
-            let zero = Activations::zeros(energy.muscle_count(), energy.elements());
-            let start = match (&previous, *warm_start) {
-                (Some(prev), true) => &prev.activations,
-                _ => &zero,
-            };
-            let mut best =
-                optimize_from(&problem, &options, start).map_err(|e| fail(e.to_string()))?;
-            for extra in
-                default_starts(energy.muscle_count(), energy.elements(), options.extra_starts)
-                    .iter()
-                    .skip(1)
-            {
-                let other =
-                    optimize_from(&problem, &options, extra).map_err(|e| fail(e.to_string()))?;
-                if other.cost.total < best.cost.total {
-                    best = other;
-                }
+            // inside its basin far more often than α = 0) or, first in the row, from α = 0;
+            // then from the scenario's extra starts.
+            let (m, n) = (energy.muscle_count(), energy.elements());
+            let mut starts = default_starts(m, n, options.extra_starts);
+            if let (Some(prev), true) = (&previous, *warm_start) {
+                starts[0] = prev.activations.clone();
             }
+            let mut best = optimize_from_starts(&problem, &options, &starts)
+                .map_err(|e| fail(e.to_string()))?;
             // Near the arm's axis the top and bottom muscles' gradients are mirror images,
             // so from α = 0 the optimiser can stay on the mirror-symmetric manifold
             // (LM_t = LM_b) and stop at a saddle there. A target missed that way is retried
@@ -258,15 +248,14 @@ pub fn solve(scenario: &Scenario, shard: Shard) -> Result<(Vec<Point>, f64), Pip
             let tip = best.static_tip();
             let missed = (tip.x - target[0]).hypot(tip.y - target[1]) > *reach_tolerance;
             if missed && mirror_symmetric(&best) {
-                for start in
-                    default_starts(energy.muscle_count(), energy.elements(), 2).iter().skip(1)
-                {
-                    let retry = optimize_from(&problem, &options, start)
-                        .map_err(|e| fail(e.to_string()))?;
-                    if retry.cost.total < best.cost.total {
-                        best = retry;
-                    }
+                let one_muscle = &default_starts(m, n, 2)[1..];
+                let retry = optimize_from_starts(&problem, &options, one_muscle)
+                    .map_err(|e| fail(e.to_string()))?;
+                let spent = best.report.iterations + retry.report.iterations;
+                if retry.cost.total < best.cost.total {
+                    best = retry;
                 }
+                best.report.iterations = spent;
             }
             out.push(point(&best, index, row, col, target, &energy));
             previous = Some(best);

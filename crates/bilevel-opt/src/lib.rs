@@ -43,7 +43,7 @@ pub use grasp::{Disc, Grasp, GraspDiagnostics, Obstacle};
 pub use hessian::HessianOperator;
 pub use optimizer::{
     Method, OptimizeError, OptimizerOptions, Report, Solution, UnknownMethod, default_starts,
-    kkt_residual, optimize, optimize_from,
+    kkt_residual, optimize, optimize_from, optimize_from_starts,
 };
 pub use problem::{Cost, Evaluation, Problem};
 pub use reach::Reach;

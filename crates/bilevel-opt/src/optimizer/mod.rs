@@ -241,12 +241,22 @@ pub fn default_starts(muscles: usize, elements: usize, extra: usize) -> Vec<Acti
 /// Minimises `J` from `α = 0` (and `options.extra_starts` more starts); the lowest `J`
 /// wins. Iterations, evaluations and time are summed over starts.
 pub fn optimize(problem: &Problem, options: &OptimizerOptions) -> Result<Solution, OptimizeError> {
-    let clock = std::time::Instant::now();
     let starts =
         default_starts(problem.muscles(), problem.energy().elements(), options.extra_starts);
+    optimize_from_starts(problem, options, &starts)
+}
+
+/// Minimises `J` from each of `starts` (at least one); the lowest `J` wins, the first
+/// start on a tie. Iterations, evaluations and time are summed over starts.
+pub fn optimize_from_starts(
+    problem: &Problem,
+    options: &OptimizerOptions,
+    starts: &[Activations],
+) -> Result<Solution, OptimizeError> {
+    let clock = std::time::Instant::now();
     let mut best: Option<Solution> = None;
     let (mut iterations, mut evaluations) = (0, 0);
-    for start in &starts {
+    for start in starts {
         let sol = optimize_from(problem, options, start)?;
         iterations += sol.report.iterations;
         evaluations += sol.report.evaluations;
@@ -254,7 +264,13 @@ pub fn optimize(problem: &Problem, options: &OptimizerOptions) -> Result<Solutio
             best = Some(sol);
         }
     }
-    let mut best = best.expect("at least one start");
+    let Some(mut best) = best else {
+        return Err(OptimizeError::Options {
+            name: "starts",
+            value: "[]".into(),
+            allowed: "at least one starting point",
+        });
+    };
     best.report.iterations = iterations;
     best.report.evaluations = evaluations;
     best.report.starts = starts.len();

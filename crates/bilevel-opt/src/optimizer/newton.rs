@@ -94,8 +94,8 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
                 let (step, factor) = match propose(kind, &h, &eval, l, nu) {
                     Ok(proposal) => proposal,
                     Err(Indefinite { curvature }) => {
-                        let worst = indefinite.unwrap_or(0.0);
-                        indefinite = Some(if curvature < worst { curvature } else { worst });
+                        // `min` keeps the number when CG's arithmetic broke down (NaN).
+                        indefinite = Some(indefinite.unwrap_or(0.0).min(curvature));
                         continue;
                     }
                 };
