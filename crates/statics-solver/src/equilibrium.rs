@@ -144,7 +144,7 @@ pub fn solve_with(
 }
 
 /// [`solve`], taking from `previous` — the equilibrium for `previous_activations` — every
-/// element whose activations are bit-for-bit unchanged. Each element's equilibrium
+/// element whose activations are bit-for-bit unchanged (none if the shapes differ). Each element's equilibrium
 /// depends on its own activations only, so the result equals [`solve`]'s except for
 /// [`Equilibrium::iterations`], which counts only the Newton iterations done here. An
 /// optimiser that moves some activations per step saves the solves of the rest.
@@ -161,7 +161,7 @@ pub fn solve_reusing(
     solve_arm(energy, activations, &NewtonOptions::default(), reuse)
 }
 
-/// Elements solved together by [`solve_elements`] (the CPU overlaps their chains).
+/// Elements solved together by [`solve_elements`], one per SIMD lane (an AVX-512 register).
 const LANES: usize = 8;
 
 fn not_converged(energy: &StoredEnergy, j: usize, e: &NotConverged) -> StaticsError {
@@ -201,15 +201,10 @@ fn solve_arm(
     // Solve the changed elements, LANES at a time, then assemble in element order.
     let todo: Vec<usize> = (0..n).filter(|&j| !unchanged(j)).collect();
     let mut solved: Vec<Option<ElementSolution>> = vec![None; n];
-    let mut record =
-        |j: usize, r: Result<ElementSolution, NotConverged>| -> Result<(), StaticsError> {
-            solved[j] = Some(r.map_err(|e| not_converged(energy, j, &e))?);
-            Ok(())
-        };
     let jobs: Vec<(ElementEnergy<'_>, &[f64])> =
         todo.iter().map(|&j| (energy.element(j), activations.element(j))).collect();
     for (&j, r) in todo.iter().zip(solve_elements::<LANES>(&jobs, options)) {
-        record(j, r)?;
+        solved[j] = Some(r.map_err(|e| not_converged(energy, j, &e))?);
     }
     let mut strains = Vec::with_capacity(n);
     let mut residuals = Vec::with_capacity(n);

@@ -1,13 +1,13 @@
 //! Several elements' Newton solves in lockstep, one element per SIMD lane.
 //!
 //! One element alone is latency-bound (Horner chains, then the divisions of the LDLᵀ
-//! solve); the elements are independent, so `L` of them take their full Newton steps
-//! together, every quantity held as `[f64; L]` so that the loops over lanes vectorise. The
-//! arithmetic of each lane is the scalar solver's, operation for operation, so the results
-//! are bit for bit those of [`solve_element`]. A lane that leaves the common path — an
-//! indefinite `Q`, the iteration budget spent, or a full step that neither halves the
-//! residual nor passes the energy test — is finished by the scalar iteration from the same
-//! state.
+//! solve); the elements are independent, so `L` of them take their Newton steps and line
+//! searches together, every quantity held as `[f64; L]` so that the loops over lanes
+//! vectorise, and a lane whose element is done takes the next one. The arithmetic of each
+//! lane is the scalar solver's, operation for operation, so the results are bit for bit
+//! those of [`solve_element`]. A lane that leaves the common path — an indefinite `Q`, the
+//! iteration budget spent, or the line search out of halvings — is finished by the scalar
+//! iteration from the same state.
 
 use crate::element::{
     ElementSolution, LINE_SEARCH_STEPS, NewtonOptions, NotConverged, State, newton,
@@ -190,7 +190,7 @@ pub fn solve_elements<const L: usize>(
     // new one is needed), step length `t` and halvings taken.
     let mut job: [Option<usize>; L] = [None; L];
     let mut w = [[1.0; L], [0.0; L], [0.0; L]];
-    let mut here = lanes.evaluate(&w);
+    let mut here = Evaluation { p: [[0.0; L]; 3], q: [[0.0; L]; 6], res: [0.0; L] };
     let mut iteration = [0usize; L];
     let mut direction: [Option<[f64; 3]>; L] = [None; L];
     let mut t = [1.0; L];
