@@ -1,15 +1,20 @@
-//! `cargo xtask`: the command line of the octoarm pipeline. Parses arguments, calls
-//! the library (`xtask::*`), shows progress and prints the results.
+//! `cargo xtask`: the command line of octoarm. Parses arguments, calls the library
+//! (the `octoarm` crate), shows progress and prints the results.
+
+mod compare;
+mod paths;
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use octoarm::bilevel_opt::Method;
+use octoarm::run::{Observer, RunOptions, Shard, TaskReport, WorkspaceSummary};
+use octoarm::{Error, Scenario, io};
+use paths::{default_out, default_scenario};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use xtask::paths::{default_out, default_scenario};
-use xtask::pipeline::{Observer, Outcome, RunOptions};
 
 #[derive(Parser)]
 #[command(
@@ -29,6 +34,9 @@ struct Common {
     /// Output folder.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Print nothing but errors (no progress bars, no result table).
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Args)]
@@ -40,10 +48,7 @@ struct TaskArgs {
     statics_only: bool,
     /// Optimiser: `projected-newton` (default) or `forward-backward` (the paper's Algorithm 1).
     #[arg(long)]
-    method: Option<bilevel_opt::Method>,
-    /// No progress bars.
-    #[arg(long)]
-    quiet: bool,
+    method: Option<Method>,
     /// Largest recording the simulation may make, GiB.
     #[arg(long, default_value_t = 2.0)]
     max_recording_gib: f64,
@@ -58,7 +63,7 @@ enum Command {
     /// Grasp a sphere: optimise, then simulate (default scenarios/grasp.toml → out/grasp).
     Grasp(TaskArgs),
     /// Cross-check against PyElastica: same arm, activations, Δt and N in both (→ out/bench-compare).
-    BenchCompare(xtask::compare::BenchCompareArgs),
+    BenchCompare(compare::BenchCompareArgs),
     /// Map the reachable workspace: the optimal reach of every target of a grid
     /// (default scenarios/workspace.toml → out/workspace).
     Workspace {
@@ -66,7 +71,7 @@ enum Command {
         common: Common,
         /// Run only the I-th of N disjoint parts of the grid (rows r with r mod N = I), e.g. 0/4.
         #[arg(long, default_value = "0/1")]
-        shard: xtask::workspace::Shard,
+        shard: Shard,
     },
     /// Join the shards written by `workspace --shard I/N` into one map.
     WorkspaceMerge {
@@ -76,10 +81,13 @@ enum Command {
         /// Output folder (default out/workspace).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
     },
 }
 
-fn print_workspace(s: &xtask::workspace::WorkspaceSummary, files: usize, out: &std::path::Path) {
+fn print_workspace(s: &WorkspaceSummary, files: usize, out: &Path) {
     println!(
         "workspace: {} targets (shard {}/{}), {} converged, {} reachable within {:.1} mm: {:.5} m²",
         s.targets,
@@ -134,7 +142,7 @@ impl Observer for Bars {
     }
 }
 
-fn print_outcome(o: &Outcome, out: &std::path::Path) {
+fn print_report(o: &TaskReport, files: usize, out: &Path) {
     let s = &o.summary;
     println!("{}: {}", s.task, s.status);
     println!(
@@ -204,12 +212,17 @@ fn print_outcome(o: &Outcome, out: &std::path::Path) {
         "wall time: optimisation {:.3} s, simulation {:.3} s, outputs {:.3} s",
         t.optimization_seconds, t.simulation_seconds, t.output_seconds
     );
-    println!("wrote {} files to {}", o.files.len(), out.display());
+    println!("wrote {files} files to {}", out.display());
 }
 
-fn run_task(kind: &'static str, args: TaskArgs) -> Result<(), xtask::PipelineError> {
-    let scenario = args.common.scenario.unwrap_or_else(|| default_scenario(kind));
+fn run_task(kind: &'static str, args: TaskArgs) -> Result<(), Error> {
+    let path = args.common.scenario.unwrap_or_else(|| default_scenario(kind));
     let out = args.common.out.unwrap_or_else(|| default_out(kind));
+    let quiet = args.common.quiet;
+    let mut scenario = Scenario::load(&path)?;
+    if let Some(method) = args.method {
+        scenario.set_method(method);
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     // A second Ctrl-C (or a failure to install the handler) falls back to the default.
@@ -218,20 +231,19 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<(), xtask::PipelineErr
             std::process::exit(130);
         }
     });
-    let mut bars = Bars { bar: None, show: !args.quiet && std::io::stdout().is_terminal(), stop };
+    let mut bars = Bars { bar: None, show: !quiet && std::io::stdout().is_terminal(), stop };
     let options = RunOptions {
         statics_only: args.statics_only,
-        method: args.method,
         max_recording_bytes: (args.max_recording_gib.max(0.0) * (1u64 << 30) as f64) as u64,
     };
-    let outcome = xtask::pipeline::run_file(kind, &scenario, &out, &options, &mut bars)?;
-    println!("scenario {}", scenario.display());
-    print_outcome(&outcome, &out);
-    match outcome.failure {
-        Some(f) => Err(xtask::PipelineError::Simulation(format!(
-            "{f} (the results up to then are in {})",
-            out.display()
-        ))),
+    let mut report = octoarm::run::task(kind, &scenario, &options, &mut bars)?;
+    let files = io::write_task(&out, &mut report)?;
+    if !quiet {
+        println!("scenario {}", path.display());
+        print_report(&report, files.len(), &out);
+    }
+    match report.failure {
+        Some(source) => Err(Error::SimulationFailed { out, source }),
         None => Ok(()),
     }
 }
@@ -242,7 +254,10 @@ fn main() -> ExitCode {
         Command::Statics(common) => {
             let scenario = common.scenario.unwrap_or_else(|| default_scenario("statics"));
             let out = common.out.unwrap_or_else(|| default_out("statics"));
-            xtask::statics::run_file(&scenario, &out).map(|(s, path)| {
+            io::statics_file(&scenario, &out).map(|(s, path)| {
+                if common.quiet {
+                    return;
+                }
                 println!("statics: {}", scenario.display());
                 println!("  tip  x = {:.6} m   y = {:.6} m   θ = {:.6} rad", s.tip[0], s.tip[1], s.tip[2]);
                 println!("  arm length {:.6} m, max residual |P| = {:.3e} (N, N·m)", s.arm_length, s.max_residual);
@@ -257,17 +272,23 @@ fn main() -> ExitCode {
         }
         Command::Reach(args) => run_task("reach", args),
         Command::Grasp(args) => run_task("grasp", args),
-        Command::BenchCompare(args) => xtask::compare::run_cli(args),
+        Command::BenchCompare(args) => compare::run_cli(args),
         Command::Workspace { common, shard } => {
             let scenario = common.scenario.unwrap_or_else(|| default_scenario("workspace"));
             let out = common.out.unwrap_or_else(|| default_out("workspace"));
-            xtask::workspace::run_file(&scenario, &out, shard)
-                .map(|(s, files)| print_workspace(&s, files.len(), &out))
+            io::workspace_file(&scenario, &out, shard).map(|(s, files)| {
+                if !common.quiet {
+                    print_workspace(&s, files.len(), &out)
+                }
+            })
         }
-        Command::WorkspaceMerge { dirs, out } => {
+        Command::WorkspaceMerge { dirs, out, quiet } => {
             let out = out.unwrap_or_else(|| default_out("workspace"));
-            xtask::workspace::merge(&dirs, &out)
-                .map(|(s, files)| print_workspace(&s, files.len(), &out))
+            io::merge_workspace(&dirs, &out).map(|(s, files)| {
+                if !quiet {
+                    print_workspace(&s, files.len(), &out)
+                }
+            })
         }
     };
     match result {

@@ -156,6 +156,10 @@ impl Grasp {
         })
     }
 
+    /// The paper's object (Sec. V-B.2): a sphere of radius 0.02 m centred at
+    /// (0.12, 0.12) m.
+    pub const PAPER_OBJECT: ([f64; 2], f64) = ([0.12, 0.12], 0.02);
+
     /// The disc to grasp.
     pub fn disc(&self) -> &Disc {
         &self.obstacle.disc
@@ -172,6 +176,14 @@ impl Grasp {
     /// How the arm with nodal poses `poses` holds the object.
     pub fn diagnostics(&self, arm: &Arm, poses: &[Pose]) -> GraspDiagnostics {
         GraspDiagnostics::of(self.disc(), arm, poses, arm.length * self.from_fraction)
+    }
+}
+
+impl Default for Grasp {
+    /// The paper's grasp of the paper's object ([`Grasp::PAPER_OBJECT`]).
+    fn default() -> Self {
+        let (center, radius) = Self::PAPER_OBJECT;
+        Self::paper(center, radius).expect("the paper's object is a valid disc")
     }
 }
 

@@ -16,6 +16,8 @@
 //!   [`hessian`] (default) and
 //!   the paper's forward–backward sweep (Algorithm 1), both stopping on the KKT residual
 //!   `‖Π_[0,1](α − ∇_L J) − α‖∞` with `∇_L J = ∇J/ℓ`.
+//! - Many targets ([`sweep_reach`]): a row of reach targets, each warm-started from its
+//!   neighbour's optimum and retried past the mirror-symmetric saddle.
 //!
 //! Units are SI; costs are in m (the unit of `½ ∫ α² ds`).
 //!
@@ -37,6 +39,7 @@ pub mod hessian;
 pub mod optimizer;
 pub mod problem;
 pub mod reach;
+pub mod sweep;
 pub mod task;
 
 pub use grasp::{Disc, Grasp, GraspDiagnostics, Obstacle};
@@ -47,4 +50,5 @@ pub use optimizer::{
 };
 pub use problem::{Cost, Evaluation, Problem};
 pub use reach::Reach;
+pub use sweep::{Sweep, SweepError, optimize_reach, sweep_reach};
 pub use task::{CurvatureRow, Task, TaskError, TaskSum};

@@ -23,6 +23,9 @@ pub struct Obstacle {
 }
 
 impl Obstacle {
+    /// Default penalty stiffness, N/m²: a line load of 1 N/m presses the arm 0.1 mm in.
+    pub const DEFAULT_STIFFNESS: f64 = 1e4;
+
     /// The paper's grasp object (Sec. V-B.2) with penalty stiffness `stiffness` (N/m²).
     pub fn paper_grasp(stiffness: f64) -> Self {
         Self { center_x: 0.12, center_y: 0.12, radius: 0.02, stiffness }

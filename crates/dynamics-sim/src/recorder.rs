@@ -51,6 +51,33 @@ pub struct RecordOptions {
     pub probe_times: Vec<f64>,
 }
 
+impl RecordOptions {
+    /// Steps between samples at time step `time_step` (s), as a run takes them (`None`
+    /// for a sampling a run refuses).
+    pub fn sample_interval(&self, time_step: f64) -> Option<u64> {
+        match self.sampling {
+            Sampling::EverySteps(k) if k >= 1 => Some(k),
+            Sampling::Rate(hz) if hz.is_finite() && hz > 0.0 => {
+                Some(((1.0 / (hz * time_step)).round() as u64).max(1))
+            }
+            _ => None,
+        }
+    }
+
+    /// Samples a run from rest to `final_time` (s) at `time_step` (s) keeps.
+    pub fn samples(&self, final_time: f64, time_step: f64) -> u64 {
+        let steps = (final_time / time_step).round() as u64;
+        self.sample_interval(time_step).map_or(0, |every| steps / every + 1)
+    }
+
+    /// Memory such a run records for an arm of `nodes` nodes, bytes: per sample a
+    /// [`Sample`] and, with `shape`, every node's [`Pose`] (probes are not counted: a few).
+    pub fn estimated_bytes(&self, final_time: f64, time_step: f64, nodes: usize) -> u64 {
+        let shape = if self.shape { nodes * std::mem::size_of::<Pose>() } else { 0 };
+        self.samples(final_time, time_step) * (std::mem::size_of::<Sample>() + shape) as u64
+    }
+}
+
 impl Default for RecordOptions {
     fn default() -> Self {
         Self { sampling: Sampling::Rate(100.0), shape: true, probe_times: Vec::new() }
@@ -100,6 +127,17 @@ pub struct PieceMonotonicity {
     pub max_rise: f64,
     /// `max_rise` relative to the largest `|H|` met in the piece.
     pub relative_rise: f64,
+}
+
+impl PieceMonotonicity {
+    /// Largest relative rise of `H` between samples of one held piece still counted as
+    /// non-increasing: position Verlet's bounded energy error (docs/verification.md).
+    pub const RELATIVE_TOLERANCE: f64 = 1e-9;
+
+    /// Whether `H` did not rise in the piece beyond [`Self::RELATIVE_TOLERANCE`].
+    pub fn non_increasing(&self) -> bool {
+        self.relative_rise <= Self::RELATIVE_TOLERANCE
+    }
 }
 
 /// Samples and probes of one or more consecutive runs of a simulator.
@@ -176,6 +214,42 @@ impl Recording {
     pub fn radius_collection(&self) -> Vec<f64> {
         let n_t = if self.radii.is_empty() { 0 } else { self.shapes.len() / self.radii.len() };
         (0..n_t).flat_map(|_| self.radii.iter().copied()).collect()
+    }
+
+    /// The time after `from` (s) from which the tip stays within `radius` (m) of
+    /// `target` `[x, y]` (m) over the samples of `(from, to]`, measured from `from`, s;
+    /// `None` if it is still outside at the last of them (or there are none).
+    pub fn settling_time(&self, from: f64, to: f64, target: [f64; 2], radius: f64) -> Option<f64> {
+        let within: Vec<&Sample> =
+            self.samples.iter().filter(|x| x.time > from && x.time <= to).collect();
+        let outside = |x: &Sample| (x.tip.x - target[0]).hypot(x.tip.y - target[1]) > radius;
+        match within.iter().rposition(|x| outside(x)) {
+            None => within.first().map(|x| x.time - from),
+            Some(k) if k + 1 < within.len() => Some(within[k + 1].time - from),
+            Some(_) => None,
+        }
+    }
+
+    /// Drops every sample from the first one holding a non-finite number on (in its tip,
+    /// energies or shape), and every probe with a non-finite tip: a diverging run may have
+    /// sampled the arm on its way to infinity.
+    pub fn truncate_to_finite(&mut self) {
+        let finite = |x: &Sample| {
+            let e = &x.energy;
+            [x.tip.x, x.tip.y, x.tip.theta, e.total(), e.kinetic(), e.potential]
+                .iter()
+                .all(|v| v.is_finite())
+        };
+        let per = self.radii.len();
+        let valid = (0..self.samples.len())
+            .take_while(|&k| {
+                finite(&self.samples[k])
+                    && self.shape(k).iter().all(|p| p.x.is_finite() && p.y.is_finite())
+            })
+            .count();
+        self.samples.truncate(valid);
+        self.shapes.truncate(valid * per);
+        self.probes.retain(|p| p.tip.x.is_finite() && p.tip.y.is_finite());
     }
 
     /// Per held piece, how much `H` rose at most between consecutive samples (pairs on

@@ -12,7 +12,7 @@ pub struct Arm {
     pub elements: usize,
     /// Rest length `L0`, m.
     pub length: f64,
-    /// Radius at the base `φ_base`, m.
+    /// Radius at the base `φ_base`, m (≤ `length / 2`: a slender rod).
     pub radius_base: f64,
     /// Radius at the tip `φ_tip`, m (≤ `radius_base`).
     pub radius_tip: f64,
@@ -99,6 +99,13 @@ impl Arm {
                 field: "radius_tip",
                 value: self.radius_tip.to_string(),
                 allowed: "a radius ≤ radius_base (the arm tapers toward the tip)",
+            });
+        }
+        if self.radius_base > 0.5 * self.length {
+            return Err(ArmError {
+                field: "radius_base",
+                value: self.radius_base.to_string(),
+                allowed: "a radius ≤ length / 2 (a slender rod)",
             });
         }
         Ok(())

@@ -2,11 +2,9 @@
 
 mod common;
 
+use octoarm::Scenario;
 use proptest::prelude::*;
 use std::path::Path;
-use std::process::Command;
-use xtask::pipeline::{RunOptions, Silent, run_scenario};
-use xtask::scenario::Scenario;
 
 const VALID: &str = r#"[arm]
 elements = 12
@@ -110,9 +108,9 @@ fn a_diverging_run_ends_with_an_error_and_keeps_finite_results_with_its_status()
     let text = "[arm]\nelements = 20\n[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\ndt = 5e-3\nfinal_time = 1.0\nallow_unstable_time_step = true\n";
     let scenario = Scenario::parse(text, Path::new("unstable.toml")).unwrap();
     let out = common::fresh_dir("robustness-diverge");
-    let outcome =
-        run_scenario("reach", &scenario, &out, &RunOptions::default(), &mut Silent).unwrap();
-    let failure = outcome.failure.expect("Δt = 5e-3 s is far above the limit: the run diverges");
+    let (report, _) = common::run_and_write("reach", &scenario, &out).unwrap();
+    let failure =
+        report.failure.expect("Δt = 5e-3 s is far above the limit: the run diverges").to_string();
     assert!(failure.contains("diverged at step") && failure.contains("element"), "{failure}");
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"status\": \"failed: the simulation diverged"), "{summary}");
@@ -127,9 +125,7 @@ fn an_unstable_time_step_is_refused_before_any_work_naming_the_field_and_the_lim
     let text = "[arm]\nelements = 20\n[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\ndt = 5e-3\n";
     let scenario = Scenario::parse(text, Path::new("unstable.toml")).unwrap();
     let out = common::fresh_dir("robustness-refused");
-    let err = run_scenario("reach", &scenario, &out, &RunOptions::default(), &mut Silent)
-        .unwrap_err()
-        .to_string();
+    let err = common::run_and_write("reach", &scenario, &out).unwrap_err().to_string();
     assert!(err.contains("simulation.dt") && err.contains("stability limit"), "{err}");
     assert!(!out.exists(), "nothing is written for a refused scenario");
 }
@@ -139,9 +135,7 @@ fn a_recording_above_the_limit_is_refused_with_its_estimate_and_the_option_that_
     let text = "[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\nfinal_time = 100.0\nrecord_fps = 100000.0\n";
     let scenario = Scenario::parse(text, Path::new("huge.toml")).unwrap();
     let out = common::fresh_dir("robustness-huge");
-    let err = run_scenario("reach", &scenario, &out, &RunOptions::default(), &mut Silent)
-        .unwrap_err()
-        .to_string();
+    let err = common::run_and_write("reach", &scenario, &out).unwrap_err().to_string();
     assert!(
         err.contains("GiB")
             && err.contains("--max-recording-gib")
@@ -151,52 +145,11 @@ fn a_recording_above_the_limit_is_refused_with_its_estimate_and_the_option_that_
     assert!(!out.exists());
 }
 
-fn summary_without_timing(path: &Path) -> serde_json::Value {
-    let mut v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    v.as_object_mut().unwrap().remove("timing");
-    for sol in v["solutions"].as_array_mut().unwrap() {
-        sol["optimizer"].as_object_mut().unwrap().remove("seconds");
-    }
-    if let Some(sim) = v.get_mut("simulation").and_then(|s| s.as_object_mut()) {
-        sim.remove("seconds");
-    }
-    v
-}
-
-#[test]
-fn the_same_scenario_gives_bit_identical_numbers_for_any_thread_count() {
-    let dir = common::fresh_dir("robustness-determinism");
-    std::fs::create_dir_all(&dir).unwrap();
-    let file = dir.join("short.toml");
-    std::fs::write(&file, VALID).unwrap();
-    let run = |threads: &str, name: &str| {
-        let out = dir.join(name);
-        let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
-            .args(["reach", "--quiet", "--scenario"])
-            .arg(&file)
-            .arg("--out")
-            .arg(&out)
-            .env("RAYON_NUM_THREADS", threads)
-            .stdout(std::process::Stdio::null())
-            .status()
-            .unwrap();
-        assert!(status.success());
-        summary_without_timing(&out.join("summary.json"))
-    };
-    let one = run("1", "one");
-    let two = run("2", "two");
-    let again = run("2", "again");
-    assert_eq!(one, two, "results depend on the thread count");
-    assert_eq!(two, again, "two runs differ");
-    let traj = |n: &str| std::fs::read(dir.join(n).join("trajectory.csv")).unwrap();
-    assert_eq!(traj("one"), traj("two"));
-}
-
 mod optimiser_edges {
-    use bilevel_opt::{OptimizerOptions, Problem, Reach, optimize, optimize_from};
-    use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
-    use rod_kinematics::Arm;
+    use octoarm::bilevel_opt::{OptimizerOptions, Problem, Reach, optimize, optimize_from};
+    use octoarm::muscle_energy::{Activations, MuscleParameters, StoredEnergy};
+    use octoarm::rod_kinematics::Arm;
+    use octoarm::statics_solver;
 
     fn energy() -> StoredEnergy {
         StoredEnergy::octopus(Arm { elements: 20, ..Arm::default() }, &MuscleParameters::default())

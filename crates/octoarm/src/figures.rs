@@ -1,14 +1,17 @@
 //! Figures, SVG and PNG: the arm with its targets and activations (the paper's Fig. 4a
 //! and 4c), activation profiles (Fig. 4b and 4d) and the energy `H(t)`.
 //!
-//! Text is laid out and rasterised with ab_glyph from the DejaVu Sans font of Debian's
-//! `fonts-dejavu-core` package; without that font the figures are drawn without text.
+//! Text is laid out and rasterised with ab_glyph from the DejaVu Sans font embedded in
+//! the library (`assets/DejaVuSans.ttf`), so figures look the same on every machine.
 
-use crate::PipelineError;
+use crate::Error;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+
+/// DejaVu Sans (Bitstream Vera license, see `assets/README.md`).
+const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 /// A static arm shape to draw: nodal poses and radii, and per-element activations.
 #[derive(Clone, Debug)]
@@ -67,15 +70,7 @@ pub struct EnergyFigure {
 fn fonts_ready() -> bool {
     static READY: OnceLock<bool> = OnceLock::new();
     *READY.get_or_init(|| {
-        let candidates = [
-            "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-            "/usr/share/fonts/TTF/DejaVuSans.ttf",
-            "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-        ];
-        candidates.iter().find_map(|p| std::fs::read(p).ok()).is_some_and(|bytes| {
-            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-            plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
-        })
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
     })
 }
 
@@ -257,7 +252,7 @@ fn draw_shape<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, shape: &ArmShape) -
         .map(|i| side(i, 1.0, 1.0))
         .chain((0..shape.nodes.len()).rev().map(|i| side(i, -1.0, 1.0)))
         .collect();
-    chart.draw_series(LineSeries::new(outline.into_iter(), BLACK.mix(0.6).stroke_width(1)))?;
+    chart.draw_series(LineSeries::new(outline, BLACK.mix(0.6).stroke_width(1)))?;
     Ok(())
 }
 
@@ -529,11 +524,11 @@ impl Figure<'_> {
     }
 }
 
-/// Writes `dir/name.svg` and `dir/name.png` (each to a temporary name, then renamed).
-pub fn save(figure: &Figure<'_>, dir: &Path, name: &str) -> Result<Vec<PathBuf>, PipelineError> {
-    crate::output::ensure_dir(dir)?;
+/// Writes `dir/name.svg` and `dir/name.png` (each to a temporary file, then renamed).
+pub fn save(figure: &Figure<'_>, dir: &Path, name: &str) -> Result<Vec<PathBuf>, Error> {
+    crate::io::ensure_dir(dir)?;
     let size = figure.size();
-    let fail = |path: &Path, e: String| PipelineError::Output {
+    let fail = |path: &Path, e: String| Error::Output {
         path: path.to_path_buf(),
         source: std::io::Error::other(e),
     };
@@ -543,14 +538,18 @@ pub fn save(figure: &Figure<'_>, dir: &Path, name: &str) -> Result<Vec<PathBuf>,
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
         figure.draw(&root, fonts_ready()).map_err(|e| fail(&svg_path, e.to_string()))?;
     }
-    crate::output::write_atomic(dir, &format!("{name}.svg"), svg.as_bytes())?;
+    crate::io::write_atomic(dir, &format!("{name}.svg"), svg.as_bytes())?;
     let png_path = dir.join(format!("{name}.png"));
-    let tmp = dir.join(format!(".{name}.partial.png"));
+    let io_err = |source| Error::Output { path: png_path.clone(), source };
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!(".{name}."))
+        .suffix(".partial.png")
+        .tempfile_in(dir)
+        .map_err(io_err)?;
     {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
         figure.draw(&root, fonts_ready()).map_err(|e| fail(&png_path, e.to_string()))?;
     }
-    std::fs::rename(&tmp, &png_path)
-        .map_err(|source| PipelineError::Output { path: png_path.clone(), source })?;
+    tmp.persist(&png_path).map_err(|e| io_err(e.error))?;
     Ok(vec![svg_path, png_path])
 }

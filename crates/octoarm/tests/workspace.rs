@@ -2,8 +2,9 @@
 
 mod common;
 
+use octoarm::io::{merge_workspace as merge, workspace_file as run_file};
+use octoarm::run::Shard;
 use std::path::PathBuf;
-use xtask::workspace::{Shard, merge, run_file};
 
 const SMALL: &str = "[arm]\nelements = 16\n[task]\nkind = \"workspace\"\nnx = 5\nny = 4\n";
 

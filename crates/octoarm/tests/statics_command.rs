@@ -1,12 +1,15 @@
-//! `cargo xtask statics` as a user runs it, through the library.
+//! The statics of a scenario file, through the library, as `cargo xtask statics` runs it.
 
 mod common;
+
+fn default_statics() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/statics.toml")
+}
 
 #[test]
 fn default_statics_scenario_writes_a_summary_with_the_documented_schema() {
     let out = common::empty_dir("statics_command-statics");
-    let (summary, path) =
-        xtask::statics::run_file(&xtask::paths::default_scenario("statics"), &out).unwrap();
+    let (summary, path) = octoarm::io::statics_file(&default_statics(), &out).unwrap();
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let nodes = json["nodes"].as_array().unwrap();
@@ -18,7 +21,12 @@ fn default_statics_scenario_writes_a_summary_with_the_documented_schema() {
     assert!((json["arm_length"].as_f64().unwrap() - summary.arm_length).abs() == 0.0);
     // LM_t = 0.3 with TM = 0.2 bends the arm toward +y.
     assert!(summary.tip[1] > 0.0);
-    assert!(!out.join(".summary.json.partial").exists());
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left behind: {leftovers:?}");
 }
 
 #[test]
@@ -31,7 +39,7 @@ fn bad_scenario_names_file_field_value_and_what_is_allowed_and_writes_nothing() 
     )
     .unwrap();
     let out = dir.join("out");
-    let err = xtask::statics::run_file(&file, &out).unwrap_err().to_string();
+    let err = octoarm::io::statics_file(&file, &out).unwrap_err().to_string();
     assert!(err.contains("bad.toml"), "{err}");
     assert!(err.contains("arm.length") && err.contains("-0.2") && err.contains("> 0"), "{err}");
     assert!(err.contains("activations.lm_top") && err.contains("exactly 10"), "{err}");

@@ -1,12 +1,10 @@
-//! `cargo xtask statics`: the arm's equilibrium for the activations of a scenario.
+//! The arm's equilibrium for the activations of a statics scenario (Proposition 3).
 
-use crate::PipelineError;
-use crate::output::write_json;
+use crate::Error;
 use crate::scenario::{Scenario, Task};
 use muscle_energy::{MUSCLE_NAMES, MuscleParameters, StoredEnergy};
 use rod_kinematics::{Arm, Pose};
 use serde::Serialize;
-use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// What `summary.json` of a statics run holds.
@@ -47,9 +45,9 @@ pub fn pose_array(p: &Pose) -> [f64; 3] {
 }
 
 /// Solves the statics scenario `scenario`.
-pub fn run(scenario: &Scenario) -> Result<StaticsSummary, PipelineError> {
+pub fn statics(scenario: &Scenario) -> Result<StaticsSummary, Error> {
     let Task::Statics { activations } = &scenario.task else {
-        return Err(PipelineError::WrongTask {
+        return Err(Error::WrongTask {
             file: scenario.source.clone(),
             expected: "statics",
             found: scenario.task.kind(),
@@ -74,15 +72,4 @@ pub fn run(scenario: &Scenario) -> Result<StaticsSummary, PipelineError> {
             .collect(),
         parameters: Parameters { arm: scenario.arm.clone(), muscles: scenario.muscles },
     })
-}
-
-/// Loads `scenario_path`, solves it and writes `out_dir/summary.json`.
-pub fn run_file(
-    scenario_path: &Path,
-    out_dir: &Path,
-) -> Result<(StaticsSummary, PathBuf), PipelineError> {
-    let scenario = Scenario::load(scenario_path)?;
-    let summary = run(&scenario)?;
-    let path = write_json(out_dir, "summary.json", &summary)?;
-    Ok((summary, path))
 }

@@ -7,6 +7,8 @@ mod reader;
 pub use reader::FieldError;
 use reader::{Problems, Section};
 
+use bilevel_opt::{Grasp, Method, OptimizerOptions, Reach, Task as _};
+use dynamics_sim::{Damping, Obstacle, RecordOptions, Sampling};
 use muscle_energy::{Activations, MUSCLE_NAMES, MuscleParameters};
 use rod_kinematics::Arm;
 use std::path::{Path, PathBuf};
@@ -20,35 +22,16 @@ pub struct Scenario {
     pub arm: Arm,
     /// `[muscles]`.
     pub muscles: MuscleParameters,
-    /// `[damping]`.
+    /// `[damping]`: the model named by `model`, with its coefficient (`rate` or `gamma`).
     pub damping: Damping,
     /// `[task]` (and `[activations]` for statics).
     pub task: Task,
     /// `[optimizer]`.
-    pub optimizer: Optimizer,
+    pub optimizer: OptimizerOptions,
     /// `[simulation]`.
     pub simulation: Simulation,
-}
-
-/// `[damping]` (MODEL.md §5).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Damping {
-    /// `model`.
-    pub model: DampingModel,
-    /// `rate`: the decay rate `c` of mass-proportional damping, 1/s.
-    pub rate: f64,
-    /// `gamma`: the paper's per-length coefficient γ (Table I, kg/s), force density
-    /// `−γ ṙ` and couple density `−γ θ̇`.
-    pub gamma: f64,
-}
-
-/// How the arm dissipates energy.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DampingModel {
-    /// `D = c M`: force density `−c ρA ṙ`, couple density `−c ρI θ̇` (the default).
-    MassProportional,
-    /// The paper's literal `−γ ṙ`, `−γ θ̇` (slow to settle, MODEL.md §5).
-    PerLength,
+    /// Whether `[optimizer] max_iterations` was given (else it follows the method).
+    max_iterations_given: bool,
 }
 
 /// `[task]`.
@@ -83,15 +66,10 @@ pub enum Task {
     },
     /// `kind = "grasp"`: wrap the distal arm around a circular object.
     Grasp {
-        /// `object_center`, m.
-        object_center: [f64; 2],
-        /// `object_radius`, m.
-        object_radius: f64,
-        /// `mu_grasp`: weight of the distance to the object's surface on
-        /// `s ∈ [grasp_from · L0, L0]`, 1/m (paper: 1e5).
-        mu_grasp: f64,
-        /// `grasp_from`: where the grasping part of the arm begins, fraction of L0.
-        grasp_from: f64,
+        /// `object_center` and `object_radius` (m), `mu_grasp` (1/m, the weight of the
+        /// distance to the object's surface on `s ∈ [grasp_from · L0, L0]`) and
+        /// `grasp_from` (fraction of L0).
+        grasp: Grasp,
         /// `switch_times`, s: one entry (when the grasp activations are applied).
         switch_times: Vec<f64>,
         /// `contact_stiffness`: penalty stiffness of the object in the simulation, N/m²
@@ -140,24 +118,6 @@ pub enum Grid {
         ntheta: usize,
     },
 }
-
-/// `[optimizer]`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Optimizer {
-    /// `method`.
-    pub method: String,
-    /// `tolerance`: first-order optimality residual to stop at (dimensionless).
-    pub tolerance: f64,
-    /// `max_iterations` (absent: the method's own default).
-    pub max_iterations: Option<usize>,
-    /// `extra_starts`: principled starts tried besides α = 0 (0 to 4).
-    pub extra_starts: usize,
-    /// `step`: the step η of the forward–backward method (paper: 1e-8).
-    pub step: f64,
-}
-
-/// Methods the `[optimizer] method` key accepts.
-pub const METHODS: [&str; 2] = ["projected-newton", "forward-backward"];
 
 /// `[simulation]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -213,6 +173,15 @@ impl ScenarioError {
 }
 
 impl Scenario {
+    /// Uses `method` instead of `[optimizer] method`; the iteration budget becomes the
+    /// method's own default unless the scenario sets `max_iterations`.
+    pub fn set_method(&mut self, method: Method) {
+        self.optimizer.method = method;
+        if !self.max_iterations_given {
+            self.optimizer.max_iterations = OptimizerOptions::new(method).max_iterations;
+        }
+    }
+
     /// Reads and checks the scenario in `path`.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let text = std::fs::read_to_string(path)
@@ -276,34 +245,44 @@ impl Scenario {
         task_section.finish(&mut problems);
         root.finish(&mut problems);
         if problems.0.is_empty() {
-            Ok(Scenario { source: file, arm, muscles, damping, task, optimizer, simulation })
+            let (optimizer, max_iterations_given) = optimizer;
+            Ok(Scenario {
+                source: file,
+                arm,
+                muscles,
+                damping,
+                task,
+                optimizer,
+                simulation,
+                max_iterations_given,
+            })
         } else {
             Err(ScenarioError::Invalid { file, problems: problems.0 })
         }
     }
 }
 
-/// Default penalty stiffness of the grasped object in the simulation, N/m²: a line
-/// load of 1 N/m presses the arm 0.1 mm into it.
-pub const DEFAULT_CONTACT_STIFFNESS: f64 = 1e4;
-
 const POSITIVE: &str = "a finite number > 0";
+
+/// The model's own check of a section once every field has the right type: the rules
+/// that tie fields together (and any the field checks above do not restate) live in the
+/// layer's `validate()`, so a library user cannot build what a scenario file cannot.
+fn check_arm(s: &Section<'_>, arm: &Arm, p: &mut Problems) {
+    if let Err(e) = arm.validate() {
+        p.push(s.field(e.field), e.value, e.allowed);
+    }
+}
 
 fn read_arm(s: &mut Section<'_>, p: &mut Problems) -> Arm {
     let d = Arm::default();
+    let before = p.0.len();
     let elements = s.integer("elements", d.elements as i64, 2, 100_000, p) as usize;
     let pos = |x: f64| x > 0.0;
     let arm = Arm {
         elements,
         length: s.number("length", d.length, "a finite number > 0 (m)", pos, p),
         radius_base: s.number("radius_base", d.radius_base, "a finite number > 0 (m)", pos, p),
-        radius_tip: s.number(
-            "radius_tip",
-            d.radius_tip,
-            "a finite number > 0 (m), ≤ radius_base",
-            pos,
-            p,
-        ),
+        radius_tip: s.number("radius_tip", d.radius_tip, "a finite number > 0 (m)", pos, p),
         youngs_modulus: s.number(
             "youngs_modulus",
             d.youngs_modulus,
@@ -320,22 +299,8 @@ fn read_arm(s: &mut Section<'_>, p: &mut Problems) -> Arm {
         ),
         density: s.number("density", d.density, "a finite number > 0 (kg/m³)", pos, p),
     };
-    if arm.radius_tip > arm.radius_base {
-        p.push(
-            s.field("radius_tip"),
-            arm.radius_tip.to_string(),
-            format!(
-                "a radius ≤ radius_base = {} m (the arm tapers toward the tip)",
-                arm.radius_base
-            ),
-        );
-    }
-    if arm.radius_base > 0.5 * arm.length {
-        p.push(
-            s.field("radius_base"),
-            arm.radius_base.to_string(),
-            format!("a radius ≤ length / 2 = {} m (a slender rod)", 0.5 * arm.length),
-        );
+    if p.0.len() == before {
+        check_arm(s, &arm, p);
     }
     arm
 }
@@ -362,42 +327,55 @@ fn read_muscles(s: &mut Section<'_>, p: &mut Problems) -> MuscleParameters {
 }
 
 fn read_damping(s: &mut Section<'_>, p: &mut Problems) -> Damping {
-    let model =
-        match s.choice("model", "mass-proportional", &["mass-proportional", "per-length"], p) {
-            "per-length" => DampingModel::PerLength,
-            _ => DampingModel::MassProportional,
-        };
+    let model = s.choice("model", "mass-proportional", &["mass-proportional", "per-length"], p);
+    let (Damping::MassProportional { rate }, Damping::PerLength { gamma }) =
+        (Damping::default(), Damping::PAPER)
+    else {
+        unreachable!("the default damping is mass-proportional, the paper's per-length")
+    };
     let nonneg = |x: f64| x >= 0.0;
-    Damping {
-        model,
-        rate: s.number("rate", 6.0, "a finite number ≥ 0 (1/s)", nonneg, p),
-        gamma: s.number("gamma", 0.02, "a finite number ≥ 0 (kg/s)", nonneg, p),
+    let rate = s.number("rate", rate, "a finite number ≥ 0 (1/s)", nonneg, p);
+    let gamma = s.number("gamma", gamma, "a finite number ≥ 0 (kg/s)", nonneg, p);
+    match model {
+        "per-length" => Damping::PerLength { gamma },
+        _ => Damping::MassProportional { rate },
     }
 }
 
-fn read_optimizer(s: &mut Section<'_>, p: &mut Problems) -> Optimizer {
-    Optimizer {
-        method: s.choice("method", METHODS[0], &METHODS, p).to_string(),
+fn read_optimizer(s: &mut Section<'_>, p: &mut Problems) -> (OptimizerOptions, bool) {
+    let names = [Method::ProjectedNewton.name(), Method::ForwardBackward.name()];
+    let method = match s.choice("method", names[0], &names, p) {
+        "forward-backward" => Method::ForwardBackward,
+        _ => Method::ProjectedNewton,
+    };
+    let d = OptimizerOptions::new(method);
+    let given = s.raw_present("max_iterations");
+    let options = OptimizerOptions {
+        method,
         tolerance: s.number(
             "tolerance",
-            1e-8,
+            d.tolerance,
             "a finite number > 0 and < 1",
             |x| x > 0.0 && x < 1.0,
             p,
         ),
-        max_iterations: s
-            .raw_present("max_iterations")
-            .then(|| s.integer("max_iterations", 1, 1, 100_000_000, p) as usize),
-        extra_starts: s.integer("extra_starts", 0, 0, 4, p) as usize,
-        step: s.number("step", 1e-8, POSITIVE, |x| x > 0.0, p),
-    }
+        max_iterations: s.integer("max_iterations", d.max_iterations as i64, 1, 100_000_000, p)
+            as usize,
+        extra_starts: s.integer("extra_starts", d.extra_starts as i64, 0, 4, p) as usize,
+        step: s.number("step", d.step, POSITIVE, |x| x > 0.0, p),
+    };
+    (options, given)
 }
 
 fn read_simulation(s: &mut Section<'_>, p: &mut Problems) -> Simulation {
+    let dt = dynamics_sim::Parameters::default().time_step;
+    let Sampling::Rate(fps) = RecordOptions::default().sampling else {
+        unreachable!("the default recording samples at a rate")
+    };
     let sim = Simulation {
-        dt: s.number("dt", 1e-5, "a finite number > 0 (s)", |x| x > 0.0, p),
+        dt: s.number("dt", dt, "a finite number > 0 (s)", |x| x > 0.0, p),
         final_time: s.number("final_time", 6.0, "a finite number > 0 (s)", |x| x > 0.0, p),
-        record_fps: s.number("record_fps", 100.0, "a finite number > 0 (1/s)", |x| x > 0.0, p),
+        record_fps: s.number("record_fps", fps, "a finite number > 0 (1/s)", |x| x > 0.0, p),
         allow_unstable_time_step: s.boolean("allow_unstable_time_step", false, p),
     };
     if sim.dt >= sim.final_time {
@@ -444,56 +422,49 @@ fn read_switch_times(
 
 fn read_reach(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems) -> Task {
     let targets = s.points("targets", 1, p).unwrap_or_default();
+    let mu_tip =
+        s.number("mu_tip", Reach::PAPER_MU_TIP, "a finite number > 0 (1/m)", |x| x > 0.0, p);
     let field = s.field("targets");
     for (i, t) in targets.iter().enumerate() {
-        if t[0].hypot(t[1]) < 1e-3 * arm.length {
-            p.push(
-                format!("{field}[{i}]"),
-                format!("{t:?}"),
-                "a target away from the clamped base at (0, 0)",
-            );
+        if let Err(e) = Reach::new(*t, mu_tip).and_then(|r| r.validate(arm)) {
+            p.push(format!("{field}[{i}]"), format!("{t:?}"), e.to_string());
         }
     }
-    let mu_tip = s.number("mu_tip", 1e5, "a finite number > 0 (1/m)", |x| x > 0.0, p);
     let count = targets.len().max(1);
     let switch_times = read_switch_times(s, count, sim.final_time / count as f64, sim, p);
     Task::Reach { targets, mu_tip, switch_times }
 }
 
 fn read_grasp(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems) -> Task {
-    let object_center = s.point("object_center", [0.12, 0.12], p);
-    let object_radius = s.number("object_radius", 0.02, "a finite number > 0 (m)", |x| x > 0.0, p);
-    let mu_grasp = s.number("mu_grasp", 1e5, "a finite number > 0 (1/m)", |x| x > 0.0, p);
+    let d = Grasp::default();
+    let center = [d.disc().center.x, d.disc().center.y];
+    let object_center = s.point("object_center", center, p);
+    let object_radius =
+        s.number("object_radius", d.disc().radius, "a finite number > 0 (m)", |x| x > 0.0, p);
+    let mu_grasp = s.number("mu_grasp", d.mu_grasp, "a finite number > 0 (1/m)", |x| x > 0.0, p);
     let grasp_from = s.number(
         "grasp_from",
-        0.4,
+        d.from_fraction,
         "a fraction of the arm length in [0, 1)",
         |x| (0.0..1.0).contains(&x),
         p,
     );
-    if object_center[0].hypot(object_center[1]) <= object_radius + arm.radius_base {
-        p.push(
-            s.field("object_center"),
-            format!("{object_center:?}"),
-            "an object that does not overlap the arm's base",
-        );
+    let grasp = match Grasp::paper(object_center, object_radius) {
+        Ok(g) => Grasp { mu_grasp, from_fraction: grasp_from, ..g },
+        Err(_) => d,
+    };
+    if let Err(e) = grasp.validate(arm) {
+        p.push(s.field("object_center"), format!("{object_center:?}"), e.to_string());
     }
     let switch_times = read_switch_times(s, 1, 0.0, sim, p);
     let contact_stiffness = s.number(
         "contact_stiffness",
-        DEFAULT_CONTACT_STIFFNESS,
+        Obstacle::DEFAULT_STIFFNESS,
         "a finite number ≥ 0 (N/m² per unit length of arm; 0 leaves the object out of the simulation)",
         |x| x >= 0.0,
         p,
     );
-    Task::Grasp {
-        object_center,
-        object_radius,
-        mu_grasp,
-        grasp_from,
-        switch_times,
-        contact_stiffness,
-    }
+    Task::Grasp { grasp, switch_times, contact_stiffness }
 }
 
 fn read_range(s: &mut Section<'_>, name: &str, default: [f64; 2], p: &mut Problems) -> [f64; 2] {
@@ -536,7 +507,13 @@ fn read_workspace(s: &mut Section<'_>, p: &mut Problems) -> Task {
     };
     Task::Workspace {
         grid,
-        mu_tip: s.number("mu_tip", 1e5, "a finite number > 0 (1/m)", |x| x > 0.0, p),
+        mu_tip: s.number(
+            "mu_tip",
+            Reach::PAPER_MU_TIP,
+            "a finite number > 0 (1/m)",
+            |x| x > 0.0,
+            p,
+        ),
         reach_tolerance: s.number(
             "reach_tolerance",
             1e-3,
@@ -572,7 +549,8 @@ mod tests {
         let s = parse("").unwrap();
         assert_eq!(s.arm, Arm::default());
         assert_eq!(s.task, Task::Statics { activations: Activations::zeros(3, 100) });
-        assert_eq!(s.damping.model, DampingModel::MassProportional);
+        assert_eq!(s.damping, Damping::default());
+        assert_eq!(s.optimizer, OptimizerOptions::default());
     }
 
     #[test]

@@ -2,9 +2,9 @@
 
 mod common;
 
+use octoarm::Scenario;
+use octoarm::run::{RunOptions, Silent};
 use std::path::Path;
-use xtask::pipeline::{RunOptions, Silent, run_scenario};
-use xtask::scenario::Scenario;
 
 const SHORT_REACH: &str = r#"
 [arm]
@@ -23,8 +23,7 @@ record_fps = 50.0
 fn short_reach_writes_every_output_with_the_documented_schema_and_settles_on_each_target() {
     let scenario = Scenario::parse(SHORT_REACH, Path::new("short-reach.toml")).unwrap();
     let out = common::fresh_dir("pipeline-reach");
-    let outcome =
-        run_scenario("reach", &scenario, &out, &RunOptions::default(), &mut Silent).unwrap();
+    let (report, _) = common::run_and_write("reach", &scenario, &out).unwrap();
     for name in [
         "summary.json",
         "trajectory.csv",
@@ -92,7 +91,39 @@ fn short_reach_writes_every_output_with_the_documented_schema_and_settles_on_eac
     assert!(text.contains("position_collection.npy") && text.contains("'shape': (1, 251, 3, 25)"));
     assert!(text.contains("radius_collection.npy") && text.contains("'shape': (1, 251, 25)"));
     assert!(text.contains("time.npy") && text.contains("'shape': (251,)"));
-    assert_eq!(outcome.summary.solutions.len(), 2);
+    assert_eq!(report.summary.solutions.len(), 2);
+    // And the keys GazzolaLab's Blender converter reads: positions per node, radii per
+    // element, one row per sample.
+    assert!(text.contains("position_history.npy") && text.contains("'shape': (251, 3, 25)"));
+    assert!(text.contains("radius_history.npy") && text.contains("'shape': (251, 24)"));
+    numpy_reads_the_shapes(&out.join("shapes.npz"), &report);
+}
+
+/// Reads `shapes.npz` back with numpy (when python3 has it) and checks the Blender keys'
+/// values against the report: the recorded tip and the element radii.
+fn numpy_reads_the_shapes(path: &Path, report: &octoarm::run::TaskReport) {
+    let has_numpy = std::process::Command::new("python3")
+        .args(["-c", "import numpy"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !has_numpy {
+        eprintln!("python3 with numpy not found: shapes.npz checked by its headers only");
+        return;
+    }
+    let script = "import sys, numpy as np\nd = np.load(sys.argv[1])\np, r = d['position_history'], d['radius_history']\nprint(repr(float(p[-1, 0, -1])), repr(float(p[-1, 1, -1])), repr(float(r[0, 0])), repr(float(r[-1, -1])), p.shape == d['position_collection'].shape[1:])";
+    let out =
+        std::process::Command::new("python3").args(["-c", script]).arg(path).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let v: Vec<&str> = text.split_whitespace().collect();
+    let rec = report.recording.as_ref().unwrap();
+    let tip = rec.samples.last().unwrap().tip;
+    let arm = report.energy.arm();
+    assert_eq!(v[0].parse::<f64>().unwrap(), tip.x);
+    assert_eq!(v[1].parse::<f64>().unwrap(), tip.y);
+    assert_eq!(v[2].parse::<f64>().unwrap(), arm.section(0).radius);
+    assert_eq!(v[3].parse::<f64>().unwrap(), arm.section(arm.elements - 1).radius);
+    assert_eq!(v[4], "True");
 }
 
 #[test]
@@ -101,10 +132,11 @@ fn statics_only_reach_writes_no_simulation_and_reports_an_unreachable_target_as_
     let scenario = Scenario::parse(text, Path::new("far.toml")).unwrap();
     let out = common::fresh_dir("pipeline-far");
     let options = RunOptions { statics_only: true, ..RunOptions::default() };
-    let outcome = run_scenario("reach", &scenario, &out, &options, &mut Silent).unwrap();
-    let sol = &outcome.summary.solutions[0];
+    let mut report = octoarm::run::task("reach", &scenario, &options, &mut Silent).unwrap();
+    octoarm::io::write_task(&out, &mut report).unwrap();
+    let sol = &report.summary.solutions[0];
     assert!(sol.static_tip_error.unwrap() > 0.05, "an arm of 0.2 m cannot reach 0.3 m");
-    assert!(outcome.summary.simulation.is_none());
+    assert!(report.summary.simulation.is_none());
     assert!(!out.join("trajectory.csv").exists());
     assert!(out.join("summary.json").is_file());
 }
@@ -112,13 +144,6 @@ fn statics_only_reach_writes_no_simulation_and_reports_an_unreachable_target_as_
 #[test]
 fn running_a_statics_scenario_as_reach_is_refused_naming_the_field() {
     let scenario = Scenario::parse("", Path::new("statics.toml")).unwrap();
-    let err = run_scenario(
-        "reach",
-        &scenario,
-        &common::fresh_dir("pipeline-wrong"),
-        &RunOptions::default(),
-        &mut Silent,
-    )
-    .unwrap_err();
+    let err = octoarm::run::reach(&scenario).unwrap_err();
     assert!(err.to_string().contains("task.kind"), "{err}");
 }

@@ -1,7 +1,7 @@
 //! NumPy `.npz` output: a zip archive (stored, uncompressed) of `.npy` arrays of `f64`,
 //! as `numpy.savez` writes it.
 
-use crate::PipelineError;
+use crate::Error;
 use std::io::{Cursor, Write};
 use std::path::{Path, PathBuf};
 
@@ -41,13 +41,9 @@ pub fn npy_bytes(array: &NpyArray<'_>) -> Vec<u8> {
 }
 
 /// Writes `dir/name` holding `arrays`, atomically.
-pub fn write_npz(
-    dir: &Path,
-    name: &str,
-    arrays: &[NpyArray<'_>],
-) -> Result<PathBuf, PipelineError> {
+pub fn write_npz(dir: &Path, name: &str, arrays: &[NpyArray<'_>]) -> Result<PathBuf, Error> {
     let path = dir.join(name);
-    let err = |e: zip::result::ZipError| PipelineError::Output {
+    let err = |e: zip::result::ZipError| Error::Output {
         path: path.clone(),
         source: std::io::Error::other(e),
     };
@@ -58,10 +54,10 @@ pub fn write_npz(
     for a in arrays {
         zip.start_file(format!("{}.npy", a.name), options).map_err(err)?;
         zip.write_all(&npy_bytes(a))
-            .map_err(|source| PipelineError::Output { path: path.clone(), source })?;
+            .map_err(|source| Error::Output { path: path.clone(), source })?;
     }
     let bytes = zip.finish().map_err(err)?.into_inner();
-    crate::output::write_atomic(dir, name, &bytes)
+    super::write_atomic(dir, name, &bytes)
 }
 
 #[cfg(test)]

@@ -1,0 +1,192 @@
+//! The files of a reach or grasp: `activations.csv`, `trajectory.csv`, `shapes.npz`,
+//! the figures and `summary.json` (written last: its `timing.output_seconds` covers the
+//! others).
+
+use super::{NpyArray, write_json, write_npz, write_with};
+use crate::Error;
+use crate::run::{TaskReport, pose_array};
+use muscle_energy::MUSCLE_NAMES;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Writes every file of `report` into `dir` (and sets its `timing.output_seconds`); the
+/// files written, `summary.json` last.
+pub fn write_task(dir: &Path, report: &mut TaskReport) -> Result<Vec<PathBuf>, Error> {
+    let clock = Instant::now();
+    let mut files = write_outputs(dir, report)?;
+    report.summary.timing.output_seconds = clock.elapsed().as_secs_f64();
+    files.push(write_json(dir, "summary.json", &report.summary)?);
+    Ok(files)
+}
+
+fn csv_error(e: csv::Error) -> std::io::Error {
+    std::io::Error::other(e)
+}
+
+/// Writes `dir/name` as CSV: the header, then each row.
+fn write_csv(
+    dir: &Path,
+    name: &str,
+    header: &[String],
+    rows: impl Iterator<Item = Vec<String>>,
+) -> Result<PathBuf, Error> {
+    write_with(dir, name, |f| {
+        let mut w = csv::Writer::from_writer(f);
+        w.write_record(header).map_err(csv_error)?;
+        for row in rows {
+            w.write_record(&row).map_err(csv_error)?;
+        }
+        w.flush()
+    })
+}
+
+#[cfg(feature = "figures")]
+use crate::figures::{ActivationFigure, ArmFigure, ArmShape, EnergyFigure, Figure};
+
+fn write_outputs(dir: &Path, report: &TaskReport) -> Result<Vec<PathBuf>, Error> {
+    let (summary, solutions, rec) = (&report.summary, &report.solutions, report.recording.as_ref());
+    let arm = report.energy.arm();
+    let mut files = Vec::new();
+    let mut header = vec!["s_m".to_string()];
+    for k in 0..solutions.len() {
+        header.extend(MUSCLE_NAMES.iter().map(|name| format!("{}_{}", name, k + 1)));
+    }
+    let rows = (0..arm.elements).map(|j| {
+        let mut row = vec![format!("{:.9}", arm.element_s(j))];
+        for sol in solutions {
+            row.extend(sol.activations.element(j).iter().map(|a| format!("{a:.12}")));
+        }
+        row
+    });
+    files.push(write_csv(dir, "activations.csv", &header, rows)?);
+
+    #[cfg(feature = "figures")]
+    let shapes: Vec<ArmShape> = solutions
+        .iter()
+        .enumerate()
+        .map(|(k, sol)| ArmShape {
+            nodes: sol.equilibrium.poses.iter().map(pose_array).collect(),
+            radii: arm.node_radii(),
+            activations: (0..arm.elements)
+                .map(|j| {
+                    let a = sol.activations.element(j);
+                    [a[0], a[1], a[2]]
+                })
+                .collect(),
+            label: format!("target {}", k + 1),
+        })
+        .collect();
+    #[cfg(feature = "figures")]
+    let mut arm_fig = ArmFigure {
+        title: match summary.task {
+            "grasp" => {
+                "Grasp: static arm, activations (red LM_t, blue LM_b, green TM) and motion".into()
+            }
+            _ => {
+                "Reach: static arms, activations (red LM_t, blue LM_b, green TM) and motion".into()
+            }
+        },
+        targets: report.targets.iter().flatten().copied().collect(),
+        object: summary.object.as_ref().map(|o| (o.center, o.radius)),
+        shapes,
+        snapshots: Vec::new(),
+    };
+    #[cfg(feature = "figures")]
+    let act_fig = ActivationFigure {
+        title: "Optimal activations along the arm".into(),
+        s: (0..arm.elements).map(|j| arm.element_s(j)).collect(),
+        sets: solutions
+            .iter()
+            .enumerate()
+            .map(|(k, sol)| {
+                let label = match report.targets[k] {
+                    Some(p) => format!("target {} ({:.2}, {:.2}) m", k + 1, p[0], p[1]),
+                    None => "grasp".to_string(),
+                };
+                (
+                    label,
+                    [
+                        sol.activations.profile(0),
+                        sol.activations.profile(1),
+                        sol.activations.profile(2),
+                    ],
+                )
+            })
+            .collect(),
+    };
+    if let Some(rec) = rec {
+        let n_t = rec.samples.len();
+        let header: Vec<String> =
+            ["t_s", "tip_x_m", "tip_y_m", "tip_theta_rad", "H_J", "T_J", "V_J"]
+                .map(String::from)
+                .into();
+        let rows = rec.samples.iter().map(|x| {
+            let e = [
+                x.tip.x,
+                x.tip.y,
+                x.tip.theta,
+                x.energy.total(),
+                x.energy.kinetic(),
+                x.energy.potential,
+            ];
+            std::iter::once(format!("{:.6}", x.time))
+                .chain(e.iter().map(|v| format!("{v:.12e}")))
+                .collect()
+        });
+        files.push(write_csv(dir, "trajectory.csv", &header, rows)?);
+        // shapes.npz: PyElastica's layout for one rod (`position_collection`,
+        // `radius_collection`: per node), and the keys GazzolaLab's Blender converter
+        // reads (`position_history` (n_t, 3, N + 1), `radius_history` (n_t, N): per element).
+        let n_nodes = arm.elements + 1;
+        let time = rec.times();
+        let pos = rec.position_collection();
+        let rad = rec.radius_collection();
+        let element_radii: Vec<f64> = (0..arm.elements).map(|j| arm.section(j).radius).collect();
+        let rad_elements: Vec<f64> = (0..n_t).flat_map(|_| element_radii.iter().copied()).collect();
+        files.push(write_npz(
+            dir,
+            "shapes.npz",
+            &[
+                NpyArray { name: "time", shape: vec![n_t], data: &time },
+                NpyArray {
+                    name: "position_collection",
+                    shape: vec![1, n_t, 3, n_nodes],
+                    data: &pos,
+                },
+                NpyArray { name: "radius_collection", shape: vec![1, n_t, n_nodes], data: &rad },
+                NpyArray { name: "position_history", shape: vec![n_t, 3, n_nodes], data: &pos },
+                NpyArray {
+                    name: "radius_history",
+                    shape: vec![n_t, arm.elements],
+                    data: &rad_elements,
+                },
+            ],
+        )?);
+        #[cfg(feature = "figures")]
+        {
+            let stride = (n_t / 24).max(1);
+            arm_fig.snapshots = (0..n_t)
+                .step_by(stride)
+                .map(|k| rec.shape(k).iter().map(|p| [p.x, p.y]).collect())
+                .collect();
+            let energy_fig = EnergyFigure {
+                title: "Energy H = T + V_h(α) of the simulated arm; activation switches marked"
+                    .into(),
+                t: time,
+                h: rec.hamiltonian(),
+                kinetic: rec.samples.iter().map(|x| x.energy.kinetic()).collect(),
+                switches: summary
+                    .simulation
+                    .as_ref()
+                    .map_or(Vec::new(), |s| s.switch_times.iter().skip(1).copied().collect()),
+            };
+            files.extend(crate::figures::save(&Figure::Energy(&energy_fig), dir, "energy")?);
+        }
+    }
+    #[cfg(feature = "figures")]
+    {
+        files.extend(crate::figures::save(&Figure::Arm(&arm_fig), dir, "arm")?);
+        files.extend(crate::figures::save(&Figure::Activations(&act_fig), dir, "activations")?);
+    }
+    Ok(files)
+}

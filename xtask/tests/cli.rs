@@ -1,0 +1,111 @@
+//! The command line as a user runs it.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const VALID: &str = r#"[arm]
+elements = 12
+length = 0.2
+radius_base = 0.012
+radius_tip = 0.0012
+youngs_modulus = 1.0e4
+shear_modulus = 4444.4
+density = 1050.0
+[muscles]
+lm_max_stress = 19890.0
+tm_max_stress = 13260.0
+[damping]
+model = "mass-proportional"
+rate = 6.0
+gamma = 0.02
+[task]
+kind = "reach"
+targets = [[0.12, 0.14], [0.16, 0.06]]
+mu_tip = 1.0e5
+switch_times = [0.0, 1.0]
+[optimizer]
+method = "projected-newton"
+tolerance = 1.0e-8
+max_iterations = 50
+[simulation]
+dt = 1.0e-4
+final_time = 2.0
+record_fps = 20.0
+"#;
+
+fn fresh_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("octoarm-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn summary_without_timing(path: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("timing");
+    for sol in v["solutions"].as_array_mut().unwrap() {
+        sol["optimizer"].as_object_mut().unwrap().remove("seconds");
+    }
+    if let Some(sim) = v.get_mut("simulation").and_then(|s| s.as_object_mut()) {
+        sim.remove("seconds");
+    }
+    v
+}
+
+#[test]
+fn the_same_scenario_gives_bit_identical_numbers_for_any_thread_count() {
+    let dir = fresh_dir("determinism");
+    let file = dir.join("short.toml");
+    std::fs::write(&file, VALID).unwrap();
+    let run = |threads: &str, name: &str| {
+        let out = dir.join(name);
+        let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args(["reach", "--quiet", "--scenario"])
+            .arg(&file)
+            .arg("--out")
+            .arg(&out)
+            .env("RAYON_NUM_THREADS", threads)
+            .stdout(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert!(status.success());
+        summary_without_timing(&out.join("summary.json"))
+    };
+    let one = run("1", "one");
+    let two = run("2", "two");
+    let again = run("2", "again");
+    assert_eq!(one, two, "results depend on the thread count");
+    assert_eq!(two, again, "two runs differ");
+    let traj = |n: &str| std::fs::read(dir.join(n).join("trajectory.csv")).unwrap();
+    assert_eq!(traj("one"), traj("two"));
+}
+
+#[test]
+fn every_command_accepts_quiet_and_then_prints_nothing_on_success() {
+    let dir = fresh_dir("quiet");
+    let statics = dir.join("statics.toml");
+    std::fs::write(&statics, "[arm]\nelements = 10\n[activations]\nlm_top = 0.2\n").unwrap();
+    let map = dir.join("map.toml");
+    std::fs::write(&map, "[arm]\nelements = 10\n[task]\nkind = \"workspace\"\nnx = 2\nny = 2\n")
+        .unwrap();
+    for (command, scenario) in [("statics", &statics), ("workspace", &map)] {
+        let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args([command, "--quiet", "--scenario"])
+            .arg(scenario)
+            .arg("--out")
+            .arg(dir.join(command))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{command}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(out.stdout.is_empty(), "{command} --quiet printed {:?}", out.stdout);
+        assert!(dir.join(command).join("summary.json").exists());
+    }
+    let merged = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["workspace-merge", "--quiet", "--out"])
+        .arg(dir.join("merged"))
+        .arg(dir.join("workspace"))
+        .output()
+        .unwrap();
+    assert!(merged.status.success() && merged.stdout.is_empty());
+}
