@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
-"""The paper's muscular arm in PyElastica, for the side-by-side cross-check (issue 7).
+"""The paper's muscular arm in PyElastica, for the side-by-side cross-check.
 
 Chang et al., "Controlling a CyberOctopus Soft Arm with Muscle-like Actuation"
-(CDC 2021), Sec. III and Table I; the model as fixed in MODEL.md (sections 1, 3, 5).
+(CDC 2021), Sec. III and Table I; the model as fixed in docs/model.md.
 
     python compare.py --input cases.json --output results.json [--law model|stock]
                       [--elements N] [--final-time T] [--dt DT]
@@ -20,7 +20,7 @@ What is built (every value is printed at start and written to the output):
   d1 = +y (the model's b), d2 = +z, d3 = +x (the model's a). Radius at element
   midpoints phi(s) = (phi_tip s + phi_base (L0 - s)) / L0, E, G, rho of Table I.
 - Base clamped with `OneEndFixedBC` (node 0 and the director of element 0), tip free.
-- The three muscles are one forcing class (`MuscleForcing`) written from MODEL.md
+- The three muscles are one forcing class (`MuscleForcing`) written from docs/model.md
   section 1: stored energies W^m = n_max A^m F_l(nu^m), nu^{LM_t} = nu1 - phi_LM kappa,
   nu^{LM_b} = nu1 + phi_LM kappa, nu^{TM} = 2 - nu1, phi_LM = 2 phi / 3, A^LM = A/9,
   A^TM = A/12, f_l the cubic clipped to [0.6, 1.6] and to f_l >= 0. Their internal
@@ -31,7 +31,7 @@ What is built (every value is printed at start and written to the output):
   A(kappa x m l_v) + (Q t e x n) l (PyElastica's own discrete divergence).
 - `--law model` (default) also makes PyElastica's elastic law the model's:
   PyElastica's rod carries n = S sigma / e and m = B kappa / eps^3 (its
-  volume-conserving law); MODEL.md's W^e = 1/2 (EA (nu1-1)^2 + GA nu2^2 + EI kappa^2)
+  volume-conserving law); docs/model.md's W^e = 1/2 (EA (nu1-1)^2 + GA nu2^2 + EI kappa^2)
   carries n = S sigma and m = B kappa. The difference, S sigma (1 - 1/e) and
   B kappa (1 - 1/eps^3), is added through the same divergence. The shear stiffness is
   set to G A (PyElastica's default is alpha_c G A with alpha_c = 27/28). `--law stock`
@@ -64,7 +64,7 @@ from numba import njit
 from elastica._calculus import difference_kernel, quadrature_kernel
 from elastica._linalg import _batch_cross, _batch_matvec
 
-# ---- parameters (Table I, MODEL.md section 3), SI ------------------------------------
+# ---- parameters (Table I, docs/model.md), SI ------------------------------------
 L0 = 0.2  # m
 PHI_BASE = 0.012  # m
 PHI_TIP = 0.0012  # m
@@ -167,7 +167,7 @@ def muscle_loads(
 
 
 class MuscleForcing(ea.NoForces):
-    """LM_t, LM_b and TM of MODEL.md section 1 under constant activations."""
+    """LM_t, LM_b and TM of docs/model.md (Stored energy) under constant activations."""
 
     def __init__(self, u_top, u_bottom, u_tm, radius, rest_lengths, kappa_sign, model_law):
         super().__init__()

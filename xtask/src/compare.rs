@@ -41,7 +41,7 @@ pub struct BenchCompareArgs {
     /// Elements N of both arms.
     #[arg(long, default_value_t = 100)]
     pub elements: usize,
-    /// PyElastica elastic law: `model` (MODEL.md's W^e, the same model as ours) or
+    /// PyElastica elastic law: `model` (docs/model.md's W^e, the same model as ours) or
     /// `stock` (PyElastica's own volume-conserving law and shear coefficient 27/28).
     #[arg(long, default_value = "model")]
     pub law: String,

@@ -1,4 +1,4 @@
-//! The per-target tables of docs/performance.md and docs/verification.md (issue 3):
+//! The per-target tables of docs/performance.md and docs/verification.md:
 //! `cargo run --release -p bilevel-opt --example paper_targets`.
 //!
 //! Reach: the paper's three targets, N = 100, both methods from α = 0 (forward–backward
@@ -12,7 +12,7 @@ use muscle_energy::{MuscleParameters, StoredEnergy};
 use nalgebra::Vector2;
 use rod_kinematics::Arm;
 
-/// MODEL.md §6 reference optimal costs, m.
+/// Reference optimal costs of an independent implementation (docs/verification.md), m.
 const PAPER: [([f64; 2], f64); 3] =
     [([0.12, 0.14], 1.824083e-3), ([0.16, 0.06], 5.549019e-4), ([0.02, -0.02], 1.031039e-2)];
 

@@ -11,52 +11,28 @@
 //!   1/m²); it is reported, never hidden ([`GraspDiagnostics::max_penetration`]).
 
 use crate::task::{CurvatureRow, Task, TaskError, finite, non_negative};
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector3;
+pub use rod_kinematics::Disc;
 use rod_kinematics::{Arm, Pose};
 
-/// A disc (the planar section of a sphere): centre (m) and radius (m).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Disc {
-    /// Centre `r_obj`, m.
-    pub center: Vector2<f64>,
-    /// Radius `φ_obj`, m.
-    pub radius: f64,
-}
-
-impl Disc {
-    /// The disc of centre `[x, y]` (m) and radius `radius` (m, > 0).
-    pub fn new(center: [f64; 2], radius: f64) -> Result<Self, TaskError> {
-        finite("object_center.x", center[0])?;
-        finite("object_center.y", center[1])?;
-        finite("object_radius", radius)?;
-        if radius <= 0.0 {
-            return Err(TaskError::OutOfRange {
-                name: "object_radius",
-                value: radius,
-                allowed: "a radius > 0 m",
-            });
-        }
-        Ok(Self { center: Vector2::new(center[0], center[1]), radius })
+/// The object is a [`Disc`] of rod-kinematics, the type the simulation's contact uses
+/// too: both measure the same signed surface gap. They weigh nodes differently on
+/// purpose: this penalty enforces `Ψ ≤ 0` (any positive weights give the same
+/// constraint as `ξ` grows; `ℓ` at every free node keeps the penetration about
+/// `μ_grasp / ξ` everywhere, the tip included), while the simulation's contact is a
+/// physical potential whose node weight is the node's share of arc length (`ℓ/2` at
+/// the tip), so that its stiffness is per unit length of arm.
+fn validate_disc(disc: &Disc, arm: &Arm) -> Result<(), TaskError> {
+    disc.validate()?;
+    if disc.overlaps_base(arm) {
+        return Err(TaskError::ObjectAtBase {
+            x: disc.center.x,
+            y: disc.center.y,
+            radius: disc.radius,
+            base_radius: arm.radius_base,
+        });
     }
-
-    fn validate(&self, arm: &Arm) -> Result<(), TaskError> {
-        Self::new([self.center.x, self.center.y], self.radius)?;
-        if self.center.norm() <= self.radius + arm.radius_base {
-            return Err(TaskError::ObjectAtBase {
-                x: self.center.x,
-                y: self.center.y,
-                radius: self.radius,
-                base_radius: arm.radius_base,
-            });
-        }
-        Ok(())
-    }
-
-    /// Gap between the arm's surface at node pose `q` with radius `arm_radius` (m) and
-    /// the disc's surface, m (negative: penetration).
-    pub fn surface_gap(&self, q: &Pose, arm_radius: f64) -> f64 {
-        (q.position() - self.center).norm() - self.radius - arm_radius
-    }
+    Ok(())
 }
 
 /// The obstacle `Ψ ≤ 0` of a disc, as the penalty `ξ/2 Σ_{i≥1} ℓ max(0, −gap_i)²` (m)
@@ -81,7 +57,7 @@ impl Task for Obstacle {
 
     fn validate(&self, arm: &Arm) -> Result<(), TaskError> {
         non_negative("xi", self.xi)?;
-        self.disc.validate(arm)
+        validate_disc(&self.disc, arm)
     }
 
     fn cost(&self, arm: &Arm, poses: &[Pose]) -> f64 {
@@ -101,7 +77,7 @@ impl Task for Obstacle {
         for i in 1..poses.len() {
             let p = -self.disc.surface_gap(&poses[i], radii[i]);
             if p > 0.0 {
-                let n = outward(&self.disc, &poses[i]);
+                let n = self.disc.outward(&poses[i]);
                 gradient[i] -= Vector3::new(n.x, n.y, 0.0) * (self.xi * l * p);
             }
         }
@@ -113,18 +89,11 @@ impl Task for Obstacle {
         let s = (self.xi * l).sqrt();
         for i in 1..poses.len() {
             if self.disc.surface_gap(&poses[i], radii[i]) < 0.0 {
-                let n = outward(&self.disc, &poses[i]);
+                let n = self.disc.outward(&poses[i]);
                 rows.push(CurvatureRow { node: i, direction: Vector3::new(n.x, n.y, 0.0) * s });
             }
         }
     }
-}
-
-/// The unit vector from the disc's centre to the node (along `+x` at the centre itself).
-fn outward(disc: &Disc, q: &Pose) -> Vector2<f64> {
-    let d = q.position() - disc.center;
-    let norm = d.norm();
-    if norm > 0.0 { d / norm } else { Vector2::x() }
 }
 
 /// Grasp a disc with the distal arm (Sec. V-B.2): pull plus obstacle penalty.
@@ -220,7 +189,7 @@ impl Task for Grasp {
         let disc = self.disc();
         for i in self.grasping_nodes(arm) {
             let d = (poses[i].position() - disc.center).norm();
-            let n = outward(disc, &poses[i]) * (d - disc.radius).signum();
+            let n = disc.outward(&poses[i]) * (d - disc.radius).signum();
             gradient[i] += Vector3::new(n.x, n.y, 0.0) * w;
         }
         self.obstacle.add_gradient(arm, poses, gradient);
@@ -246,7 +215,7 @@ impl Task for Grasp {
         for i in self.grasping_nodes(arm) {
             let d = (poses[i].position() - disc.center).norm();
             if d > disc.radius {
-                let n = outward(disc, &poses[i]);
+                let n = disc.outward(&poses[i]);
                 let s = (w / d).sqrt();
                 rows.push(CurvatureRow {
                     node: i,

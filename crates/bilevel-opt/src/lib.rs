@@ -1,11 +1,11 @@
 //! bilevel-opt: the upper level of the paper's bilevel problem — optimal constant muscle
 //! activations `α` for a task, with the exact adjoint gradient and two optimisers.
 //!
-//! Paper (Chang et al., CDC 2021), Sec. IV-B.2–3, Algorithm 1, Appendix B; MODEL.md §2.
+//! Paper (Chang et al., CDC 2021), Sec. IV-B.2–3, Algorithm 1, Appendix B; docs/model.md (Upper level).
 //!
 //! - Lower level (eq. (13), [`statics_solver`]): `P(w_α; α) = 0` pointwise, kinematics
 //!   (eq. (1)) integrated from the clamped base.
-//! - Upper level (eq. (14)), discretised on the mesh of MODEL.md §4:
+//! - Upper level (eq. (14)), discretised on the mesh of docs/model.md (Discretisation):
 //!   `J(α) = ½ Σ_j ℓ Σ_m α_mj² + T(q_0, …, q_N)` over `0 ≤ α ≤ 1`, with the task cost
 //!   `T` a value of [`Task`]: [`Reach`] `T = μ_tip ½ |r* − r_N|²`; [`Grasp`]
 //!   `T = Σ_i ℓ μ_grasp(s_i) Φ_grasp(q_i)` plus the obstacle `Ψ ≤ 0` as a penalty (the

@@ -41,6 +41,9 @@ pub enum TaskError {
         /// What is allowed.
         allowed: &'static str,
     },
+    /// The object is not a disc (a centre not finite, a radius not > 0).
+    #[error("object: {0}")]
+    Shape(#[from] rod_kinematics::ShapeError),
     /// The reach target lies inside the clamped base cross-section.
     #[error(
         "target ({x}, {y}) m lies at the arm's base (within the base radius {base_radius} m of the clamped base at the origin); a reach target must lie away from the base"

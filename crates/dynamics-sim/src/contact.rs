@@ -2,21 +2,20 @@
 //! potential added to `V_h`, so that `H = T + V_h + V_c` stays non-increasing.
 //!
 //! Node `i` (radius `φ_i`, centre `r_i`) overlaps the disc of centre `c` and radius `R`
-//! by `g_i = max(0, R + φ_i − |r_i − c|)`; `V_c = Σ_{i ≥ 1} ½ k ℓ_i g_i²` with `ℓ_i` the
-//! node's share of arc length (`ℓ`, `ℓ/2` at the tip), and the force on the node is
+//! by `g_i = max(0, R + φ_i − |r_i − c|)` (the negative of [`Disc::surface_gap`], the
+//! gap the grasp's cost measures); `V_c = Σ_{i ≥ 1} ½ k ℓ_i g_i²` with `ℓ_i` the node's
+//! share of arc length (`ℓ`, `ℓ/2` at the tip: a stiffness per unit length of arm, where
+//! the grasp's penalty weighs every node by `ℓ`), and the force on the node is
 //! `−∂V_c/∂r_i = k ℓ_i g_i (r_i − c)/|r_i − c|`, pointing out of the disc.
 
 use crate::error::SimError;
+use rod_kinematics::Disc;
 
-/// A rigid disc in the plane.
+/// A rigid disc in the plane that pushes back through a penalty.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Obstacle {
-    /// Centre `x`, m.
-    pub center_x: f64,
-    /// Centre `y`, m.
-    pub center_y: f64,
-    /// Radius `R`, m (the paper's grasp: 0.02 m at (0.12, 0.12) m).
-    pub radius: f64,
+    /// The disc (the paper's grasp: radius 0.02 m at (0.12, 0.12) m).
+    pub disc: Disc,
     /// Penalty stiffness per unit length of arm `k`, N/m² (a node of share `ℓ_i` is a
     /// spring of `k ℓ_i` N/m). Penetration under a load `f` per unit length is `f/k`.
     pub stiffness: f64,
@@ -28,28 +27,26 @@ impl Obstacle {
 
     /// The paper's grasp object (Sec. V-B.2) with penalty stiffness `stiffness` (N/m²).
     pub fn paper_grasp(stiffness: f64) -> Self {
-        Self { center_x: 0.12, center_y: 0.12, radius: 0.02, stiffness }
+        let disc = Disc { center: [0.12, 0.12].into(), radius: 0.02 };
+        Self { disc, stiffness }
     }
 
     pub(crate) fn validate(&self) -> Result<(), SimError> {
-        let checks = [
-            ("obstacle.center_x", self.center_x, self.center_x.is_finite()),
-            ("obstacle.center_y", self.center_y, self.center_y.is_finite()),
-            ("obstacle.radius", self.radius, self.radius.is_finite() && self.radius > 0.0),
-            (
-                "obstacle.stiffness",
-                self.stiffness,
-                self.stiffness.is_finite() && self.stiffness >= 0.0,
-            ),
-        ];
-        for (field, v, ok) in checks {
-            if !ok {
-                return Err(SimError::Parameter {
-                    field,
-                    value: v.to_string(),
-                    allowed: "finite; radius > 0 m, stiffness ≥ 0 N/m²",
-                });
-            }
+        self.disc.validate().map_err(|e| SimError::Parameter {
+            field: match e.field {
+                "center.x" => "obstacle.disc.center.x",
+                "center.y" => "obstacle.disc.center.y",
+                _ => "obstacle.disc.radius",
+            },
+            value: e.value,
+            allowed: e.allowed,
+        })?;
+        if !(self.stiffness.is_finite() && self.stiffness >= 0.0) {
+            return Err(SimError::Parameter {
+                field: "obstacle.stiffness",
+                value: self.stiffness.to_string(),
+                allowed: "a finite stiffness ≥ 0 N/m²",
+            });
         }
         Ok(())
     }
@@ -78,7 +75,7 @@ impl Contact {
         };
         Self {
             obstacle,
-            reach: node_radii.iter().map(|r| obstacle.radius + r).collect(),
+            reach: node_radii.iter().map(|r| obstacle.disc.radius + r).collect(),
             spring: (0..=n).map(|i| obstacle.stiffness * share(i)).collect(),
             fx: vec![0.0; n + 1],
             fy: vec![0.0; n + 1],
@@ -92,7 +89,7 @@ impl Contact {
 
     /// Contact forces at the nodal positions `x`, `y` (N + 1 each); returns `V_c`, J.
     pub(crate) fn evaluate(&mut self, x: impl Fn(usize) -> f64, y: &[f64]) -> f64 {
-        let (cx, cy) = (self.obstacle.center_x, self.obstacle.center_y);
+        let (cx, cy) = (self.obstacle.disc.center.x, self.obstacle.disc.center.y);
         let mut energy = 0.0;
         let nodes = self.reach.iter().zip(&self.spring).zip(self.fx.iter_mut().zip(&mut self.fy));
         for (i, ((&reach, &spring), (fx, fy))) in nodes.enumerate().skip(1) {

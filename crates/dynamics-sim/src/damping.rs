@@ -1,4 +1,4 @@
-//! Damping models (MODEL.md §5) and the exact damped kick they give each unknown.
+//! Damping models (docs/model.md, Dynamics) and the exact damped kick they give each unknown.
 
 use crate::error::SimError;
 use crate::state::LumpedMass;
@@ -17,7 +17,7 @@ pub enum Damping {
     },
     /// The paper's literal damping: force density `−γ ṙ` (γ in N·s/m²) and couple
     /// density `−γ θ̇` (γ in N·s), the same number `γ` for both (paper: 0.02). It lets
-    /// the thin tip creep for minutes (MODEL.md §5).
+    /// the thin tip creep for minutes (docs/model.md, Dynamics).
     PerLength {
         /// `γ`, N·s/m² for forces and N·s for couples.
         gamma: f64,
@@ -72,7 +72,7 @@ impl Damping {
 
 /// The velocity update of one unknown over a step `h` with decay rate `λ` and mass `m`,
 /// exact for a force held constant over the step:
-/// `v ← e^(−λh) v + (1 − e^(−λh))/λ · f/m` (MODEL.md §5), i.e. `v ← decay · v + gain · f`.
+/// `v ← e^(−λh) v + (1 − e^(−λh))/λ · f/m` (docs/model.md, Dynamics), i.e. `v ← decay · v + gain · f`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Kick {
     /// `e^(−λh)`, dimensionless.

@@ -1,4 +1,4 @@
-//! Nodal forces and couples `−∂V_h/∂q`, `V_h = Σ_j ℓ W(w_j; u_j)` (MODEL.md §4).
+//! Nodal forces and couples `−∂V_h/∂q`, `V_h = Σ_j ℓ W(w_j; u_j)` (docs/model.md, Discretisation).
 //!
 //! Element `j` joins nodes `j` and `j + 1`, with `θ̄ = (θ_j + θ_{j+1})/2`,
 //! `(ν1, ν2) = R(θ̄)ᵀ (r_{j+1} − r_j)/ℓ`, `κ = (θ_{j+1} − θ_j)/ℓ` and `P = (n1, n2, m)`

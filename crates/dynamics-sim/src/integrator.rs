@@ -1,4 +1,4 @@
-//! The simulator: position Verlet with the exact damped kick (MODEL.md §4–5).
+//! The simulator: position Verlet with the exact damped kick (docs/model.md, Discretisation and Dynamics).
 //!
 //! One step of length `h` from `(q_n, v_n)`:
 //! `q ← q_n + h/2 v_n`; `f = −∂V_h/∂q (q; α(t_n + h/2))`;

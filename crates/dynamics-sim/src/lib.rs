@@ -2,14 +2,14 @@
 //! piecewise-constant muscle activations, on the discrete energy the statics uses.
 //!
 //! - Eq. (3): `q̇ = M⁻¹p`, `ṗ = −∂V_h/∂q − D M⁻¹p`, with
-//!   `V_h(q; u) = Σ_j ℓ W(w_j(q); u_j)` (eq. (7), MODEL.md §4), `W` from muscle-energy and
+//!   `V_h(q; u) = Σ_j ℓ W(w_j(q); u_j)` (eq. (7), docs/model.md), `W` from muscle-energy and
 //!   the element strains `w_j(q)` of the midpoint scheme: nodes `i = 0..=N`, base clamped,
 //!   `θ̄_j = (θ_j + θ_{j+1})/2`, `κ_j = (θ_{j+1} − θ_j)/ℓ`,
 //!   `(ν1, ν2)_j = R(θ̄_j)ᵀ (r_{j+1} − r_j)/ℓ`; lumped masses `ρAℓ`, inertias `ρIℓ`.
 //! - Prop. 2 (energy shaping): with `u ≡ α` constant, `H = T + V_h(α)` has
 //!   `dH/dt = −q̇ᵀ D q̇ ≤ 0` and the arm settles on the minimiser of `V_h(α)`, which is
 //!   exactly the statics solution (`P(w_j; α_j) = 0` in every element).
-//! - Damping `D` (MODEL.md §5): mass-proportional `c M`, `c = 6 s⁻¹` by default, or the
+//! - Damping `D` (docs/model.md, Dynamics): mass-proportional `c M`, `c = 6 s⁻¹` by default, or the
 //!   paper's per-length `γ`; integrated exactly with the force over each step,
 //!   `v ← e^(−λΔt) v + (1 − e^(−λΔt))/λ · f/m`, inside position Verlet.
 //!
@@ -56,11 +56,10 @@ mod trig;
 
 pub use batch::{Job, run_batch};
 pub use contact::Obstacle;
-pub use damping::{Damping, Kick};
+pub use damping::Damping;
 pub use error::SimError;
 pub use integrator::{Parameters, Progress, RunStatus, Simulator};
 pub use recorder::{Energy, PieceMonotonicity, Probe, RecordOptions, Recording, Sample, Sampling};
 pub use schedule::{Piece, Schedule, Segment};
 pub use stability::StabilityEstimate;
 pub use state::{LumpedMass, NodeVelocity, State};
-pub use trig::sin_cos;

@@ -135,7 +135,7 @@ impl State {
     }
 }
 
-/// Lumped nodal masses `ρAℓ` and rotational inertias `ρIℓ` (MODEL.md §4): each element
+/// Lumped nodal masses `ρAℓ` and rotational inertias `ρIℓ` (docs/model.md, Discretisation): each element
 /// gives half of its share to each of its two nodes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LumpedMass {

@@ -329,10 +329,12 @@ fn bad_parameters_are_errors_not_panics() {
 #[test]
 fn obstacle_stops_the_arm_and_keeps_energy_non_increasing() {
     use dynamics_sim::Obstacle;
+    use rod_kinematics::Disc;
     let e = energy(50);
     let act = Activations::uniform(&[0.4, 0.0, 0.0], 50).unwrap();
     let free_tip = statics_solver::solve(&e, &act).unwrap().tip();
-    let obstacle = Obstacle { center_x: 0.14, center_y: 0.06, radius: 0.02, stiffness: 2e4 };
+    let disc = Disc::new([0.14, 0.06], 0.02).unwrap();
+    let obstacle = Obstacle { disc, stiffness: 2e4 };
     let p = Parameters { time_step: 5e-5, obstacle: Some(obstacle), ..Parameters::default() };
     let mut sim = Simulator::new(&e, Schedule::constant(act.clone()), p).unwrap();
     let mut rec = Recording::new(RecordOptions {
@@ -358,7 +360,7 @@ fn obstacle_stops_the_arm_and_keeps_energy_non_increasing() {
     assert!(deepest > 0.0 && deepest < 1e-3);
     assert!(distance(sim.state().tip(), free_tip) > 0.01, "the disc must change the outcome");
 
-    let far = Obstacle { center_x: 5.0, ..obstacle };
+    let far = Obstacle { disc: Disc { center: [5.0, 0.06].into(), ..disc }, ..obstacle };
     let run = |obstacle| {
         let p = Parameters { time_step: 5e-5, obstacle, ..Parameters::default() };
         let mut sim = Simulator::new(&e, Schedule::constant(act.clone()), p).unwrap();

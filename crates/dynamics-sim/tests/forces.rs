@@ -108,6 +108,7 @@ fn nodal_forces_sum_to_the_base_reaction() {
 #[test]
 fn contact_forces_are_the_negative_gradient_of_the_penalty_potential() {
     use dynamics_sim::Obstacle;
+    use rod_kinematics::Disc;
     let n = 8;
     let arm = Arm { elements: n, ..Arm::default() };
     let energy = StoredEnergy::octopus(arm.clone(), &MuscleParameters::default()).unwrap();
@@ -117,7 +118,7 @@ fn contact_forces_are_the_negative_gradient_of_the_penalty_potential() {
     // A disc overlapping nodes 5..=8 by a few mm.
     let mid = poses[6];
     let obstacle =
-        Obstacle { center_x: mid.x, center_y: mid.y + 0.02, radius: 0.018, stiffness: 50.0 };
+        Obstacle { disc: Disc::new([mid.x, mid.y + 0.02], 0.018).unwrap(), stiffness: 50.0 };
     let params = Parameters { obstacle: Some(obstacle), ..Parameters::default() };
     let state = State::from_poses(&arm, &poses, &vec![NodeVelocity::default(); n + 1]).unwrap();
     let mut sim = Simulator::new(&energy, Schedule::constant(act.clone()), params)

@@ -1,6 +1,6 @@
 //! Stored-energy functions of the arm: elastic tissue plus activated muscles.
 //!
-//! Paper (Chang et al., CDC 2021), Sec. III and Table II; MODEL.md §1.
+//! Paper (Chang et al., CDC 2021), Sec. III and Table II; docs/model.md (Stored energy).
 //!
 //! - Elastic: `W^e(w) = ½ (EA (ν1 − 1)² + GA ν2² + EI κ²)` (the integrand of eq. (2)).
 //! - Muscle `m`: `W^m(w) = n^m_max A^m F_l(ν^m(w))`, `F_l' = f_l` (Proposition 1, eq. (6)),

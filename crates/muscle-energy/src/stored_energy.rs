@@ -1,6 +1,6 @@
 //! The total stored energy `W(w; u) = W^e(w) + Σ_m u^m W^m(w)` per element, its
 //! gradient `P`, Hessian `Q` and activation derivative `∂P/∂u`, and the discrete
-//! potential `V_h = Σ_j ℓ W(w_j; u_j)` (MODEL.md §4).
+//! potential `V_h = Σ_j ℓ W(w_j; u_j)` (docs/model.md, Discretisation).
 
 use crate::activation::Activations;
 use crate::elastic::ElasticStiffness;

@@ -12,8 +12,8 @@ pub fn integrate(element_length: f64, strains: &[Strain]) -> Vec<Pose> {
     poses
 }
 
-/// [`integrate`] into a caller-owned buffer (cleared first), for allocation-free loops.
-pub fn integrate_into(element_length: f64, strains: &[Strain], poses: &mut Vec<Pose>) {
+/// [`integrate`] into a caller-owned buffer (cleared first).
+fn integrate_into(element_length: f64, strains: &[Strain], poses: &mut Vec<Pose>) {
     let l = element_length;
     poses.clear();
     let mut q = Pose::BASE;

@@ -1,6 +1,6 @@
 //! The lower level: the arm's static equilibrium for given constant activations.
 //!
-//! Paper (Chang et al., CDC 2021), Sec. IV-B.1, Proposition 3; MODEL.md §2 and §4.
+//! Paper (Chang et al., CDC 2021), Sec. IV-B.1, Proposition 3; docs/model.md (Statics, Discretisation).
 //!
 //! With the base clamped and the tip free, the minimiser of `V(α) = ∫ W(w; α) ds`
 //! (eq. (10)) satisfies `P(w_α(s); α(s)) = 0` pointwise (eq. (13)). In the discrete

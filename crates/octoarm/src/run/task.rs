@@ -256,13 +256,7 @@ fn contact_stiffness(scenario: &Scenario) -> f64 {
 fn obstacle(scenario: &Scenario) -> Option<Obstacle> {
     match scenario.task {
         Task::Grasp { grasp, contact_stiffness, .. } if contact_stiffness > 0.0 => {
-            let disc = grasp.disc();
-            Some(Obstacle {
-                center_x: disc.center.x,
-                center_y: disc.center.y,
-                radius: disc.radius,
-                stiffness: contact_stiffness,
-            })
+            Some(Obstacle { disc: *grasp.disc(), stiffness: contact_stiffness })
         }
         _ => None,
     }
