@@ -9,7 +9,7 @@ pub const MAX_DEGREE: usize = 5;
 ///
 /// `f_l` jumps from 0 to `p(lower)` at `z = lower`, so `F_l` is continuous with a kink
 /// there; [`ForceLength::kinks`] lists such points for solvers and tests.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct ForceLength {
     /// Coefficients of `p` in ascending powers of `z`.
     coefficients: [f64; MAX_DEGREE + 1],
@@ -17,10 +17,23 @@ pub struct ForceLength {
     lower: f64,
     /// Where the active range ends: `upper`, or the first root of `p` before it.
     upper: f64,
+    /// Coefficients `c_k / (k + 1)` of the antiderivative `∫ p` (less its factor `z`).
+    antiderivative_coefficients: [f64; MAX_DEGREE + 1],
     /// `∫ p` at `lower`, through the antiderivative polynomial.
     antiderivative_at_lower: f64,
     /// Degree of `p` (index of the last non-zero coefficient).
     degree: usize,
+}
+
+/// Two curves are equal when their polynomials and active ranges are: everything else a
+/// curve holds is derived from those (and comparing less keeps the check cheap for
+/// solvers that compare every element's curves).
+impl PartialEq for ForceLength {
+    fn eq(&self, other: &Self) -> bool {
+        self.coefficients == other.coefficients
+            && self.lower == other.lower
+            && self.upper == other.upper
+    }
 }
 
 /// A polynomial force–length curve that is not a single non-negative lobe.
@@ -79,8 +92,15 @@ impl ForceLength {
             }
         }
         let degree = (0..=MAX_DEGREE).rev().find(|&k| c[k] != 0.0).unwrap_or(0);
-        let mut curve =
-            Self { coefficients: c, lower, upper: end, antiderivative_at_lower: 0.0, degree };
+        let antiderivative_coefficients = std::array::from_fn(|k| c[k] / (k + 1) as f64);
+        let mut curve = Self {
+            coefficients: c,
+            lower,
+            upper: end,
+            antiderivative_coefficients,
+            antiderivative_at_lower: 0.0,
+            degree,
+        };
         curve.antiderivative_at_lower = curve.antiderivative(lower);
         Ok(curve)
     }
@@ -88,7 +108,7 @@ impl ForceLength {
     fn antiderivative(&self, z: f64) -> f64 {
         let mut acc = 0.0;
         for k in (0..=self.degree).rev() {
-            acc = acc * z + self.coefficients[k] / (k + 1) as f64;
+            acc = acc * z + self.antiderivative_coefficients[k];
         }
         acc * z
     }
@@ -195,7 +215,7 @@ impl ForceLength {
             }
         }
         for l in 0..L {
-            let inside = z[l] >= self.lower && z[l] <= self.upper;
+            let inside = (z[l] >= self.lower) & (z[l] <= self.upper);
             p[l] = if inside { p[l] } else { 0.0 };
             dp[l] = if inside { dp[l] } else { 0.0 };
         }
@@ -207,11 +227,19 @@ impl ForceLength {
     pub fn integral_lanes<const L: usize>(&self, z: &[f64; L]) -> [f64; L] {
         let mut y = [0.0; L];
         for l in 0..L {
-            y[l] = z[l].clamp(self.lower, self.upper);
+            // `f64::clamp`, without its check of the bounds (valid by construction).
+            let (lo, hi) = (self.lower, self.upper);
+            y[l] = if z[l] < lo {
+                lo
+            } else if z[l] > hi {
+                hi
+            } else {
+                z[l]
+            };
         }
         let mut acc = [0.0; L];
         for k in (0..=self.degree).rev() {
-            let c = self.coefficients[k] / (k + 1) as f64;
+            let c = self.antiderivative_coefficients[k];
             for l in 0..L {
                 acc[l] = acc[l] * y[l] + c;
             }

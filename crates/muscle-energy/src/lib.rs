@@ -14,12 +14,14 @@
 //! (an affine fibre stretch, a force capacity `n_max A^m` and a force–length curve).
 //! Everything else is generic over the muscles an arm carries. [`StressBatch`] evaluates
 //! `P` of all elements at once in structure-of-arrays form for the dynamics' hot loop,
-//! with the same arithmetic as [`ElementEnergy::stress`].
+//! with the same arithmetic as [`ElementEnergy::stress`]; [`ElementLanes`] evaluates `W`,
+//! `P` and `Q` of several elements at once, one per SIMD lane, bit for bit the scalar law.
 
 pub mod activation;
 pub mod batch;
 pub mod elastic;
 pub mod force_length;
+pub mod lanes;
 pub mod muscle;
 pub mod stored_energy;
 
@@ -27,6 +29,7 @@ pub use activation::{ActivationError, Activations};
 pub use batch::{BatchError, StrainColumns, StressBatch, StressColumns};
 pub use elastic::ElasticStiffness;
 pub use force_length::{CurveError, ForceLength};
+pub use lanes::{ElementLanes, StiffnessLanes, StrainLanes, StressLanes};
 pub use muscle::{
     Fiber, LM_BOTTOM, LM_TOP, Longitudinal, MUSCLE_NAMES, Muscle, MuscleParameters, Side, TM,
     Transverse, octopus_muscles,

@@ -1,5 +1,6 @@
 //! One element's equilibrium `P(w; α) = 0` by safeguarded Newton on `W(·; α)`.
 
+use crate::ldlt::solve_positive_definite;
 use muscle_energy::ElementEnergy;
 use nalgebra::{Matrix3, Vector3};
 use rod_kinematics::Strain;
@@ -172,71 +173,4 @@ pub(crate) fn newton(
         }
     }
     Err(NotConverged { strain: w, scaled_residual: res, iterations: options.max_iterations })
-}
-
-/// `Q⁻¹ b` by an LDLᵀ factorisation of the symmetric 3×3 `Q`, or `None` if `Q` is not
-/// positive definite.
-#[inline]
-pub fn solve_positive_definite(q: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Vector3<f64>> {
-    Ldlt::of(q).map(|f| f.solve(b))
-}
-
-/// The LDLᵀ factorisation of a symmetric positive definite 3×3 matrix, for several
-/// right-hand sides.
-#[derive(Clone, Copy, Debug)]
-pub struct Ldlt {
-    d: [f64; 3],
-    l10: f64,
-    l20: f64,
-    l21: f64,
-}
-
-impl Ldlt {
-    /// The factorisation of `q` (its lower triangle is read), or `None` if `q` is not
-    /// positive definite.
-    #[inline]
-    pub fn of(q: &Matrix3<f64>) -> Option<Self> {
-        let d0 = q[(0, 0)];
-        if d0 <= 0.0 {
-            return None;
-        }
-        let (l10, l20) = (q[(1, 0)] / d0, q[(2, 0)] / d0);
-        let d1 = q[(1, 1)] - l10 * l10 * d0;
-        if d1 <= 0.0 {
-            return None;
-        }
-        let l21 = (q[(2, 1)] - l20 * l10 * d0) / d1;
-        let d2 = q[(2, 2)] - l20 * l20 * d0 - l21 * l21 * d1;
-        if d2 <= 0.0 {
-            return None;
-        }
-        Some(Self { d: [d0, d1, d2], l10, l20, l21 })
-    }
-
-    /// `q⁻¹ b`.
-    #[inline]
-    pub fn solve(&self, b: &Vector3<f64>) -> Vector3<f64> {
-        let Self { d: [d0, d1, d2], l10, l20, l21 } = *self;
-        let y1 = b.y - l10 * b.x;
-        let y2 = b.z - l20 * b.x - l21 * y1;
-        let x2 = y2 / d2;
-        let x1 = y1 / d1 - l21 * x2;
-        let x0 = b.x / d0 - l10 * x1 - l20 * x2;
-        Vector3::new(x0, x1, x2)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn ldlt_solve_inverts_positive_definite_matrices_and_refuses_indefinite_ones() {
-        let q = Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, -0.2, 0.5, -0.2, 2.0);
-        let b = Vector3::new(1.0, -2.0, 0.3);
-        let x = solve_positive_definite(&q, &b).unwrap();
-        assert!((q * x - b).norm() < 1e-14);
-        let indefinite = Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 1.0);
-        assert!(solve_positive_definite(&indefinite, &b).is_none());
-    }
 }

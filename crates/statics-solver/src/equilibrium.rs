@@ -1,7 +1,8 @@
 //! The whole arm's equilibrium: every element solved, the shape integrated.
 
-use crate::element::{ElementSolution, Ldlt, NewtonOptions, NotConverged, solve_positive_definite};
-use crate::lockstep::solve_elements;
+use crate::element::{NewtonOptions, NotConverged};
+use crate::ldlt::{Ldlt, solve_positive_definite};
+use crate::lockstep::solve_elements_into;
 use muscle_energy::ElementEnergy;
 use muscle_energy::{Activations, StoredEnergy};
 use nalgebra::{Matrix3, Vector3};
@@ -111,7 +112,7 @@ impl Equilibrium {
             for k in 0..m {
                 let rhs = el.muscle_stress(w, k);
                 columns.push(-match &ldlt {
-                    Some(f) => f.solve(&rhs),
+                    Some(f) => f.solve_vector(&rhs),
                     None => solve_stiffness(q, &rhs),
                 });
             }
@@ -161,7 +162,7 @@ pub fn solve_reusing(
     solve_arm(energy, activations, &NewtonOptions::default(), reuse)
 }
 
-/// Elements solved together by [`solve_elements`], one per SIMD lane (an AVX-512 register).
+/// Elements solved together by [`crate::solve_elements`], one per SIMD lane (an AVX-512 register).
 const LANES: usize = 8;
 
 fn not_converged(energy: &StoredEnergy, j: usize, e: &NotConverged) -> StaticsError {
@@ -196,43 +197,52 @@ fn solve_arm(
             got_elements: activations.elements(),
         });
     }
-    let unchanged =
-        |j: usize| reuse.is_some_and(|(before, _)| before.element(j) == activations.element(j));
-    // Solve the changed elements, LANES at a time, then assemble in element order.
-    let todo: Vec<usize> = (0..n).filter(|&j| !unchanged(j)).collect();
-    let mut solved: Vec<Option<ElementSolution>> = vec![None; n];
+    // Start from the reused elements, then solve the others, LANES at a time.
+    let (mut strains, mut residuals, mut stiffness, mut indefinite) = match reuse {
+        Some((_, eq)) => {
+            let mut indefinite = vec![false; n];
+            eq.indefinite_elements.iter().for_each(|&j| indefinite[j] = true);
+            (eq.strains.clone(), eq.residuals.clone(), eq.stiffness.clone(), indefinite)
+        }
+        None => (
+            vec![Strain::REST; n],
+            vec![Vector3::zeros(); n],
+            vec![Matrix3::zeros(); n],
+            vec![false; n],
+        ),
+    };
+    let todo: Vec<usize> = match reuse {
+        Some((before, _)) => {
+            (0..n).filter(|&j| before.element(j) != activations.element(j)).collect()
+        }
+        None => (0..n).collect(),
+    };
     let jobs: Vec<(ElementEnergy<'_>, &[f64])> =
         todo.iter().map(|&j| (energy.element(j), activations.element(j))).collect();
-    for (&j, r) in todo.iter().zip(solve_elements::<LANES>(&jobs, options)) {
-        solved[j] = Some(r.map_err(|e| not_converged(energy, j, &e))?);
-    }
-    let mut strains = Vec::with_capacity(n);
-    let mut residuals = Vec::with_capacity(n);
-    let mut stiffness = Vec::with_capacity(n);
-    let mut indefinite_elements = Vec::new();
     let mut iterations = 0;
-    for (j, sol) in solved.into_iter().enumerate() {
-        match (sol, reuse) {
-            (Some(sol), _) => {
-                if !sol.positive_definite {
-                    indefinite_elements.push(j);
-                }
+    // The failure reported is that of the first element (in arm order) that failed.
+    let mut failed: Option<(usize, NotConverged)> = None;
+    solve_elements_into::<LANES>(&jobs, options, &mut |i, r| {
+        let j = todo[i];
+        match r {
+            Ok(sol) => {
+                strains[j] = sol.strain;
+                residuals[j] = sol.residual;
+                stiffness[j] = sol.stiffness;
+                indefinite[j] = !sol.positive_definite;
                 iterations += sol.iterations;
-                strains.push(sol.strain);
-                residuals.push(sol.residual);
-                stiffness.push(sol.stiffness);
             }
-            (None, Some((_, eq))) => {
-                strains.push(eq.strains[j]);
-                residuals.push(eq.residuals[j]);
-                stiffness.push(eq.stiffness[j]);
-                if eq.indefinite_elements.binary_search(&j).is_ok() {
-                    indefinite_elements.push(j);
+            Err(e) => {
+                if failed.as_ref().is_none_or(|(k, _)| j < *k) {
+                    failed = Some((j, e));
                 }
             }
-            (None, None) => unreachable!("every element is solved or reused"),
         }
+    });
+    if let Some((j, e)) = failed {
+        return Err(not_converged(energy, j, &e));
     }
+    let indefinite_elements = (0..n).filter(|&j| indefinite[j]).collect();
     let poses = integrate(energy.arm().element_length(), &strains);
     Ok(Equilibrium { strains, poses, residuals, stiffness, indefinite_elements, iterations })
 }

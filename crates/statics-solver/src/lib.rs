@@ -14,11 +14,10 @@
 
 pub mod element;
 pub mod equilibrium;
+mod ldlt;
 pub mod lockstep;
 
-pub use element::{
-    ElementSolution, Ldlt, NewtonOptions, NotConverged, solve_element, solve_positive_definite,
-};
+pub use element::{ElementSolution, NewtonOptions, NotConverged, solve_element};
 pub use equilibrium::{
     Equilibrium, Sensitivity, StaticsError, solve, solve_reusing, solve_stiffness, solve_with,
 };
