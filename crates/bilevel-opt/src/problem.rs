@@ -127,6 +127,30 @@ impl Problem {
     ) -> Result<Evaluation, StaticsError> {
         let (cost, equilibrium) = self.cost_near(activations, near)?;
         let sensitivity = equilibrium.sensitivity(&self.energy);
+        Ok(self.evaluation(activations.clone(), cost, equilibrium, sensitivity))
+    }
+
+    /// This problem's evaluation at the point of `other`, an evaluation of a problem on
+    /// the same arm (one of [`Problem::relaxations`]): its equilibrium and sensitivity are
+    /// taken over (they depend on the arm and the activations only), the task's part is
+    /// computed anew. The same result as [`Problem::evaluate`] there, without the
+    /// statics solve.
+    pub(crate) fn reevaluate(&self, other: Evaluation) -> Evaluation {
+        let task = self.task.cost(self.arm(), &other.equilibrium.poses);
+        let activation = other.cost.activation;
+        let cost = Cost { total: activation + task, activation, task };
+        self.evaluation(other.activations, cost, other.equilibrium, other.sensitivity)
+    }
+
+    /// The gradient (adjoint sweep) and the rest of an evaluation at `activations`, whose
+    /// cost is `cost`, equilibrium `equilibrium` and sensitivity `sensitivity`.
+    fn evaluation(
+        &self,
+        activations: Activations,
+        cost: Cost,
+        equilibrium: Equilibrium,
+        sensitivity: Sensitivity,
+    ) -> Evaluation {
         let mut node_gradients = vec![Vector3::zeros(); equilibrium.poses.len()];
         self.task.add_gradient(self.arm(), &equilibrium.poses, &mut node_gradients);
         let l = self.arm().element_length();
@@ -135,15 +159,15 @@ impl Problem {
         for (g, a) in gradient.iter_mut().zip(activations.as_slice()) {
             *g += l * a;
         }
-        Ok(Evaluation {
-            activations: activations.clone(),
+        Evaluation {
+            activations,
             cost,
             gradient,
             equilibrium,
             sensitivity,
             node_gradients,
             strain_gradient,
-        })
+        }
     }
 
     /// The Gauss–Newton Jacobian of the task at `eval`: one row (length `M · N`,

@@ -48,18 +48,27 @@ pub(super) fn run(
     let l = problem.arm().element_length();
     let mut evaluations = 1;
     let mut iterations = 0;
-    let mut current = start.clone();
+    // Each stage starts where the last one stopped: the same activations, so the same
+    // equilibrium and sensitivity; only the task's part of the evaluation is new.
+    let mut reached: Option<Evaluation> = None;
     for relaxed in problem.relaxations() {
         let tol = options.tolerance.max(STAGE_TOLERANCE);
-        let Ok(eval) = relaxed.evaluate(&current) else {
-            break;
+        let eval = match reached.take() {
+            Some(e) => relaxed.reevaluate(e),
+            None => match relaxed.evaluate(start) {
+                Ok(e) => e,
+                Err(_) => break,
+            },
         };
         let stage = minimise(&relaxed, eval, tol, options.max_iterations);
         iterations += stage.iterations;
-        evaluations += stage.evaluations + 1;
-        current = stage.eval.activations;
+        evaluations += stage.evaluations;
+        reached = Some(stage.eval);
     }
-    let eval = problem.evaluate(&current)?;
+    let eval = match reached {
+        Some(e) => problem.reevaluate(e),
+        None => problem.evaluate(start)?,
+    };
     let stage = minimise(problem, eval, options.tolerance, options.max_iterations);
     iterations += stage.iterations;
     evaluations += stage.evaluations;
