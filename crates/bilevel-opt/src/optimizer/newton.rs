@@ -169,7 +169,8 @@ fn propose<'h>(
             let mut guess: Option<Vec<f64>> = None;
             loop {
                 let factor = Factor::new(h, &free, nu);
-                let mut rhs = h.apply(&base);
+                // The model's gradient at the fixed moves `base` (none in the first round).
+                let mut rhs = if round == 1 { vec![0.0; n] } else { h.apply(&base) };
                 for i in 0..n {
                     rhs[i] += g[i];
                 }
