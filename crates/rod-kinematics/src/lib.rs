@@ -13,10 +13,14 @@
 //! `θ̄_j = (θ_j + θ_{j+1})/2`. With the base clamped this map is a bijection, inverted
 //! by [`integrate`]. [`sensitivity`] holds the derivatives of the poses with respect
 //! to the strains that the adjoint (costate) sweep of the upper level needs.
+//!
+//! [`spatial`] is the same scheme in three dimensions: strains `w = (ν, κ) ∈ R⁶`, nodal
+//! positions and unit quaternions, the midpoint frame (docs/model.md, "The arm in 3D").
 
 pub mod geometry;
 pub mod kinematics;
 pub mod sensitivity;
+pub mod spatial;
 pub mod types;
 
 pub use geometry::{Arm, ArmError, Section};
