@@ -15,12 +15,17 @@
 //! Everything else is generic over the muscles an arm carries. [`StressBatch`] evaluates
 //! `P` of all elements at once in structure-of-arrays form for the dynamics' hot loop,
 //! with the same arithmetic as [`ElementEnergy::stress`].
+//!
+//! [`spatial`] holds the 3D arm's stored energy: fibres at an angle and offset in the
+//! section (longitudinal, transverse, oblique), `P ∈ R⁶`, `Q ∈ R⁶ˣ⁶`, and the presets
+//! `coomm` and `cdc2021` (docs/model.md, "The arm in 3D").
 
 pub mod activation;
 pub mod batch;
 pub mod elastic;
 pub mod force_length;
 pub mod muscle;
+pub mod spatial;
 pub mod stored_energy;
 
 pub use activation::{ActivationError, Activations};
