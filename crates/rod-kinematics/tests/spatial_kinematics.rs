@@ -109,3 +109,21 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Constant strains wind the centreline into a circular helix: the distance between
+    /// nodes i and i + k depends on k only.
+    #[test]
+    fn constant_strains_give_a_helix(w in strain()) {
+        let poses = integrate(0.004, &[w; 50]);
+        for k in [1, 5, 17] {
+            let d0 = (poses[k].position - poses[0].position).norm();
+            for i in 0..=50 - k {
+                let d = (poses[i + k].position - poses[i].position).norm();
+                prop_assert!((d - d0).abs() <= 1e-14, "k={k} i={i}");
+            }
+        }
+    }
+}

@@ -11,10 +11,14 @@
 //! the base. [`Equilibrium::sensitivity`] gives
 //! `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j` for the upper level, and the equilibrium records
 //! where `Q` fails to be positive definite (the condition of Proposition 2).
+//!
+//! [`spatial`] is the same pointwise statics for the 3D arm: one 6×6 Newton solve per
+//! element (docs/model.md, "The arm in 3D").
 
 pub mod element;
 pub mod equilibrium;
 pub mod lockstep;
+pub mod spatial;
 
 pub use element::{
     ElementSolution, Ldlt, NewtonOptions, NotConverged, solve_element, solve_positive_definite,

@@ -8,6 +8,7 @@ use crate::activation::Activations;
 use nalgebra::{Matrix6, Vector3, Vector6};
 use rod_kinematics::ArmError;
 use rod_kinematics::spatial::{SpatialArm, SpatialSection, SpatialStrain};
+use std::f64::consts::FRAC_PI_2;
 
 /// The elastic stiffness of one section: `diag(S)` (N) and `diag(B)` (N·m²).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -152,7 +153,7 @@ fn push_fibres(
             let rate = helix_rate(*turns, arm.length);
             let (rho, phi, dphi) = (*offset_fraction, section.radius, section.radius_slope);
             for &theta in angles {
-                let (sin, cos) = (theta + rate * section.s).sin_cos();
+                let (sin, cos) = quarter_exact_sin_cos(theta, rate * section.s);
                 let x = Vector3::new(cos, sin, 0.0) * (rho * phi);
                 let dx = match law {
                     FibreLaw::Exact => {
@@ -170,6 +171,20 @@ fn push_fibres(
                 });
             }
         }
+    }
+}
+
+/// `sin` and `cos` of `θ₀ + δ`, with the whole quarter turns of `θ₀` applied exactly, so
+/// that fibres at `kπ/2` sit exactly on the axes of the section and the quarter-turn
+/// symmetry of the arm holds to round-off.
+fn quarter_exact_sin_cos(theta: f64, delta: f64) -> (f64, f64) {
+    let quarters = (theta / FRAC_PI_2).round();
+    let (sin, cos) = (theta - quarters * FRAC_PI_2 + delta).sin_cos();
+    match (quarters as i64).rem_euclid(4) {
+        0 => (sin, cos),
+        1 => (cos, -sin),
+        2 => (-sin, -cos),
+        _ => (-cos, sin),
     }
 }
 
