@@ -86,7 +86,7 @@ proptest! {
     }
 
     /// Each fibre's force is `n = σ A f_l(z) t` along the fibre tangent and its couple
-    /// `m = x × n`, re-derived here from the table of MODEL3D.md §2 (coomm preset).
+    /// `m = x × n`, re-derived here from the coomm table of docs/model.md, "The arm in 3D".
     #[test]
     fn group_loads_are_fibre_tensions_along_the_fibres_and_their_moments(
         w in strain(), pick in 0.0..1.0f64,

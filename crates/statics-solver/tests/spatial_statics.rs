@@ -1,4 +1,4 @@
-//! The spatial arm's statics: MODEL3D.md §6 reference values, the exact symmetries, the
+//! The spatial arm's statics: the reference values of docs/model.md ("The arm in 3D"), the exact symmetries, the
 //! planar reduction, constant strains and helices, refinement, sensitivities and the
 //! positive-definiteness record.
 
@@ -29,7 +29,7 @@ fn close(a: f64, b: f64, digits_tol: f64) -> bool {
 }
 
 #[test]
-fn reference_values_of_model3d_section_6() {
+fn reference_values_of_the_coomm_arm_under_uniform_activation() {
     let (_, tm) = coomm_uniform("tm");
     assert!(tm.strains.iter().all(|w| close(w.nu.z, 1.164435, 5e-7)), "{:?}", tm.strains[0]);
     let (energy, lm) = coomm_uniform("lm2");

@@ -15,9 +15,8 @@
 
 use super::curve::SpatialCurve;
 use super::groups::{FibreLaw, TransverseLaw};
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Vector3, Vector6};
 use rod_kinematics::spatial::SpatialStrain;
-use rod_kinematics::spatial::rotation::hat;
 
 /// How a fibre's stretch depends on the strains, with its section geometry.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,14 +115,18 @@ impl Fibre {
         Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z)
     }
 
-    /// Adds `u P` to `p` and `u Q` to `q` (upper and lower triangles both).
+    /// Adds `u P` to `p` and `u Q` to the upper triangle of `q` (`q[i][k]`, `i ≤ k`).
+    ///
+    /// With `J = ∂g/∂w = [I, −[x]×]`, `Q = Jᵀ K J = (α − β) v vᵀ + β JᵀJ` for
+    /// `K = α t tᵀ + β (I − t tᵀ)` and `v = Jᵀ t = (t, x × t)`: one rank-one update and
+    /// the fixed pattern `JᵀJ = [I, −[x]×; [x]×, |x|² I − x xᵀ]`.
     #[inline]
     pub fn accumulate(
         &self,
         w: &SpatialStrain,
         u: f64,
         p: &mut Vector6<f64>,
-        q: &mut Matrix6<f64>,
+        q: &mut [[f64; 6]; 6],
     ) {
         let f = &self.curve.force_length;
         let c = u * self.capacity;
@@ -133,34 +136,59 @@ impl Fibre {
                 let r = g.norm();
                 let t = g / r;
                 let (force, slope) = f.force_and_slope(r / rest);
-                let n = t * (c * force);
-                let tt = t * t.transpose();
-                let k = tt * (c * slope / rest) + (Matrix3::identity() - tt) * (c * force / r);
-                let xh = hat(&x);
-                let kx = k * xh;
-                add_block(p, q, &n, &x.cross(&n), &k, &(-kx), &(-(xh * kx)));
+                let tension = c * force;
+                let beta = tension / r;
+                let v = {
+                    let m = x.cross(&t);
+                    [t.x, t.y, t.z, m.x, m.y, m.z]
+                };
+                for i in 0..6 {
+                    p[i] += tension * v[i];
+                }
+                rank_one(q, c * slope / rest - beta, &v);
+                // β JᵀJ, upper triangle.
+                let x2 = x.norm_squared();
+                for i in 0..3 {
+                    q[i][i] += beta;
+                    q[i + 3][i + 3] += beta * (x2 - x[i] * x[i]);
+                }
+                q[3][4] -= beta * x.x * x.y;
+                q[3][5] -= beta * x.x * x.z;
+                q[4][5] -= beta * x.y * x.z;
+                // −β [x]× in the (ν, κ) block.
+                q[0][4] += beta * x.z;
+                q[0][5] -= beta * x.y;
+                q[1][3] -= beta * x.z;
+                q[1][5] += beta * x.x;
+                q[2][3] += beta * x.y;
+                q[2][4] -= beta * x.x;
             }
             FibreGeometry::Offset { x, law: FibreLaw::Linear, .. } => {
                 let (force, slope) = f.force_and_slope(self.stretch(w));
-                let a = Vector6::new(0.0, 0.0, 1.0, x.y, -x.x, 0.0);
-                *p += a * (c * force);
-                *q += a * a.transpose() * (c * slope);
+                let a = [0.0, 0.0, 1.0, x.y, -x.x, 0.0];
+                for i in 0..6 {
+                    p[i] += c * force * a[i];
+                }
+                rank_one(q, c * slope, &a);
             }
             FibreGeometry::Transverse(TransverseLaw::Exact) => {
                 let r = w.nu.norm();
                 let t = w.nu / r;
                 let z = 1.0 / r.sqrt();
                 let (force, slope) = f.force_and_slope(z);
-                let tt = t * t.transpose();
-                let k = tt * (0.5 * c * z * z * z * slope)
-                    - (Matrix3::identity() - tt) * (c * force / r);
-                let zero = Matrix3::zeros();
-                add_block(p, q, &(t * (-c * force)), &Vector3::zeros(), &k, &zero, &zero);
+                // K = α t tᵀ + β (I − t tᵀ), α = ½ c z³ f_l', β = −c f_l/|ν|.
+                let beta = -c * force / r;
+                let v = [t.x, t.y, t.z, 0.0, 0.0, 0.0];
+                for i in 0..3 {
+                    p[i] -= c * force * v[i];
+                    q[i][i] += beta;
+                }
+                rank_one(q, 0.5 * c * z * z * z * slope - beta, &v);
             }
             FibreGeometry::Transverse(TransverseLaw::Linear) => {
                 let (force, slope) = f.force_and_slope(2.0 - w.nu.z);
                 p[2] -= c * force;
-                q[(2, 2)] += c * slope;
+                q[2][2] += c * slope;
             }
         }
     }
@@ -172,25 +200,13 @@ impl Fibre {
     }
 }
 
-/// `p += (n, m)`, `q += [nn, nk; nkᵀ, kk]`.
-#[inline]
-fn add_block(
-    p: &mut Vector6<f64>,
-    q: &mut Matrix6<f64>,
-    n: &Vector3<f64>,
-    m: &Vector3<f64>,
-    nn: &Matrix3<f64>,
-    nk: &Matrix3<f64>,
-    kk: &Matrix3<f64>,
-) {
-    for i in 0..3 {
-        p[i] += n[i];
-        p[i + 3] += m[i];
-        for j in 0..3 {
-            q[(i, j)] += nn[(i, j)];
-            q[(i, j + 3)] += nk[(i, j)];
-            q[(j + 3, i)] += nk[(i, j)];
-            q[(i + 3, j + 3)] += kk[(i, j)];
+/// `q += s v vᵀ`, upper triangle.
+#[inline(always)]
+fn rank_one(q: &mut [[f64; 6]; 6], s: f64, v: &[f64; 6]) {
+    for i in 0..6 {
+        let si = s * v[i];
+        for k in i..6 {
+            q[i][k] += si * v[k];
         }
     }
 }

@@ -239,14 +239,18 @@ impl SpatialElement<'_> {
         let n = (w.nu - Vector3::z()).component_mul(&k.shear_stretch);
         let m = w.kappa.component_mul(&k.bend_twist);
         let mut p = Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z);
-        let mut q = Matrix6::from_diagonal(&k.diagonal());
+        let mut q = [[0.0; 6]; 6];
+        let d = k.diagonal();
+        for i in 0..6 {
+            q[i][i] = d[i];
+        }
         for f in self.fibres {
             let a = u[f.group];
             if a != 0.0 {
                 f.accumulate(w, a, &mut p, &mut q);
             }
         }
-        (p, q)
+        (p, Matrix6::from_fn(|i, k| if i <= k { q[i][k] } else { q[k][i] }))
     }
 
     /// `Q = ∂P/∂w`.
@@ -258,6 +262,14 @@ impl SpatialElement<'_> {
     /// `W_g(w)`: group `g`'s stored energy at full activation, J/m.
     pub fn group_energy(&self, w: &SpatialStrain, g: usize) -> f64 {
         self.fibres.iter().filter(|f| f.group == g).map(|f| f.energy(w)).sum()
+    }
+
+    /// `∂P/∂u_g` of every group at once into `out` (one entry per group).
+    pub fn group_stresses(&self, w: &SpatialStrain, out: &mut [Vector6<f64>]) {
+        out.fill(Vector6::zeros());
+        for f in self.fibres {
+            out[f.group] += f.stress(w);
+        }
     }
 
     /// `∂P/∂u_g = ∂W_g/∂w`: group `g`'s force and couple at full activation.

@@ -1,4 +1,4 @@
-//! The arm as a spatial Cosserat rod (MODEL3D.md §1 and §3 in docs/model.md's 3D section).
+//! The arm as a spatial Cosserat rod (docs/model.md, "The arm in 3D").
 //!
 //! - Configuration: centreline `r(s) ∈ R³` and directors `Q(s) ∈ SO(3)` with rows
 //!   `d1, d2, d3` (material components `v̂ = Q v`). Rest: straight along `+x`,

@@ -140,7 +140,7 @@ impl Ldlt6 {
             for k in 0..j {
                 dj -= l[j][k] * l[j][k] * d[k];
             }
-            if !(dj > 0.0) {
+            if dj.is_nan() || dj <= 0.0 {
                 positive_definite = false;
                 dj = dj.abs().max(1e-8 * scale[j]);
             }

@@ -97,14 +97,14 @@ impl SpatialEquilibrium {
     pub fn sensitivity(&self, energy: &SpatialEnergy) -> SpatialSensitivity {
         let groups = energy.group_count();
         let mut columns = Vec::with_capacity(groups * self.strains.len());
+        let mut rhs = vec![Vector6::zeros(); groups];
         for (j, (w, q)) in self.strains.iter().zip(&self.stiffness).enumerate() {
-            let el = energy.element(j);
+            energy.element(j).group_stresses(w, &mut rhs);
             let factor = Ldlt6::of(q);
-            for g in 0..groups {
-                let rhs = el.group_stress(w, g);
+            for b in &rhs {
                 columns.push(-match &factor {
-                    Some(f) => f.solve(&rhs),
-                    None => q.lu().solve(&rhs).unwrap_or_else(Vector6::zeros),
+                    Some(f) => f.solve(b),
+                    None => q.lu().solve(b).unwrap_or_else(Vector6::zeros),
                 });
             }
         }
