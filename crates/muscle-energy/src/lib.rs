@@ -16,6 +16,10 @@
 //! `P` of all elements at once in structure-of-arrays form for the dynamics' hot loop,
 //! with the same arithmetic as [`ElementEnergy::stress`]; [`ElementLanes`] evaluates `W`,
 //! `P` and `Q` of several elements at once, one per SIMD lane, bit for bit the scalar law.
+//!
+//! [`spatial`] holds the 3D arm's stored energy: fibres at an angle and offset in the
+//! section (longitudinal, transverse, oblique), `P ∈ R⁶`, `Q ∈ R⁶ˣ⁶`, and the presets
+//! `coomm` and `cdc2021` (docs/model.md, "The arm in 3D").
 
 pub mod activation;
 pub mod batch;
@@ -23,6 +27,7 @@ pub mod elastic;
 pub mod force_length;
 pub mod lanes;
 pub mod muscle;
+pub mod spatial;
 pub mod stored_energy;
 
 pub use activation::{ActivationError, Activations};
