@@ -1,8 +1,15 @@
 //! Grasping a sphere (Sec. V-B.2): pull the distal arm onto the object's surface
 //! without penetrating it, and the diagnostics of how well it wraps.
 //!
-//! - Pull: `Σ_i ℓ μ_grasp(s_i) Φ_grasp(q_i)`, `Φ_grasp = dist(∂Ω, r) = | |r − r_obj| − φ_obj |`
-//!   (m), `μ_grasp = 1e5` 1/m on `s ∈ [0.4 L0, L0]` (nodes `s_i = iℓ`), else 0.
+//! - Pull: `Σ_i ℓ μ_grasp(s_i) Φ_ε(g_i)`, `μ_grasp = 1e5` 1/m on `s ∈ [0.4 L0, L0]` (nodes
+//!   `s_i = iℓ`), else 0, on the surface gap `g_i = |r_i − r_obj| − φ_obj − φ(s_i)` (m)
+//!   through `Φ_ε(g) = √(g² + ε²) − ε` (m), `ε = 1e-4` m by default. The paper's
+//!   `Φ_grasp = dist(∂Ω, r) = | |r − r_obj| − φ_obj |` equals `g + φ(s)` wherever the arm
+//!   does not penetrate (`g ≥ 0`), so on the feasible set it is `|g|` plus a constant: the
+//!   same constrained optimum. `|g|` has its kink exactly at contact, where the optimum
+//!   sits, and Newton cannot converge on it; `Φ_ε` is smooth, within `ε` of `|g|`, and its
+//!   slope `g/√(g² + ε²)` is within 0.5 % of 1 for `g ≥ 1 mm`. The optimiser reaches it by
+//!   continuation in `ε` (30 ε, 3 ε, ε; [`Grasp::smoothing`]).
 //! - Obstacle (the paper's `Ψ = (φ_obj + φ(s))² − |r_obj − r(s)|² ≤ 0`): a penalty, the
 //!   paper's augmented state `ξ ∫ c(q) ds` with `c = max(0, φ_obj + φ(s) − |r_obj − r|)²`,
 //!   i.e. the squared penetration depth (m²). `c = 0` exactly where `Ψ ≤ 0`; squaring makes
@@ -137,14 +144,20 @@ pub struct Grasp {
     /// Where the grasping part begins, as a fraction of `L0` (the paper: 0.4); it ends at
     /// the tip.
     pub from_fraction: f64,
+    /// Smoothing length `ε` of the pull `Φ_ε(g) = √(g² + ε²) − ε`, m (> 0; default 1e-4).
+    pub smoothing: f64,
 }
 
 impl Grasp {
     /// Surface gap (m) within which a point of the arm counts as in contact.
     pub const CONTACT_GAP: f64 = 2e-3;
 
+    /// Default smoothing length `ε` of the pull, m.
+    pub const DEFAULT_SMOOTHING: f64 = 1e-4;
+
     /// The paper's grasp of a sphere of radius `object_radius` (m) at `object_center`
-    /// (m): `μ_grasp = 1e5` 1/m on `[0.4 L0, L0]`, penalty `ξ = 1e10` 1/m².
+    /// (m): `μ_grasp = 1e5` 1/m on `[0.4 L0, L0]`, penalty `ξ = 1e10` 1/m², pull smoothed
+    /// over `ε = 1e-4` m.
     pub fn paper(object_center: [f64; 2], object_radius: f64) -> Result<Self, TaskError> {
         Ok(Self {
             obstacle: Obstacle {
@@ -153,12 +166,21 @@ impl Grasp {
             },
             mu_grasp: 1e5,
             from_fraction: 0.4,
+            smoothing: Self::DEFAULT_SMOOTHING,
         })
     }
 
     /// The disc to grasp.
     pub fn disc(&self) -> &Disc {
         &self.obstacle.disc
+    }
+
+    /// `(Φ_ε(g), Φ_ε'(g), Φ_ε''(g))` of the node at pose `q` with radius `arm_radius` (m).
+    fn pull(&self, q: &Pose, arm_radius: f64) -> (f64, f64, f64) {
+        let g = self.disc().surface_gap(q, arm_radius);
+        let e = self.smoothing;
+        let root = g.hypot(e);
+        (root - e, g / root, e * e / (root * root * root))
     }
 
     fn grasping_nodes(&self, arm: &Arm) -> impl Iterator<Item = usize> {
@@ -182,6 +204,14 @@ impl Task for Grasp {
 
     fn validate(&self, arm: &Arm) -> Result<(), TaskError> {
         non_negative("mu_grasp", self.mu_grasp)?;
+        finite("smoothing", self.smoothing)?;
+        if self.smoothing <= 0.0 {
+            return Err(TaskError::OutOfRange {
+                name: "smoothing",
+                value: self.smoothing,
+                allowed: "a length > 0 m",
+            });
+        }
         finite("from_fraction", self.from_fraction)?;
         if !(0.0..=1.0).contains(&self.from_fraction) {
             return Err(TaskError::OutOfRange {
@@ -195,47 +225,46 @@ impl Task for Grasp {
 
     fn cost(&self, arm: &Arm, poses: &[Pose]) -> f64 {
         let w = self.mu_grasp * arm.element_length();
-        let disc = self.disc();
-        let pull: f64 = self
-            .grasping_nodes(arm)
-            .map(|i| ((poses[i].position() - disc.center).norm() - disc.radius).abs())
-            .sum();
+        let radii = arm.node_radii();
+        let pull: f64 = self.grasping_nodes(arm).map(|i| self.pull(&poses[i], radii[i]).0).sum();
         w * pull + self.obstacle.cost(arm, poses)
     }
 
     fn add_gradient(&self, arm: &Arm, poses: &[Pose], gradient: &mut [Vector3<f64>]) {
         let w = self.mu_grasp * arm.element_length();
-        let disc = self.disc();
+        let radii = arm.node_radii();
         for i in self.grasping_nodes(arm) {
-            let d = (poses[i].position() - disc.center).norm();
-            let n = outward(disc, &poses[i]) * (d - disc.radius).signum();
-            gradient[i] += Vector3::new(n.x, n.y, 0.0) * w;
+            let slope = self.pull(&poses[i], radii[i]).1;
+            let n = outward(self.disc(), &poses[i]) * (w * slope);
+            gradient[i] += Vector3::new(n.x, n.y, 0.0);
         }
         self.obstacle.add_gradient(arm, poses, gradient);
     }
 
-    /// The obstacle weight `ξ` scaled by 1e-3, 1e-2, 1e-1: a soft obstacle first (contact
-    /// found while penetration is still cheap), then stiffer ones.
+    /// The pull smoothed over 30 ε, then 3 ε: the contact is found while the pull is
+    /// gentle near the surface, then sharpened (each optimum lies near the next one's).
     fn relaxations(&self) -> Vec<Box<dyn Task>> {
-        [1e-3, 1e-2, 1e-1]
+        [30.0, 3.0]
             .iter()
-            .map(|f| {
-                let obstacle = Obstacle { xi: self.obstacle.xi * f, ..self.obstacle };
-                Box::new(Grasp { obstacle, ..*self }) as Box<dyn Task>
-            })
+            .map(|f| Box::new(Grasp { smoothing: self.smoothing * f, ..*self }) as Box<dyn Task>)
             .collect()
     }
 
     fn add_curvature(&self, arm: &Arm, poses: &[Pose], rows: &mut Vec<CurvatureRow>) {
-        // Outside the disc the distance |r − c| − R has Hessian (I − n nᵀ)/|r − c|: one
-        // tangential row per node. (Inside it is concave; no row.)
+        // ∇²Φ_ε(g(r)) = Φ_ε'' n nᵀ + Φ_ε' (I − n nᵀ)/|r − c|: a normal row, and a
+        // tangential one where Φ_ε' > 0 (outside the contact surface; inside, that part
+        // is concave and left out).
         let w = self.mu_grasp * arm.element_length();
+        let radii = arm.node_radii();
         let disc = self.disc();
         for i in self.grasping_nodes(arm) {
+            let (_, slope, curvature) = self.pull(&poses[i], radii[i]);
+            let n = outward(disc, &poses[i]);
+            let s = (w * curvature).sqrt();
+            rows.push(CurvatureRow { node: i, direction: Vector3::new(n.x * s, n.y * s, 0.0) });
             let d = (poses[i].position() - disc.center).norm();
-            if d > disc.radius {
-                let n = outward(disc, &poses[i]);
-                let s = (w / d).sqrt();
+            if slope > 0.0 && d > 0.0 {
+                let s = (w * slope / d).sqrt();
                 rows.push(CurvatureRow {
                     node: i,
                     direction: Vector3::new(-n.y * s, n.x * s, 0.0),
