@@ -33,6 +33,7 @@
 
 pub mod adjoint;
 pub mod grasp;
+pub mod grasp_plan;
 pub mod hessian;
 pub mod optimizer;
 pub mod problem;
@@ -40,6 +41,7 @@ pub mod reach;
 pub mod task;
 
 pub use grasp::{Disc, Grasp, GraspDiagnostics, Obstacle};
+pub use grasp_plan::{GraspPlan, PlanError, PlanOptions, Stage};
 pub use hessian::HessianOperator;
 pub use optimizer::{
     Method, OptimizeError, OptimizerOptions, Report, Solution, UnknownMethod, default_starts,

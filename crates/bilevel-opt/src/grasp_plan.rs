@@ -1,0 +1,305 @@
+//! How the arm gets from rest to a static grasp without passing through the object: reach,
+//! then a bend that travels along the object to the tip (as octopus arms reach and wrap,
+//! Gutfreund et al. 1996), as a schedule of ramped, then held, activations.
+//!
+//! The statics is pointwise (eq. (13): `P(w_j; α_j) = 0` in each element), so activating
+//! the grasp's activations `α*` on `s < s_k` only and leaving `α = 0` beyond gives, exactly,
+//! the grasp's shape on `s < s_k` continued by the straight tangent at `s_k`.
+//!
+//! - Reach: the first stage ramps `α*` on `s < s_c`, `s_c` the first point of the grasp in
+//!   contact with the object, so the arm ends on the grasp's approach with its distal part
+//!   straight along the tangent at `s_c`, which touches the object there and does not
+//!   enter it (the grasp does not penetrate).
+//! - Wrap: each further stage moves the front `s_k` along the grasp towards the tip. On the
+//!   contact arc the straight part is tangent to the object's surface (a tangent to the
+//!   circle of radius `φ_obj + φ(s_k)` about the object's centre does not enter the object,
+//!   and the arm tapers), so the arm lays itself onto the object instead of sweeping into
+//!   it, whatever the wrap angle.
+//!
+//! Between ramps the activations are held, so Proposition 2 (`H` non-increasing) holds in
+//! each hold. The static family along every ramp is sampled and its smallest gap to the
+//! object reported ([`Stage::min_gap`]): a plan that would cut through the object is
+//! visible, not assumed away.
+
+use crate::grasp::{Disc, GraspDiagnostics};
+use muscle_energy::{Activations, StoredEnergy};
+use rod_kinematics::Pose;
+use statics_solver::{StaticsError, solve};
+
+/// How the travelling bend is timed and checked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanOptions {
+    /// Number of wrap stages after the reach (≥ 1): the front advances from the first
+    /// contact `s_c` to the tip by `(L0 − s_c) / stages` per stage.
+    pub stages: usize,
+    /// Duration of each stage's ramp, s (> 0).
+    pub ramp_seconds: f64,
+    /// Hold after each stage's ramp but the last, s (≥ 0).
+    pub hold_seconds: f64,
+    /// Hold after the last ramp for the arm to settle on the grasp, s (≥ 0).
+    pub settle_seconds: f64,
+    /// Static equilibria sampled along each ramp for [`Stage::min_gap`] (≥ 1; the ramp's
+    /// end is always one of them).
+    pub checks_per_ramp: usize,
+    /// How far below the grasp's own smallest gap (or below contact, if the grasp does
+    /// not touch) a sampled equilibrium may dip into the object, m (≥ 0).
+    pub tolerance: f64,
+}
+
+impl Default for PlanOptions {
+    /// Eight wrap stages, 0.35 s ramps and 0.05 s holds, then 2 s to settle (damping rate
+    /// 6 s⁻¹: the slowest motion decays as `e^(−3t)`).
+    fn default() -> Self {
+        Self {
+            stages: 8,
+            ramp_seconds: 0.35,
+            hold_seconds: 0.05,
+            settle_seconds: 2.0,
+            checks_per_ramp: 4,
+            tolerance: 2.5e-4,
+        }
+    }
+}
+
+/// Bad plan options or inputs.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    /// An option out of range.
+    #[error("plan option `{name}` = {value}: {allowed}")]
+    Options {
+        /// The option's name.
+        name: &'static str,
+        /// The value given, printed.
+        value: String,
+        /// What is allowed.
+        allowed: &'static str,
+    },
+    /// The grasp's activations do not fit the arm.
+    #[error("grasp activations are {got} values; the arm has {expected} (muscles × elements)")]
+    Shape {
+        /// `M · N`.
+        expected: usize,
+        /// Values given.
+        got: usize,
+    },
+    /// A static equilibrium along the plan could not be found.
+    #[error("statics failed along the grasp plan: {0}")]
+    Statics(#[from] StaticsError),
+}
+
+/// One stage of the plan: ramp the activations from the previous stage's to these over
+/// `[start, start + ramp]`, then hold them.
+#[derive(Clone, Debug)]
+pub struct Stage {
+    /// The activations held after the ramp: `α*` on `s < front`, 0 beyond.
+    pub activations: Activations,
+    /// Where the bend's front is after this stage, m of arc length.
+    pub front: f64,
+    /// When the ramp begins, s.
+    pub start: f64,
+    /// The ramp's duration, s.
+    pub ramp: f64,
+    /// The static shape these activations hold (N + 1 nodal poses, m, m, rad).
+    pub shape: Vec<Pose>,
+    /// Smallest gap between the arm's surface and the object over the static equilibria
+    /// sampled along the ramp (nodes 1..N), m (negative: penetration).
+    pub min_gap: f64,
+}
+
+/// A schedule that brings the arm from rest (`α = 0`) to the grasp `α*`.
+#[derive(Clone, Debug)]
+pub struct GraspPlan {
+    /// The stages in time order; the last one's activations are `α*`.
+    pub stages: Vec<Stage>,
+    /// When the last stage's settling hold ends, s.
+    pub final_time: f64,
+    clears: bool,
+}
+
+/// What the arm beyond the front holds while the front travels to the first contact: one
+/// uniform activation per muscle (`[0, 0, 0]`: straight, the plain reach).
+const CURLS: [[f64; 3]; 7] = [
+    [0.0, 0.0, 0.0],
+    [0.5, 0.0, 0.0],
+    [0.0, 0.5, 0.0],
+    [1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [1.0, 0.0, 1.0],
+    [0.0, 1.0, 1.0],
+];
+
+/// Steps in which the front travels from the base to the first contact: 1 (a single
+/// reach) or a few (a bend travelling from the base); each is tried with the curl beyond
+/// the front ramped together with the first step, then with the whole arm curled first.
+const REACH_STEPS: [usize; 3] = [1, 3, 6];
+
+impl GraspPlan {
+    /// Surface gap (m) below which a node of the grasp counts as touching the object: where
+    /// the reach ends and the wrap begins.
+    pub const TOUCH_GAP: f64 = 1e-4;
+
+    /// A plan from rest to the static grasp of `object` with activations `grasp` on the arm
+    /// of `energy` (see the module docs): the first of the candidate reaches (straight or
+    /// curled distal part, in one or several steps) whose sampled static family stays
+    /// within [`PlanOptions::tolerance`] of the grasp's own smallest gap, else the one that
+    /// comes closest ([`GraspPlan::clears`] tells which).
+    pub fn new(
+        energy: &StoredEnergy,
+        object: &Disc,
+        grasp: &Activations,
+        options: &PlanOptions,
+    ) -> Result<Self, PlanError> {
+        check(options)?;
+        let (muscles, elements) = (energy.muscle_count(), energy.elements());
+        if grasp.muscles() != muscles || grasp.elements() != elements {
+            return Err(PlanError::Shape {
+                expected: muscles * elements,
+                got: grasp.as_slice().len(),
+            });
+        }
+        let arm = energy.arm();
+        let target = solve(energy, grasp)?.poses;
+        let target_gap = gap(object, energy, &target);
+        let radii = arm.node_radii();
+        // Node i ends element i − 1: activating the elements before it lays the grasp's
+        // shape up to that node.
+        let touch = (1..=elements)
+            .find(|&i| object.surface_gap(&target[i], radii[i]) <= Self::TOUCH_GAP)
+            .unwrap_or(elements);
+        let rest = elements - touch;
+        let wrap = (1..=options.stages).map(|k| (touch + (k * rest).div_ceil(options.stages), 0));
+        let mut best: Option<GraspPlan> = None;
+        for (steps, curl_first) in REACH_STEPS.iter().flat_map(|&s| [(s, false), (s, true)]) {
+            for (curl, profile) in CURLS.iter().enumerate() {
+                if curl > 0 && muscles != profile.len() {
+                    break;
+                }
+                if curl == 0 && curl_first {
+                    continue;
+                }
+                // (front element, curl index beyond it) of each stage; curling the whole
+                // arm first keeps it short while it turns.
+                let mut fronts: Vec<(usize, usize)> = Vec::new();
+                if curl_first {
+                    fronts.push((0, curl));
+                }
+                fronts.extend((1..=steps).map(|k| ((k * touch).div_ceil(steps), curl)));
+                if curl > 0 {
+                    fronts.push((touch, 0));
+                }
+                fronts.extend(wrap.clone());
+                fronts.dedup();
+                let plan = Self::build(energy, object, grasp, options, &fronts, target_gap)?;
+                if plan.clears {
+                    return Ok(plan);
+                }
+                if best.as_ref().is_none_or(|b| plan.min_gap() > b.min_gap()) {
+                    best = Some(plan);
+                }
+            }
+        }
+        Ok(best.expect("at least one candidate is built"))
+    }
+
+    fn build(
+        energy: &StoredEnergy,
+        object: &Disc,
+        grasp: &Activations,
+        options: &PlanOptions,
+        fronts: &[(usize, usize)],
+        target_gap: f64,
+    ) -> Result<Self, PlanError> {
+        let (muscles, elements) = (energy.muscle_count(), energy.elements());
+        let mut previous = Activations::zeros(muscles, elements);
+        let mut stages = Vec::with_capacity(fronts.len());
+        let mut start = 0.0;
+        for &(front_element, curl) in fronts {
+            let mut values = vec![0.0; muscles * elements];
+            values[..front_element * muscles]
+                .copy_from_slice(&grasp.as_slice()[..front_element * muscles]);
+            if curl > 0 {
+                for chunk in values[front_element * muscles..].chunks_exact_mut(muscles) {
+                    chunk.copy_from_slice(&CURLS[curl]);
+                }
+            }
+            let next = Activations::from_element_major(muscles, values)
+                .expect("a grasp's activations and the curls lie in [0, 1]");
+            let mut min_gap = f64::INFINITY;
+            let mut shape = Vec::new();
+            for c in 1..=options.checks_per_ramp {
+                let f = c as f64 / options.checks_per_ramp as f64;
+                let mixed: Vec<f64> = previous
+                    .as_slice()
+                    .iter()
+                    .zip(next.as_slice())
+                    .map(|(a, b)| a + f * (b - a))
+                    .collect();
+                let mixed = Activations::from_element_major(muscles, mixed)
+                    .expect("a mix of activations in [0, 1] lies in [0, 1]");
+                shape = solve(energy, &mixed)?.poses;
+                min_gap = min_gap.min(gap(object, energy, &shape));
+            }
+            stages.push(Stage {
+                activations: next.clone(),
+                front: energy.arm().node_s(front_element),
+                start,
+                ramp: options.ramp_seconds,
+                shape,
+                min_gap,
+            });
+            start += options.ramp_seconds + options.hold_seconds;
+            previous = next;
+        }
+        let final_time = start - options.hold_seconds + options.settle_seconds;
+        let lowest = stages.iter().map(|s| s.min_gap).fold(f64::INFINITY, f64::min);
+        let clears = lowest >= target_gap.min(0.0) - options.tolerance;
+        Ok(Self { stages, final_time, clears })
+    }
+
+    /// The smallest gap to the object over every stage's sampled static family, m.
+    pub fn min_gap(&self) -> f64 {
+        self.stages.iter().map(|s| s.min_gap).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Whether every sampled static equilibrium of the plan stays within
+    /// [`PlanOptions::tolerance`] of the grasp's own smallest gap (or of contact).
+    pub fn clears(&self) -> bool {
+        self.clears
+    }
+
+    /// The stages as schedule pieces `(start s, ramp s, activations)`, preceded by rest at
+    /// `t = 0`: what `dynamics_sim::Schedule::from_pieces` takes.
+    pub fn pieces(&self, muscles: usize, elements: usize) -> Vec<(f64, f64, Activations)> {
+        let mut pieces = vec![(0.0, 0.0, Activations::zeros(muscles, elements))];
+        pieces.extend(self.stages.iter().map(|s| (s.start, s.ramp, s.activations.clone())));
+        pieces
+    }
+}
+
+/// Smallest surface gap of `poses` to `object` over nodes 1..N, m.
+fn gap(object: &Disc, energy: &StoredEnergy, poses: &[Pose]) -> f64 {
+    GraspDiagnostics::of(object, energy.arm(), poses, 0.0).min_gap
+}
+
+fn check(o: &PlanOptions) -> Result<(), PlanError> {
+    let bad = |name, value: String, allowed| Err(PlanError::Options { name, value, allowed });
+    if o.stages == 0 {
+        return bad("stages", o.stages.to_string(), "at least 1 stage");
+    }
+    if o.checks_per_ramp == 0 {
+        return bad("checks_per_ramp", o.checks_per_ramp.to_string(), "at least 1 check");
+    }
+    if !(o.ramp_seconds.is_finite() && o.ramp_seconds > 0.0) {
+        return bad("ramp_seconds", o.ramp_seconds.to_string(), "a finite duration > 0 s");
+    }
+    for (name, v) in [
+        ("hold_seconds", o.hold_seconds),
+        ("settle_seconds", o.settle_seconds),
+        ("tolerance", o.tolerance),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return bad(name, v.to_string(), "a finite number ≥ 0 (s, or m for the tolerance)");
+        }
+    }
+    Ok(())
+}
