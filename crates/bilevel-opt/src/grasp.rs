@@ -9,7 +9,7 @@
 //!   same constrained optimum. `|g|` has its kink exactly at contact, where the optimum
 //!   sits, and Newton cannot converge on it; `Φ_ε` is smooth, within `ε` of `|g|`, and its
 //!   slope `g/√(g² + ε²)` is within 0.5 % of 1 for `g ≥ 1 mm`. The optimiser reaches it by
-//!   continuation in `ε` (30 ε, 3 ε, ε; [`Grasp::smoothing`]).
+//!   continuation in `ε` together with `ξ` ([`Grasp::smoothing`], [`Task::relaxations`]).
 //! - Obstacle (the paper's `Ψ = (φ_obj + φ(s))² − |r_obj − r(s)|² ≤ 0`): a penalty, the
 //!   paper's augmented state `ξ ∫ c(q) ds` with `c = max(0, φ_obj + φ(s) − |r_obj − r|)²`,
 //!   i.e. the squared penetration depth (m²). `c = 0` exactly where `Ψ ≤ 0`; squaring makes
@@ -241,12 +241,17 @@ impl Task for Grasp {
         self.obstacle.add_gradient(arm, poses, gradient);
     }
 
-    /// The pull smoothed over 30 ε, then 3 ε: the contact is found while the pull is
-    /// gentle near the surface, then sharpened (each optimum lies near the next one's).
+    /// `(ξ, ε)` scaled by `(1e-3, 100)`, `(1e-2, 10)`, `(1e-1, 3)`: the contact is found
+    /// while the obstacle is soft and the pull gentle near the surface, then both are
+    /// sharpened (each optimum lies near the next one's).
     fn relaxations(&self) -> Vec<Box<dyn Task>> {
-        [30.0, 3.0]
+        [(1e-3, 100.0), (1e-2, 10.0), (1e-1, 3.0)]
             .iter()
-            .map(|f| Box::new(Grasp { smoothing: self.smoothing * f, ..*self }) as Box<dyn Task>)
+            .map(|&(xi, eps)| {
+                let obstacle = Obstacle { xi: self.obstacle.xi * xi, ..self.obstacle };
+                Box::new(Grasp { obstacle, smoothing: self.smoothing * eps, ..*self })
+                    as Box<dyn Task>
+            })
             .collect()
     }
 
