@@ -6,11 +6,16 @@
 //! the grasp's activations `α*` on `s < s_k` only and leaving `α = 0` beyond gives, exactly,
 //! the grasp's shape on `s < s_k` continued by the straight tangent at `s_k`.
 //!
-//! - Reach: the first stage ramps `α*` on `s < s_c`, `s_c` the first point of the grasp in
-//!   contact with the object, so the arm ends on the grasp's approach with its distal part
-//!   straight along the tangent at `s_c`, which touches the object there and does not
-//!   enter it (the grasp does not penetrate).
-//! - Wrap: each further stage moves the front `s_k` along the grasp towards the tip. On the
+//! - Reach: the front goes from the base to `s_c`, the first point of the grasp touching
+//!   the object, so the arm ends on the grasp's approach with its distal part straight
+//!   along the tangent at `s_c`, which touches the object there without entering it. A
+//!   straight distal arm can sweep through the object on the way (when the grasp turns by
+//!   more than half a turn after a point, that point's tangent crosses the object), so
+//!   the reach is the first of a few candidates whose sampled static family clears the
+//!   object: in one or several steps, with the arm beyond the front straight or curled
+//!   (one muscle, or it with the transverse one, uniformly; the whole arm curled first or
+//!   not), a curl being let go at `s_c`.
+//! - Wrap: each further stage moves the front along the grasp towards the tip. On the
 //!   contact arc the straight part is tangent to the object's surface (a tangent to the
 //!   circle of radius `φ_obj + φ(s_k)` about the object's centre does not enter the object,
 //!   and the arm tapers), so the arm lays itself onto the object instead of sweeping into
@@ -18,23 +23,31 @@
 //!
 //! Between ramps the activations are held, so Proposition 2 (`H` non-increasing) holds in
 //! each hold. The static family along every ramp is sampled and its smallest gap to the
-//! object reported ([`Stage::min_gap`]): a plan that would cut through the object is
-//! visible, not assumed away.
+//! object reported ([`Stage::min_gap`], [`GraspPlan::clears`]): a plan that would cut
+//! through the object is visible, not assumed away. The check is static: the moving arm
+//! lags its static family, and a simulation with the object present is what shows that
+//! it arrives.
 
 use crate::grasp::{Disc, GraspDiagnostics};
 use muscle_energy::{Activations, StoredEnergy};
 use rod_kinematics::Pose;
 use statics_solver::{StaticsError, solve};
 
-/// How the travelling bend is timed and checked.
+/// How the plan is timed and checked.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlanOptions {
     /// Number of wrap stages after the reach (≥ 1): the front advances from the first
     /// contact `s_c` to the tip by `(L0 − s_c) / stages` per stage.
     pub stages: usize,
-    /// Duration of each stage's ramp, s (> 0).
+    /// Duration of each reach stage's ramp (front from the base to the first contact), s
+    /// (> 0). The whole distal arm swings in the reach: it needs the arm's own response
+    /// time (about 1 s at the default damping).
+    pub reach_ramp_seconds: f64,
+    /// Hold after the reach, for the arm to settle on the approach before it wraps, s (≥ 0).
+    pub reach_hold_seconds: f64,
+    /// Duration of each wrap stage's ramp, s (> 0).
     pub ramp_seconds: f64,
-    /// Hold after each stage's ramp but the last, s (≥ 0).
+    /// Hold after each wrap stage's ramp but the last, s (≥ 0).
     pub hold_seconds: f64,
     /// Hold after the last ramp for the arm to settle on the grasp, s (≥ 0).
     pub settle_seconds: f64,
@@ -47,13 +60,15 @@ pub struct PlanOptions {
 }
 
 impl Default for PlanOptions {
-    /// Eight wrap stages, 0.35 s ramps and 0.05 s holds, then 2 s to settle (damping rate
-    /// 6 s⁻¹: the slowest motion decays as `e^(−3t)`).
+    /// A 1.5 s reach held 1 s, eight wrap stages of 0.3 s ramps and 0.1 s holds, then 2 s
+    /// to settle (damping rate 6 s⁻¹: the slowest motion decays as `e^(−3t)`).
     fn default() -> Self {
         Self {
             stages: 8,
-            ramp_seconds: 0.35,
-            hold_seconds: 0.05,
+            reach_ramp_seconds: 1.5,
+            reach_hold_seconds: 1.0,
+            ramp_seconds: 0.3,
+            hold_seconds: 0.1,
             settle_seconds: 2.0,
             checks_per_ramp: 4,
             tolerance: 2.5e-4,
@@ -189,7 +204,7 @@ impl GraspPlan {
                 }
                 fronts.extend(wrap.clone());
                 fronts.dedup();
-                let plan = Self::build(energy, object, grasp, options, &fronts, target_gap)?;
+                let plan = Self::build(energy, object, grasp, options, &fronts, touch, target_gap)?;
                 if plan.clears {
                     return Ok(plan);
                 }
@@ -207,12 +222,14 @@ impl GraspPlan {
         grasp: &Activations,
         options: &PlanOptions,
         fronts: &[(usize, usize)],
+        touch: usize,
         target_gap: f64,
     ) -> Result<Self, PlanError> {
         let (muscles, elements) = (energy.muscle_count(), energy.elements());
+        let touch_s = energy.arm().node_s(touch);
         let mut previous = Activations::zeros(muscles, elements);
         let mut stages = Vec::with_capacity(fronts.len());
-        let mut start = 0.0;
+        let (mut start, mut last_hold) = (0.0, 0.0);
         for &(front_element, curl) in fronts {
             let mut values = vec![0.0; muscles * elements];
             values[..front_element * muscles]
@@ -239,18 +256,28 @@ impl GraspPlan {
                 shape = solve(energy, &mixed)?.poses;
                 min_gap = min_gap.min(gap(object, energy, &shape));
             }
+            let reach = front_element <= touch;
+            let (ramp, hold) = if reach {
+                (options.reach_ramp_seconds, 0.0)
+            } else {
+                (options.ramp_seconds, options.hold_seconds)
+            };
+            if !reach && stages.last().is_some_and(|s: &Stage| s.front <= touch_s) {
+                start += options.reach_hold_seconds;
+            }
             stages.push(Stage {
                 activations: next.clone(),
                 front: energy.arm().node_s(front_element),
                 start,
-                ramp: options.ramp_seconds,
+                ramp,
                 shape,
                 min_gap,
             });
-            start += options.ramp_seconds + options.hold_seconds;
+            start += ramp + hold;
+            last_hold = hold;
             previous = next;
         }
-        let final_time = start - options.hold_seconds + options.settle_seconds;
+        let final_time = start - last_hold + options.settle_seconds;
         let lowest = stages.iter().map(|s| s.min_gap).fold(f64::INFINITY, f64::min);
         let clears = lowest >= target_gap.min(0.0) - options.tolerance;
         Ok(Self { stages, final_time, clears })
@@ -289,10 +316,15 @@ fn check(o: &PlanOptions) -> Result<(), PlanError> {
     if o.checks_per_ramp == 0 {
         return bad("checks_per_ramp", o.checks_per_ramp.to_string(), "at least 1 check");
     }
-    if !(o.ramp_seconds.is_finite() && o.ramp_seconds > 0.0) {
-        return bad("ramp_seconds", o.ramp_seconds.to_string(), "a finite duration > 0 s");
+    for (name, v) in
+        [("reach_ramp_seconds", o.reach_ramp_seconds), ("ramp_seconds", o.ramp_seconds)]
+    {
+        if !(v.is_finite() && v > 0.0) {
+            return bad(name, v.to_string(), "a finite duration > 0 s");
+        }
     }
     for (name, v) in [
+        ("reach_hold_seconds", o.reach_hold_seconds),
         ("hold_seconds", o.hold_seconds),
         ("settle_seconds", o.settle_seconds),
         ("tolerance", o.tolerance),

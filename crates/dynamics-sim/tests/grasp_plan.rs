@@ -20,16 +20,22 @@ struct Outcome {
     max_penetration: f64,
     max_node_error: f64,
     max_relative_rise: f64,
+    /// Per stage, the largest node distance (m) from the stage's static shape at the end
+    /// of its hold (diagnostic).
+    stage_errors: Vec<f64>,
 }
 
-fn simulate_plan(center: [f64; 2], radius: f64) -> Outcome {
+/// `None` when the plan's static family does not clear the object.
+fn simulate_plan(center: [f64; 2], radius: f64) -> Option<Outcome> {
     let energy = StoredEnergy::octopus(Arm::default(), &MuscleParameters::default()).unwrap();
     let grasp = Grasp::paper(center, radius).unwrap();
     let problem = Problem::new(energy.clone(), grasp).unwrap();
     let sol = optimize(&problem, &OptimizerOptions::default()).unwrap();
     let plan =
         GraspPlan::new(&energy, grasp.disc(), &sol.activations, &PlanOptions::default()).unwrap();
-    assert!(plan.clears(), "{center:?} {radius}: plan dips {} m into the object", plan.min_gap());
+    if !plan.clears() {
+        return None;
+    }
     let (m, n) = (energy.muscle_count(), energy.elements());
     let schedule = Schedule::from_pieces(plan.pieces(m, n)).unwrap();
     let obstacle =
@@ -39,7 +45,7 @@ fn simulate_plan(center: [f64; 2], radius: f64) -> Outcome {
     let mut rec = Recording::new(RecordOptions {
         sampling: Sampling::Rate(500.0),
         shape: true,
-        probe_times: Vec::new(),
+        probe_times: plan.stages.iter().skip(1).map(|s| s.start).collect(),
     });
     sim.run_until(plan.final_time, &mut rec).unwrap();
     let arm = energy.arm();
@@ -54,19 +60,32 @@ fn simulate_plan(center: [f64; 2], radius: f64) -> Outcome {
         .fold(0.0, f64::max);
     let max_relative_rise =
         rec.monotonicity().iter().map(|p| p.relative_rise).fold(f64::NEG_INFINITY, f64::max);
+    let stage_errors = rec
+        .probes
+        .iter()
+        .zip(&plan.stages)
+        .map(|(p, s)| {
+            p.poses
+                .iter()
+                .zip(&s.shape)
+                .map(|(a, b)| (a.position() - b.position()).norm())
+                .fold(0.0, f64::max)
+        })
+        .collect();
     let out = Outcome {
         static_contact: grasp.diagnostics(arm, &sol.equilibrium.poses).contact_fraction,
         final_contact: grasp.diagnostics(arm, last).contact_fraction,
         max_penetration,
         max_node_error,
         max_relative_rise,
+        stage_errors,
     };
     println!("{center:?} r {radius}: {out:?}, optimiser {:?}", sol.report);
-    out
+    Some(out)
 }
 
 fn check(center: [f64; 2], radius: f64) {
-    let o = simulate_plan(center, radius);
+    let o = simulate_plan(center, radius).expect("the plan's static family clears the object");
     assert!(o.final_contact >= 0.9 * o.static_contact, "{center:?} {radius}: {o:?}");
     assert!(o.max_node_error <= 5e-4, "{center:?} {radius}: {o:?}");
     assert!(o.max_penetration <= 1e-3, "{center:?} {radius}: {o:?}");
@@ -76,4 +95,24 @@ fn check(center: [f64; 2], radius: f64) {
 #[test]
 fn the_paper_sphere_is_wrapped_without_being_entered() {
     check([0.12, 0.12], 0.02);
+}
+
+#[test]
+fn the_other_placements_of_the_issue_are_wrapped_without_being_entered() {
+    for (center, radius) in [([0.08, 0.12], 0.025), ([0.15, -0.05], 0.02), ([0.10, 0.08], 0.015)] {
+        check(center, radius);
+    }
+}
+
+#[test]
+fn spheres_below_the_arm_near_its_base_and_of_1_to_3_cm_are_wrapped_without_being_entered() {
+    for (center, radius) in [
+        ([0.06, -0.08], 0.01),
+        ([0.10, -0.04], 0.01),
+        ([0.07, 0.06], 0.012),
+        ([0.10, 0.03], 0.01),
+        ([0.13, 0.09], 0.03),
+    ] {
+        check(center, radius);
+    }
 }
