@@ -11,8 +11,8 @@
 //!   along the tangent at `s_c`, which touches the object there without entering it. A
 //!   straight distal arm can sweep through the object on the way (when the grasp turns by
 //!   more than half a turn after a point, that point's tangent crosses the object), so
-//!   the reach is the first of a few candidates whose sampled static family clears the
-//!   object: in one or several steps, with the arm beyond the front straight or curled
+//!   the reach is chosen among a few candidates whose sampled static family clears the
+//!   object, keeping furthest from it before touching: in one or several steps, with the arm beyond the front straight or curled
 //!   (one muscle, or it with the transverse one, uniformly; the whole arm curled first or
 //!   not), a curl being let go at `s_c`.
 //! - Wrap: each further stage moves the front along the grasp towards the tip. On the
@@ -70,7 +70,7 @@ impl Default for PlanOptions {
             ramp_seconds: 0.3,
             hold_seconds: 0.1,
             settle_seconds: 2.0,
-            checks_per_ramp: 4,
+            checks_per_ramp: 16,
             tolerance: 2.5e-4,
         }
     }
@@ -129,6 +129,8 @@ pub struct GraspPlan {
     /// When the last stage's settling hold ends, s.
     pub final_time: f64,
     clears: bool,
+    /// Smallest sampled gap of the reach before its final, touching, equilibrium, m.
+    reach_margin: f64,
 }
 
 /// What the arm beyond the front holds while the front travels to the first contact: one
@@ -154,10 +156,10 @@ impl GraspPlan {
     pub const TOUCH_GAP: f64 = 1e-4;
 
     /// A plan from rest to the static grasp of `object` with activations `grasp` on the arm
-    /// of `energy` (see the module docs): the first of the candidate reaches (straight or
-    /// curled distal part, in one or several steps) whose sampled static family stays
-    /// within [`PlanOptions::tolerance`] of the grasp's own smallest gap, else the one that
-    /// comes closest ([`GraspPlan::clears`] tells which).
+    /// of `energy` (see the module docs): of the candidate reaches whose sampled static
+    /// family stays within [`PlanOptions::tolerance`] of the grasp's own smallest gap, the
+    /// one that keeps furthest from the object before it touches (the moving arm lags its
+    /// static family); if none does, the one that comes closest ([`GraspPlan::clears`]).
     pub fn new(
         energy: &StoredEnergy,
         object: &Disc,
@@ -205,10 +207,13 @@ impl GraspPlan {
                 fronts.extend(wrap.clone());
                 fronts.dedup();
                 let plan = Self::build(energy, object, grasp, options, &fronts, touch, target_gap)?;
-                if plan.clears {
-                    return Ok(plan);
-                }
-                if best.as_ref().is_none_or(|b| plan.min_gap() > b.min_gap()) {
+                let better = match &best {
+                    None => true,
+                    Some(b) if plan.clears != b.clears => plan.clears,
+                    Some(b) if plan.clears => plan.reach_margin > b.reach_margin,
+                    Some(b) => plan.min_gap() > b.min_gap(),
+                };
+                if better {
                     best = Some(plan);
                 }
             }
@@ -230,7 +235,10 @@ impl GraspPlan {
         let mut previous = Activations::zeros(muscles, elements);
         let mut stages = Vec::with_capacity(fronts.len());
         let (mut start, mut last_hold) = (0.0, 0.0);
-        for &(front_element, curl) in fronts {
+        let mut reach_margin = f64::INFINITY;
+        for (k, &(front_element, curl)) in fronts.iter().enumerate() {
+            let reach = front_element <= touch;
+            let last_reach = reach && fronts.get(k + 1).is_none_or(|f| f.0 > touch);
             let mut values = vec![0.0; muscles * elements];
             values[..front_element * muscles]
                 .copy_from_slice(&grasp.as_slice()[..front_element * muscles]);
@@ -254,9 +262,12 @@ impl GraspPlan {
                 let mixed = Activations::from_element_major(muscles, mixed)
                     .expect("a mix of activations in [0, 1] lies in [0, 1]");
                 shape = solve(energy, &mixed)?.poses;
-                min_gap = min_gap.min(gap(object, energy, &shape));
+                let g = gap(object, energy, &shape);
+                min_gap = min_gap.min(g);
+                if reach && !(last_reach && c == options.checks_per_ramp) {
+                    reach_margin = reach_margin.min(g);
+                }
             }
-            let reach = front_element <= touch;
             let (ramp, hold) = if reach {
                 (options.reach_ramp_seconds, 0.0)
             } else {
@@ -280,7 +291,7 @@ impl GraspPlan {
         let final_time = start - last_hold + options.settle_seconds;
         let lowest = stages.iter().map(|s| s.min_gap).fold(f64::INFINITY, f64::min);
         let clears = lowest >= target_gap.min(0.0) - options.tolerance;
-        Ok(Self { stages, final_time, clears })
+        Ok(Self { stages, final_time, clears, reach_margin })
     }
 
     /// The smallest gap to the object over every stage's sampled static family, m.
