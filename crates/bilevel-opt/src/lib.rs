@@ -35,6 +35,7 @@
 
 pub mod adjoint;
 pub mod grasp;
+pub mod grasp_plan;
 pub mod hessian;
 pub mod optimizer;
 pub mod problem;
@@ -43,6 +44,7 @@ pub mod sweep;
 pub mod task;
 
 pub use grasp::{Disc, Grasp, GraspDiagnostics, Obstacle};
+pub use grasp_plan::{GraspPlan, PlanError, PlanOptions, Stage};
 pub use hessian::HessianOperator;
 pub use optimizer::{
     Method, OptimizeError, OptimizerOptions, Report, Solution, UnknownMethod, default_starts,
