@@ -1,24 +1,19 @@
 //! Property tests of the stored energy: the analytic derivatives are the derivatives.
 
 use muscle_energy::{
-    LM_BOTTOM, LM_TOP, Longitudinal, Muscle, MuscleParameters, Side, StoredEnergy, TM, Transverse,
+    LM_BOTTOM, LM_TOP, Longitudinal, Muscle, MuscleParameters, Side, TM, Transverse,
 };
 use proptest::prelude::*;
 use rod_kinematics::{Arm, Strain};
+use test_support::{config, energy, strategies};
 
-fn energy() -> StoredEnergy {
-    StoredEnergy::octopus(Arm::default(), &MuscleParameters::default()).unwrap()
-}
-
-/// A random element, strain and activations. `κ` is drawn as the dimensionless
-/// `φ κ ∈ [−1.2, 1.2]` (beyond that a longitudinal fibre would stretch past 2 or
-/// shorten below 0), so it is physically reachable at that radius.
+/// A random element of the paper's arm (N = 100), a strain it can reach (`ν1 ∈ [0.5,
+/// 1.7]`, `|ν2| ≤ 0.05`, `|φ κ| ≤ 1.2`) and random activations.
 fn case() -> impl Strategy<Value = (usize, Strain, [f64; 3])> {
-    (0usize..100, 0.5..1.7f64, -0.05..0.05f64, -1.2..1.2f64, [0.0..=1.0f64, 0.0..=1.0, 0.0..=1.0])
-        .prop_map(|(j, nu1, nu2, phik, u)| {
-            let radius = Arm::default().section(j).radius;
-            (j, Strain::new(nu1, nu2, phik / radius), u)
-        })
+    (0usize..100).prop_flat_map(|j| {
+        let u = [0.0..=1.0f64, 0.0..=1.0, 0.0..=1.0];
+        (Just(j), strategies::strain(&test_support::arm(100), j, 0.5..1.7, 0.05, 1.2), u)
+    })
 }
 
 /// Central difference step per strain component: relative to the scale of each.
@@ -33,36 +28,40 @@ fn shift(w: &Strain, k: usize, h: f64) -> Strain {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(config(256))]
 
-    /// `P = ∂W/∂w` and `Q = ∂P/∂w` agree with central differences to a relative
-    /// 1e-6 of the element's elastic scale, wherever no fibre is within 1e-4 of a kink.
+    /// `P = ∂W/∂w` and `Q = ∂P/∂w` agree with central differences to 2e-9 of the
+    /// element's elastic scale (observed 5e-10), wherever no fibre is within 1e-4 of a kink.
     #[test]
     fn stress_and_stiffness_are_the_gradient_and_hessian_of_the_energy((j, w, u) in case()) {
-        let e = energy();
+        let e = energy(100);
         let el = e.element(j);
         prop_assume!(!el.near_kink(&w, 1e-4));
         let (p, q) = el.stress_and_stiffness(&w, &u);
         let r = el.section.radius;
         // Scales: force ~ EA, couple ~ EA φ, stiffness entries accordingly.
         let scale = [el.elastic.ea, el.elastic.ea, el.elastic.ea * r];
+        let (mut worst_p, mut worst_q) = (0.0f64, 0.0f64);
         for k in 0..3 {
             let h = step(k, r);
             let fd = (el.energy(&shift(&w, k, h), &u) - el.energy(&shift(&w, k, -h), &u)) / (2.0 * h);
-            prop_assert!((fd - p[k]).abs() <= 1e-6 * scale[k], "P[{k}]: fd {fd} analytic {}", p[k]);
+            worst_p = worst_p.max((fd - p[k]).abs() / scale[k]);
+            prop_assert!((fd - p[k]).abs() <= 2e-9 * scale[k], "P[{k}]: fd {fd} analytic {}", p[k]);
             let fd_col = (el.stress(&shift(&w, k, h), &u) - el.stress(&shift(&w, k, -h), &u)) / (2.0 * h);
             for i in 0..3 {
                 let s = scale[i] * if k == 2 { r } else { 1.0 };
-                prop_assert!((fd_col[i] - q[(i, k)]).abs() <= 1e-6 * s / 1.0_f64.max(1.0),
+                worst_q = worst_q.max((fd_col[i] - q[(i, k)]).abs() / s);
+                prop_assert!((fd_col[i] - q[(i, k)]).abs() <= 2e-9 * s,
                     "Q[{i},{k}]: fd {} analytic {}", fd_col[i], q[(i, k)]);
             }
         }
+        println!("observed: P {worst_p:.1e}, Q {worst_q:.1e} of the elastic scale");
     }
 
     /// `∂P/∂u^m = ∂W^m/∂w`, and `W` is affine in every activation with slope `W^m`.
     #[test]
     fn activation_derivative_of_stress_is_the_muscle_stress((j, w, u) in case()) {
-        let e = energy();
+        let e = energy(100);
         let el = e.element(j);
         for m in 0..3 {
             let mut hi = u;
@@ -82,7 +81,7 @@ proptest! {
     /// with `|n| = n_max A^m f_l(ν^m) u` (eq. (5)).
     #[test]
     fn muscle_forces_match_table_ii((j, w, u) in case()) {
-        let e = energy();
+        let e = energy(100);
         let el = e.element(j);
         let arm = Arm::default();
         let sec = arm.section(j);
@@ -117,7 +116,7 @@ fn muscles_carry_the_names_and_levers_of_table_ii() {
 
 #[test]
 fn rest_state_stores_no_elastic_energy_and_carries_no_stress_without_activation() {
-    let e = energy();
+    let e = energy(100);
     for j in [0, 50, 99] {
         let el = e.element(j);
         assert_eq!(el.energy(&Strain::REST, &[0.0; 3]), 0.0);
