@@ -60,14 +60,41 @@ mod tests {
         assert!((tip.x - 0.2).abs() < 1e-15 && tip.y == 0.0 && tip.theta == 0.0);
     }
 
-    #[test]
-    fn constant_curvature_closes_a_circle() {
-        // κ = 2π/L0 bends the arm into one full circle: the tip returns to the base.
-        let n = 64;
-        let l = 1.0 / n as f64;
-        let poses = integrate(l, &vec![Strain::new(1.0, 0.0, 2.0 * std::f64::consts::PI); n]);
-        let tip = poses[n];
-        assert!(tip.x.abs() < 1e-12 && tip.y.abs() < 1e-12, "{tip:?}");
+    proptest! {
+        #![proptest_config(ProptestConfig {
+            rng_seed: proptest::test_runner::RngSeed::Fixed(2021),
+            ..ProptestConfig::default()
+        })]
+
+        /// A constant strain makes one element an exact circular arc of the continuum
+        /// (eq. (1)): `θ` turns by `ℓκ` and the tip lies at
+        /// `(1/κ) [sin ℓκ, −(1 − cos ℓκ); 1 − cos ℓκ, sin ℓκ] (ν1, ν2)`. The midpoint rule
+        /// keeps the angle and the chord's direction `ℓκ/2` exactly and takes the chord's
+        /// length as `ℓ|ν|` instead of `ℓ|ν| sinc(ℓκ/2)`: scaled by that sinc, its tip is
+        /// the exact one to 4 ε ℓ (observed 2.1 ε ℓ). Any other angle rule turns the chord.
+        #[test]
+        fn one_element_is_the_exact_arc_up_to_its_chord_length(
+            w in strain(), l in 1e-3..0.05f64
+        ) {
+            let q = integrate(l, &[w])[1];
+            let t = l * w.kappa;
+            let (sin, one_minus_cos) = (t.sin(), 2.0 * (0.5 * t).sin().powi(2));
+            let (exact, sinc) = if t == 0.0 {
+                ((l * w.nu1, l * w.nu2), 1.0)
+            } else {
+                (
+                    (
+                        (sin * w.nu1 - one_minus_cos * w.nu2) / w.kappa,
+                        (one_minus_cos * w.nu1 + sin * w.nu2) / w.kappa,
+                    ),
+                    (0.5 * t).sin() / (0.5 * t),
+                )
+            };
+            prop_assert_eq!(q.theta, t);
+            let err = (q.x * sinc - exact.0).hypot(q.y * sinc - exact.1);
+            println!("observed: {:.2} ε ℓ", err / (f64::EPSILON * l));
+            prop_assert!(err <= 4.0 * f64::EPSILON * l, "tip {q:?}, exact arc {exact:?}, error {err:e} m");
+        }
     }
 
     proptest! {
