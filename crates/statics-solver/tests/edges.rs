@@ -1,16 +1,12 @@
 //! Statics at the edges of the model: full activation and strains on the kink of `F_l`.
 
-use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
-use rod_kinematics::Arm;
+use muscle_energy::{Activations, MuscleParameters};
 use statics_solver::{NewtonOptions, solve, solve_element};
-
-fn arm() -> StoredEnergy {
-    StoredEnergy::octopus(Arm::default(), &MuscleParameters::default()).unwrap()
-}
+use test_support::{energy, energy_with};
 
 #[test]
 fn every_combination_of_full_and_zero_activation_has_a_finite_stable_equilibrium() {
-    let e = arm();
+    let e = energy(100);
     for mask in 0..8u32 {
         let u: Vec<f64> = (0..3).map(|m| f64::from((mask >> m) & 1)).collect();
         let eq = solve(&e, &Activations::uniform(&u, 100).unwrap()).unwrap();
@@ -30,7 +26,7 @@ fn a_muscle_so_strong_that_its_fibre_would_shorten_past_the_kink_rests_on_it_or_
     // the energy's minimiser then sits on the kink (P jumps across zero there). The solver
     // reports the element and the kink; it never returns NaN.
     let strong = MuscleParameters { lm_max_stress: 20.0 * 19_890.0, ..MuscleParameters::default() };
-    let e = StoredEnergy::octopus(Arm { elements: 10, ..Arm::default() }, &strong).unwrap();
+    let e = energy_with(10, &strong);
     let a = Activations::uniform(&[1.0, 0.0, 0.0], 10).unwrap();
     // With these parameters the solver does not converge; it must say where and why.
     let msg = solve(&e, &a).expect_err("no P = 0 solution exists on the kink").to_string();

@@ -1,14 +1,11 @@
 //! The static equilibrium against the paper's propositions and MODEL.md §6.
 
-use muscle_energy::{Activations, LM_BOTTOM, LM_TOP, MuscleParameters, StoredEnergy};
+use muscle_energy::{Activations, ForceLength, LM_BOTTOM, LM_TOP, MuscleParameters};
 use proptest::prelude::*;
 use rod_kinematics::{Arm, Strain};
 use statics_solver::{NewtonOptions, solve, solve_element, solve_elements, solve_reusing};
-
-fn arm(n: usize) -> StoredEnergy {
-    StoredEnergy::octopus(Arm { elements: n, ..Arm::default() }, &MuscleParameters::default())
-        .unwrap()
-}
+use test_support::strategies::{activation, profile};
+use test_support::{config, energy, energy_with};
 
 fn uniform(lm_top: f64, lm_bottom: f64, tm: f64, n: usize) -> Activations {
     Activations::uniform(&[lm_top, lm_bottom, tm], n).unwrap()
@@ -16,7 +13,7 @@ fn uniform(lm_top: f64, lm_bottom: f64, tm: f64, n: usize) -> Activations {
 
 #[test]
 fn zero_activation_gives_the_straight_rest_arm_exactly() {
-    let e = arm(100);
+    let e = energy(100);
     let eq = solve(&e, &Activations::zeros(3, 100)).unwrap();
     assert!(eq.strains.iter().all(|w| *w == Strain::REST));
     assert_eq!(eq.max_residual(), 0.0);
@@ -26,25 +23,60 @@ fn zero_activation_gives_the_straight_rest_arm_exactly() {
     }
 }
 
+/// Uniform TM = 1 stretches every element by the same `ν1` (no bending, no shear), the
+/// root of `E (ν1 − 1) = σ_TM/12 f_l(2 − ν1)` (the area cancels: EA and the TM's capacity
+/// `σ_TM A/12` both scale with `A`), so the tip sits at `L0 ν1` on any mesh. Solved here
+/// by bisection from Tables I and II, against the solver's Newton.
 #[test]
 fn uniform_transverse_activation_lengthens_the_arm_to_the_reference() {
-    let eq = solve(&arm(100), &uniform(0.0, 0.0, 1.0, 100)).unwrap();
-    let tip = eq.tip();
-    assert_eq!((tip.y, tip.theta), (0.0, 0.0));
-    // MODEL.md §6: tip x = arm length = 0.22093 m.
-    assert!((tip.x - 0.22093).abs() < 5e-5, "tip x {}", tip.x);
-    assert!((eq.arm_length() - 0.22093).abs() < 5e-5);
-    assert!(eq.indefinite_elements.is_empty());
+    let (arm, muscles) = (Arm::default(), MuscleParameters::default());
+    let curve = ForceLength::hill_cubic();
+    let residual = |nu1: f64| {
+        arm.youngs_modulus * (nu1 - 1.0) - muscles.tm_max_stress / 12.0 * curve.force(2.0 - nu1)
+    };
+    let (mut lo, mut hi) = (1.0, 1.5);
+    assert!(residual(lo) < 0.0 && residual(hi) > 0.0);
+    loop {
+        let mid = 0.5 * (lo + hi);
+        if mid == lo || mid == hi {
+            break;
+        }
+        if residual(mid) < 0.0 { lo = mid } else { hi = mid }
+    }
+    let nu1 = 0.5 * (lo + hi);
+    for n in [7, 100] {
+        let eq = solve(&energy(n), &uniform(0.0, 0.0, 1.0, n)).unwrap();
+        let tip = eq.tip();
+        let worst = eq.strains.iter().map(|w| (w.nu1 - nu1).abs()).fold(0.0, f64::max);
+        println!(
+            "observed: N = {n}: tip x {:.9} m, |tip x − L0 ν1| {:.1e} m; worst |ν1 − root| {worst:.1e}",
+            tip.x,
+            (tip.x - arm.length * nu1).abs()
+        );
+        assert_eq!((tip.y, tip.theta), (0.0, 0.0));
+        assert!(eq.strains.iter().all(|w| w.nu2 == 0.0 && w.kappa == 0.0));
+        assert!(worst <= 2.0 * f64::EPSILON, "ν1 differs from the bisection root by {worst:e}");
+        assert!(
+            (tip.x - arm.length * nu1).abs() <= 1e-15,
+            "tip x {} vs L0 ν1 {}",
+            tip.x,
+            arm.length * nu1
+        );
+        assert!(eq.indefinite_elements.is_empty());
+    }
+    // MODEL.md §6 quotes 0.22093 m: half a unit of its last digit.
+    assert!((arm.length * nu1 - 0.22093).abs() <= 5e-6, "L0 ν1 = {}", arm.length * nu1);
 }
 
 #[test]
 fn uniform_top_longitudinal_activation_curls_toward_plus_y_to_the_reference() {
-    let eq = solve(&arm(100), &uniform(1.0, 0.0, 0.0, 100)).unwrap();
+    let eq = solve(&energy(100), &uniform(1.0, 0.0, 0.0, 100)).unwrap();
     let tip = eq.tip();
     // MODEL.md §6: a spiral, tip (0.00596, 0.03132) m, θ = 12.6339 rad, within 0.05 mm.
     println!("LM_t = 1 tip: {tip:?}");
     assert!((tip.x - 0.00596).abs() < 5e-5 && (tip.y - 0.03132).abs() < 5e-5, "{tip:?}");
-    assert!((tip.theta - 12.6339).abs() < 1e-2, "{tip:?}");
+    // The reference's θ has four decimals; observed 12.63385.
+    assert!((tip.theta - 12.6339).abs() < 1e-4, "{tip:?}");
     assert!(eq.poses[10].y > 0.0 && eq.strains.iter().all(|w| w.kappa > 0.0));
     assert!(eq.max_residual() < 1e-12);
 }
@@ -52,7 +84,7 @@ fn uniform_top_longitudinal_activation_curls_toward_plus_y_to_the_reference() {
 #[test]
 fn uniform_activation_gives_the_same_stretch_and_scaled_curvature_in_every_element() {
     // MODEL.md §6: ν1 and φ_LM κ do not depend on s for uniform activation.
-    let e = arm(100);
+    let e = energy(100);
     let eq = solve(&e, &uniform(0.7, 0.2, 0.4, 100)).unwrap();
     let scaled: Vec<(f64, f64)> = eq
         .strains
@@ -73,7 +105,7 @@ fn refining_the_mesh_converges_the_tip_at_second_order() {
         let top: Vec<f64> = (0..n).map(|j| profile((j as f64 + 0.5) * l)).collect();
         let tm: Vec<f64> = top.iter().map(|a| 1.0 - a).collect();
         let acts = Activations::from_profiles(&[top.clone(), vec![0.1; n], tm]).unwrap();
-        solve(&arm(n), &acts).unwrap().tip().position()
+        solve(&energy(n), &acts).unwrap().tip().position()
     };
     let tips: Vec<_> = [50, 100, 200, 400, 800].iter().map(|&n| tip(n)).collect();
     let diffs: Vec<f64> = tips.windows(2).map(|p| (p[1] - p[0]).norm()).collect();
@@ -84,19 +116,15 @@ fn refining_the_mesh_converges_the_tip_at_second_order() {
     }
 }
 
-fn profile(n: usize) -> impl Strategy<Value = Vec<f64>> {
-    prop::collection::vec(0.0..=1.0f64, n)
-}
-
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(32))]
+    #![proptest_config(config(32))]
 
     /// Swapping the LM_t and LM_b activations mirrors the arm: `y → −y`, `θ → −θ`.
     #[test]
     fn swapping_top_and_bottom_muscles_mirrors_the_shape(
         top in profile(40), bottom in profile(40), tm in profile(40)
     ) {
-        let e = arm(40);
+        let e = energy(40);
         let a = Activations::from_profiles(&[top, bottom, tm]).unwrap();
         let eq = solve(&e, &a).unwrap();
         let mirrored = solve(&e, &a.swapped(LM_TOP, LM_BOTTOM)).unwrap();
@@ -105,31 +133,37 @@ proptest! {
         }
     }
 
-    /// Every element's residual is at round-off and the equilibrium minimises `W`.
+    /// At the returned strains, `P` recomputed by the element's energy (all three
+    /// components) vanishes to round-off, and the eigenvalues of `Q` recomputed there are
+    /// positive: every element rests at a strict minimum of `W` (Propositions 2 and 3).
     #[test]
     fn random_activations_reach_a_stable_equilibrium(top in profile(30), bottom in profile(30), tm in profile(30)) {
-        let e = arm(30);
+        let e = energy(30);
         let a = Activations::from_profiles(&[top, bottom, tm]).unwrap();
         let eq = solve(&e, &a).unwrap();
-        for (j, (w, r)) in eq.strains.iter().zip(&eq.residuals).enumerate() {
+        let (mut worst_p, mut least_eigenvalue) = (0.0f64, f64::INFINITY);
+        for (j, w) in eq.strains.iter().enumerate() {
             let el = e.element(j);
-            prop_assert!(r.x.abs() <= 1e-12 * el.elastic.ea && r.z.abs() <= 1e-12 * el.elastic.ea * el.section.radius);
-            // A minimum: small perturbations do not lower the energy.
-            let w0 = el.energy(w, a.element(j));
-            for d in [[1e-4, 0.0, 0.0], [0.0, 1e-4, 0.0], [0.0, 0.0, 1e-4 / el.section.radius]] {
-                for sgn in [1.0, -1.0] {
-                    let v = w.to_vector() + nalgebra::Vector3::from(d) * sgn;
-                    prop_assert!(el.energy(&Strain::from_vector(&v), a.element(j)) >= w0);
-                }
-            }
+            let (p, q) = el.stress_and_stiffness(w, a.element(j));
+            // Dimensionless: forces over EA, the couple over EA φ; Q as S Q S / EA with
+            // S = diag(1, 1, 1/φ) (the strains ν1, ν2, φ κ).
+            let (ea, r) = (el.elastic.ea, el.section.radius);
+            let residual = (p.x.abs() / ea).max(p.y.abs() / ea).max(p.z.abs() / (ea * r));
+            worst_p = worst_p.max(residual);
+            prop_assert!(residual <= 2e-13, "element {j}: P = {p:?}, scaled residual {residual:e}");
+            let s = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(1.0, 1.0, 1.0 / r));
+            let scaled = s * q * s / ea;
+            let lowest = scaled.symmetric_eigenvalues().min();
+            least_eigenvalue = least_eigenvalue.min(lowest);
+            prop_assert!(lowest > 0.0, "element {j}: Q not positive definite, eigenvalue {lowest:e}");
         }
-        prop_assert!(eq.indefinite_elements.is_empty(), "indefinite Q in {:?}", eq.indefinite_elements);
+        println!("observed: scaled residual {worst_p:.3e}, least scaled eigenvalue of Q {least_eigenvalue:.3}");
     }
 
     /// `∂w/∂α = −Q⁻¹ ∂P/∂α` agrees with central differences of the solve.
     #[test]
     fn strain_sensitivity_matches_finite_differences(top in profile(20), bottom in profile(20), tm in profile(20), j in 0usize..20, m in 0usize..3) {
-        let e = arm(20);
+        let e = energy(20);
         let a = Activations::from_profiles(&[top, bottom, tm]).unwrap();
         let eq = solve(&e, &a).unwrap();
         prop_assume!(!e.element(j).near_kink(&eq.strains[j], 1e-3));
@@ -151,18 +185,18 @@ proptest! {
 
 #[test]
 fn transverse_muscle_alone_never_bends() {
-    let eq = solve(&arm(50), &uniform(0.0, 0.0, 0.6, 50)).unwrap();
+    let eq = solve(&energy(50), &uniform(0.0, 0.0, 0.6, 50)).unwrap();
     assert!(eq.poses.iter().all(|p| p.y == 0.0 && p.theta == 0.0));
 }
 
 #[test]
 fn activations_of_the_wrong_shape_are_an_error_not_a_panic() {
-    let err = solve(&arm(10), &Activations::zeros(3, 11)).unwrap_err();
+    let err = solve(&energy(10), &Activations::zeros(3, 11)).unwrap_err();
     assert!(err.to_string().contains("11 elements"), "{err}");
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(16))]
+    #![proptest_config(config(16))]
 
     /// Re-solving only the elements whose activations changed gives bit-for-bit the
     /// fresh solve: each element's equilibrium depends on its own activations only.
@@ -170,7 +204,7 @@ proptest! {
     fn reusing_unchanged_elements_gives_exactly_the_fresh_solve(
         before in profile(60), after in profile(60), changed in prop::collection::vec(any::<bool>(), 20)
     ) {
-        let e = arm(20);
+        let e = energy(20);
         let a = Activations::from_element_major(3, before).unwrap();
         let mixed: Vec<f64> = (0..60)
             .map(|i| if changed[i / 3] { after[i] } else { a.as_slice()[i] })
@@ -188,12 +222,8 @@ proptest! {
     }
 }
 
-fn activation() -> impl Strategy<Value = f64> {
-    prop_oneof![Just(0.0), Just(1.0), 0.0..=1.0f64]
-}
-
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(32))]
+    #![proptest_config(config(32))]
 
     /// The lockstep solver (elements in SIMD lanes, refilled as they finish) gives bit for
     /// bit the one-element solver's strains, residuals, stiffness, iteration counts and
@@ -207,7 +237,7 @@ proptest! {
         } else {
             MuscleParameters::default()
         };
-        let e = StoredEnergy::octopus(Arm { elements: 37, ..Arm::default() }, &muscles).unwrap();
+        let e = energy_with(37, &muscles);
         let a = Activations::from_element_major(3, values).unwrap();
         let options = NewtonOptions::default();
         let jobs: Vec<_> = (0..37).map(|j| (e.element(j), a.element(j))).collect();
