@@ -1,8 +1,8 @@
 //! Grasp diagnostics on hand-made shapes, and the optimised grasp of the paper's sphere.
 
 use bilevel_opt::{Grasp, GraspDiagnostics, OptimizerOptions, Problem, optimize};
-use muscle_energy::{MuscleParameters, StoredEnergy};
 use rod_kinematics::{Arm, Pose};
+use test_support::energy;
 
 fn paper_grasp() -> Grasp {
     Grasp::paper([0.12, 0.12], 0.02).unwrap()
@@ -51,22 +51,25 @@ fn the_straight_arm_has_no_contact_and_a_penetrating_node_is_measured() {
 
 #[test]
 fn the_optimised_grasp_touches_the_sphere_without_penetrating_it() {
-    let energy = StoredEnergy::octopus(Arm::default(), &MuscleParameters::default()).unwrap();
     let grasp = paper_grasp();
-    let problem = Problem::new(energy, grasp).unwrap();
+    let problem = Problem::new(energy(100), grasp).unwrap();
     let sol = optimize(&problem, &OptimizerOptions::default()).unwrap();
-    let d = grasp.diagnostics(problem.arm(), &sol.equilibrium.poses);
-    println!("{:?}\n{:?}\n{d:?}", sol.report, sol.cost);
-    assert!(d.max_penetration <= 5e-4, "{d:?}");
-    assert!(d.contact_fraction >= 0.45, "{d:?}");
-    assert!(d.wrap_angle >= 2.0, "{d:?}");
+    // Measured cold on the statics of the returned activations, not the optimiser's.
+    let eq = statics_solver::solve(problem.energy(), &sol.activations).unwrap();
+    let d = grasp.diagnostics(problem.arm(), &eq.poses);
+    println!("{:?}\n{:?}\nobserved: {d:?}", sol.report, sol.cost);
+    // Observed: penetration 0.050 mm, contact 0.5245, wrap 2.602 rad (the optimiser stops
+    // at its iteration cap with a KKT residual of 0.83 here: the shape, not the
+    // convergence, is what this test asserts).
+    assert!(d.max_penetration > 0.0 && d.max_penetration <= 1e-4, "{d:?}");
+    assert!(d.contact_fraction >= 0.5, "{d:?}");
+    assert!(d.wrap_angle >= 2.5, "{d:?}");
 }
 
 #[test]
 fn object_overlapping_the_base_or_with_bad_radius_is_an_error() {
     assert!(Grasp::paper([0.12, 0.12], -0.02).is_err());
     assert!(Grasp::paper([f64::NAN, 0.12], 0.02).is_err());
-    let energy = StoredEnergy::octopus(Arm::default(), &MuscleParameters::default()).unwrap();
-    let err = Problem::new(energy, Grasp::paper([0.01, 0.0], 0.02).unwrap()).unwrap_err();
+    let err = Problem::new(energy(100), Grasp::paper([0.01, 0.0], 0.02).unwrap()).unwrap_err();
     assert!(err.to_string().contains("overlaps the clamped base"), "{err}");
 }

@@ -1,21 +1,12 @@
 //! The matrix-free Hessian operator against its dense assembly and symmetry.
 
 use bilevel_opt::{Grasp, Problem, Reach};
-use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
+use muscle_energy::Activations;
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
-
-/// Fixed seed: the same cases on every run.
-const SEED: u64 = 2021;
-use rod_kinematics::Arm;
-
-fn energy(n: usize) -> StoredEnergy {
-    StoredEnergy::octopus(Arm { elements: n, ..Arm::default() }, &MuscleParameters::default())
-        .unwrap()
-}
+use test_support::{config, energy};
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 16, rng_seed: RngSeed::Fixed(SEED), ..ProptestConfig::default() })]
+    #![proptest_config(config(16))]
 
     /// The operator is linear and symmetric: `uᵀ H v = vᵀ H u` (reach and grasp).
     #[test]

@@ -1,23 +1,12 @@
 //! The default optimiser's answers: first-order optimality, local minimality, agreement
 //! with the paper's Algorithm 1, the paper's targets, and honest failures.
 
-use bilevel_opt::{
-    Method, OptimizerOptions, Problem, Reach, TaskError, kkt_residual, optimize, optimize_from,
-};
-use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
+use bilevel_opt::{Method, OptimizerOptions, Problem, Reach, TaskError, optimize, optimize_from};
+use muscle_energy::Activations;
 use nalgebra::Vector2;
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
-
-/// Fixed seed: the same cases on every run.
-const SEED: u64 = 2021;
-use rod_kinematics::Arm;
 use std::sync::OnceLock;
-
-fn energy(n: usize) -> StoredEnergy {
-    StoredEnergy::octopus(Arm { elements: n, ..Arm::default() }, &MuscleParameters::default())
-        .unwrap()
-}
+use test_support::{Lcg, SEED, config, energy};
 
 fn tip_error(sol: &bilevel_opt::Solution, target: [f64; 2]) -> f64 {
     (sol.static_tip().position() - Vector2::from(target)).norm()
@@ -37,29 +26,71 @@ fn coarse_optimum() -> &'static Optimum {
     })
 }
 
+/// `∂J/∂α` at the returned optimum, re-derived: the statics solved afresh there
+/// (`Problem::evaluate`, no state of the optimiser) gives the adjoint gradient, which
+/// central differences of `J` confirm (one-sided, second order, at a bound); from it the
+/// first-order conditions of eq. (12) on `0 ≤ α ≤ 1`, element by element: free variables
+/// have zero gradient, variables at a bound a gradient pointing out of the box, and the
+/// projected-gradient step `‖Π(α − ∇J/ℓ) − α‖∞` is at the stopping tolerance.
 #[test]
 fn optimum_satisfies_the_first_order_conditions() {
     let Optimum { problem, solution } = coarse_optimum();
     assert!(solution.report.converged, "{:?}", solution.report);
     let l = problem.arm().element_length();
     let a = solution.activations.as_slice();
-    assert!(kkt_residual(a, &solution.gradient, l) <= 1e-8);
-    // Complementarity, element by element: free variables have zero gradient, variables
-    // at a bound have a gradient pointing out of the box.
-    for (&ai, &gi) in a.iter().zip(&solution.gradient) {
+    let cold = problem.evaluate(&solution.activations).unwrap();
+    let cost = |v: &[f64]| {
+        problem.cost(&Activations::from_element_major(3, v.to_vec()).unwrap()).unwrap().0.total
+    };
+    // Fourth-order central differences inside the box (h = 1e-5: μ_tip = 1e5 makes the
+    // third derivative of J large), second-order one-sided ones into the box at a bound
+    // (h = 1e-6).
+    let (h, h_bound) = (1e-5, 1e-6);
+    let (mut worst_free, mut worst_bound, mut worst_g, mut worst_step, mut free) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0);
+    for (i, (&ai, &gi)) in a.iter().zip(&cold.gradient).enumerate() {
+        let at = |d: f64| {
+            let mut v = a.to_vec();
+            v[i] += d;
+            cost(&v)
+        };
         let g = gi / l;
-        if ai > 1e-6 && ai < 1.0 - 1e-6 {
-            assert!(g.abs() <= 1e-6, "free variable {ai} with gradient {g}");
-        } else if ai <= 1e-6 {
-            assert!(g >= -1e-6, "at 0 with gradient {g}");
+        worst_step = worst_step.max(((ai - g).clamp(0.0, 1.0) - ai).abs());
+        if ai - 2.0 * h >= 0.0 && ai + 2.0 * h <= 1.0 {
+            free += 1;
+            let fd = test_support::central_difference_4(h, at) / l;
+            worst_free = worst_free.max((fd - g).abs());
+            worst_g = worst_g.max(g.abs());
+            assert!(
+                (fd - g).abs() <= 3e-10,
+                "α[{i}] = {ai}: ∂J/∂α / ℓ adjoint {g:e}, differences {fd:e}"
+            );
+            assert!(g.abs() <= 1e-8, "free variable {ai} with gradient {g}");
         } else {
-            assert!(g <= 1e-6, "at 1 with gradient {g}");
+            let s = if ai <= 0.5 { 1.0 } else { -1.0 };
+            let fd = s * (-3.0 * at(0.0) + 4.0 * at(s * h_bound) - at(2.0 * s * h_bound))
+                / (2.0 * h_bound * l);
+            worst_bound = worst_bound.max((fd - g).abs() / g.abs());
+            assert!(
+                (fd - g).abs() <= 1e-5 * g.abs(),
+                "α[{i}] = {ai}: ∂J/∂α / ℓ adjoint {g:e}, differences {fd:e}"
+            );
+            // At a bound the gradient points out of the box.
+            assert!(s * g > 0.0, "α[{i}] = {ai} at a bound with gradient {g:e}");
         }
     }
+    println!(
+        "observed: {free} free variables of {}, |∂J/∂α|/ℓ ≤ {worst_g:.1e} there, differences \
+         within {worst_free:.1e}; at the bounds differences within {worst_bound:.1e} relative; \
+         projected-gradient step {worst_step:.1e}",
+        a.len()
+    );
+    assert!(free > 0 && free < a.len(), "the optimum has free and bound variables");
+    assert!(worst_step <= 1e-8, "projected-gradient step {worst_step:e}");
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, rng_seed: RngSeed::Fixed(SEED), ..ProptestConfig::default() })]
+    #![proptest_config(config(48))]
 
     /// `J(Π(α* + t d)) ≥ J(α*)` for random directions `d` made feasible at the bounds.
     #[test]
@@ -141,24 +172,19 @@ fn paper_targets_are_reached_within_a_millimetre_at_the_reference_cost() {
     }
 }
 
-fn lcg(state: &mut u64) -> f64 {
-    *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-    (*state >> 11) as f64 / (1u64 << 53) as f64
-}
-
 #[test]
 fn from_zero_the_default_finds_the_best_of_several_random_starts() {
     // Fixed seed. Distinct local minima exist (MODEL.md §6: 1.69e-3 for the second
     // target, 2.77e-2 for the third); every start converges to a KKT point, and none
     // beats the one found from α = 0.
-    let mut seed = 2021u64;
+    let mut rng = Lcg(SEED);
     for (target, _) in PAPER {
         let problem = Problem::new(energy(100), Reach::paper(target).unwrap()).unwrap();
         let opts = OptimizerOptions::default();
         let zero = optimize_from(&problem, &opts, &Activations::zeros(3, 100)).unwrap();
         assert!(zero.report.converged);
         for _ in 0..3 {
-            let start: Vec<f64> = (0..300).map(|_| lcg(&mut seed)).collect();
+            let start: Vec<f64> = (0..300).map(|_| rng.next_unit()).collect();
             let start = Activations::from_element_major(3, start).unwrap();
             let sol = optimize_from(&problem, &opts, &start).unwrap();
             println!(
