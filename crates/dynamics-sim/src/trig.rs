@@ -76,6 +76,31 @@ mod tests {
         assert!(s.is_nan() && c.is_nan());
     }
 
+    /// The angles the arm's nodes take (a spiral of the paper's arm turns its tip by
+    /// 12.6 rad), every 1e-5 rad over [−13, 13]: the wide proptest below puts only about
+    /// one case in 4000 there.
+    #[test]
+    fn sin_cos_agrees_with_libm_over_the_arms_angles() {
+        let (mut abs, mut rel) = (0.0f64, 0.0f64);
+        for i in 0..2_600_000 {
+            let x = -13.0 + (i as f64 + 0.318_309_886) * 1e-5;
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            abs = abs.max((s - s0).abs()).max((c - c0).abs());
+            if s0.abs() > 1e-3 {
+                rel = rel.max(ulps(s, s0));
+            }
+            if c0.abs() > 1e-3 {
+                rel = rel.max(ulps(c, c0));
+            }
+        }
+        println!(
+            "observed over [−13, 13]: {:.2} ε absolute, {rel:.2} ulp relative",
+            abs / f64::EPSILON
+        );
+        assert!(abs <= f64::EPSILON && rel <= 2.0, "{abs:e} absolute, {rel} ulp");
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(4096))]
 

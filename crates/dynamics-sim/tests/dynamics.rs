@@ -4,14 +4,9 @@ use dynamics_sim::{
     Damping, Job, Parameters, RecordOptions, Recording, RunStatus, Sampling, Schedule, SimError,
     Simulator, State, run_batch,
 };
-use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
-use rod_kinematics::Arm;
+use muscle_energy::Activations;
 use std::ops::ControlFlow;
-
-fn energy(n: usize) -> StoredEnergy {
-    StoredEnergy::octopus(Arm { elements: n, ..Arm::default() }, &MuscleParameters::default())
-        .unwrap()
-}
+use test_support::energy;
 
 /// All three muscles active with profiles varying along the arm.
 fn activations(n: usize, a: f64) -> Activations {
@@ -39,7 +34,8 @@ fn distance(a: rod_kinematics::Pose, b: rod_kinematics::Pose) -> f64 {
 ///
 /// Observed (N = 100, Δt = 1e-5, 1e5 steps from rest, relative to the largest kinetic
 /// energy): LM_t = 0.1, no crossing: `|H − H_0|` ≤ 1.0e-7 in every tenth of the run, no
-/// drift; LM_t = 0.3, TM = 0.1, crossings after 0.4 s: 1.2e-7 before, up to 7.5e-6 after.
+/// drift (asserted: 2e-7, and no tenth 1.5× the first); LM_t = 0.3, TM = 0.1, crossings
+/// after 0.4 s: 1.2e-7 before, up to 7.5e-6 after (asserted: 1.5e-5).
 #[test]
 fn undamped_energy_stays_bounded_over_1e5_steps() {
     let e = energy(100);
@@ -64,9 +60,9 @@ fn undamped_energy_stays_bounded_over_1e5_steps() {
     };
     let smooth = run(Activations::uniform(&[0.1, 0.0, 0.0], 100).unwrap());
     let first = smooth[0];
-    assert!(smooth.iter().all(|&d| d < 1e-6 && d < 1.5 * first), "{smooth:?}");
+    assert!(smooth.iter().all(|&d| d < 2e-7 && d < 1.5 * first), "{smooth:?}");
     let kinked = run(Activations::uniform(&[0.3, 0.0, 0.1], 100).unwrap());
-    assert!(kinked.iter().all(|&d| d < 1e-4), "{kinked:?}");
+    assert!(kinked.iter().all(|&d| d < 1.5e-5), "{kinked:?}");
 }
 
 /// Prop. 2 in discrete form: with damping and constant activations `H` never rises

@@ -1,78 +1,96 @@
 //! The forces and couples are the exact negative gradient of the discrete potential.
 
 use dynamics_sim::{NodeVelocity, Parameters, Schedule, Simulator, State};
-use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
+use muscle_energy::{Activations, StoredEnergy};
 use proptest::prelude::*;
-use rod_kinematics::{Arm, Pose, Strain, integrate, strains_from_poses};
+use rod_kinematics::{Pose, Strain, integrate, strains_from_poses};
+use test_support::strategies::{activations, strains};
+use test_support::{arm, config, energy};
 
-/// A random arm of `n` elements bent into a physically reachable shape (strains with
-/// `φ κ` bounded, as in muscle-energy's tests), plus random activations.
-fn case() -> impl Strategy<Value = (usize, Vec<(f64, f64, f64)>, Vec<f64>)> {
-    (3usize..10).prop_flat_map(|n| {
-        (
-            Just(n),
-            prop::collection::vec((0.7..1.4f64, -0.05..0.05f64, -0.9..0.9f64), n),
-            prop::collection::vec(0.0..=1.0f64, 3 * n),
-        )
-    })
+/// A random arm of `n` elements bent into a physically reachable shape (`ν1 ∈ [0.7, 1.4]`,
+/// `|ν2| ≤ 0.05`, `|φ κ| ≤ 0.9`), plus random activations.
+fn case(n: impl Strategy<Value = usize>) -> impl Strategy<Value = (Vec<Strain>, Activations)> {
+    n.prop_flat_map(|n| (strains(&arm(n), 0.7..1.4, 0.05, 0.9), activations(n)))
 }
 
 fn potential(energy: &StoredEnergy, poses: &[Pose], act: &Activations) -> f64 {
     energy.potential(&strains_from_poses(energy.arm().element_length(), poses), act)
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+/// `f = −∂V_h/∂q` against central differences of `V_h` computed the independent way
+/// (rod-kinematics' strain map with libm trigonometry, muscle-energy's per-element
+/// energy), at every free node and component. Scales per node: the largest `EA` of the
+/// elements meeting there (N) for forces, times `ℓ` for couples (N·m), so the thin distal
+/// nodes are held to the same relative accuracy as the base. Returns the worst error over
+/// its scale.
+fn check_forces(
+    strains: &[Strain],
+    act: &Activations,
+    tolerance: f64,
+) -> Result<f64, TestCaseError> {
+    let n = strains.len();
+    let energy = energy(n);
+    let arm = energy.arm().clone();
+    let l = arm.element_length();
+    for (j, w) in strains.iter().enumerate() {
+        prop_assume!(!energy.element(j).near_kink(w, 1e-4));
+    }
+    let poses = integrate(l, strains);
+    let state = State::from_poses(&arm, &poses, &vec![NodeVelocity::default(); n + 1]).unwrap();
+    let params = Parameters { allow_unstable_time_step: true, ..Parameters::default() };
+    let mut sim = Simulator::new(&energy, Schedule::constant(act.clone()), params)
+        .unwrap()
+        .with_state(state)
+        .unwrap();
+    let forces = sim.forces();
+    let mut worst = 0.0f64;
+    for i in 1..=n {
+        let ea = energy.element(i - 1).elastic.ea.max(energy.element(i.min(n - 1)).elastic.ea);
+        for (k, &analytic) in forces[i - 1].iter().enumerate() {
+            // Step: 1e-6 of an element length for positions, 1e-6 rad for angles.
+            let h = if k == 2 { 1e-6 } else { 1e-6 * l };
+            let fd = -test_support::central_difference(h, |d| {
+                let mut p = poses.clone();
+                match k {
+                    0 => p[i].x += d,
+                    1 => p[i].y += d,
+                    _ => p[i].theta += d,
+                }
+                potential(&energy, &p, act)
+            });
+            let scale = if k == 2 { ea * l } else { ea };
+            worst = worst.max((fd - analytic).abs() / scale);
+            prop_assert!(
+                (fd - analytic).abs() <= tolerance * scale,
+                "node {i} component {k}: analytic {analytic} finite difference {fd}"
+            );
+        }
+    }
+    Ok(worst)
+}
 
-    /// `f = −∂V_h/∂q` against central differences of `V_h` computed the independent way
-    /// (rod-kinematics' strain map with libm trigonometry, muscle-energy's per-element
-    /// energy), at every free node and component, to 1e-6 of the force scale.
+proptest! {
+    #![proptest_config(config(48))]
+
     #[test]
     fn forces_and_couples_are_the_negative_gradient_of_the_discrete_potential(
-        (n, ws, u) in case()
+        (ws, u) in case(3usize..10)
     ) {
-        let arm = Arm { elements: n, ..Arm::default() };
-        let energy = StoredEnergy::octopus(arm.clone(), &MuscleParameters::default()).unwrap();
-        let l = arm.element_length();
-        let strains: Vec<Strain> = ws
-            .iter()
-            .enumerate()
-            .map(|(j, &(a, b, c))| Strain::new(a, b, c / arm.section(j).radius))
-            .collect();
-        let act = Activations::from_element_major(3, u).unwrap();
-        for (j, w) in strains.iter().enumerate() {
-            prop_assume!(!energy.element(j).near_kink(w, 1e-4));
-        }
-        let poses = integrate(l, &strains);
-        let state = State::from_poses(&arm, &poses, &vec![NodeVelocity::default(); n + 1]).unwrap();
-        let params = Parameters { allow_unstable_time_step: true, ..Parameters::default() };
-        let mut sim = Simulator::new(&energy, Schedule::constant(act.clone()), params)
-            .unwrap()
-            .with_state(state)
-            .unwrap();
-        let forces = sim.forces();
-        let ea = energy.element(0).elastic.ea;
-        for i in 1..=n {
-            for (k, &analytic) in forces[i - 1].iter().enumerate() {
-                // Step: 1e-6 of an element length for positions, 1e-6 rad for angles.
-                let h = if k == 2 { 1e-6 } else { 1e-6 * l };
-                let shifted = |d: f64| {
-                    let mut p = poses.clone();
-                    match k {
-                        0 => p[i].x += d,
-                        1 => p[i].y += d,
-                        _ => p[i].theta += d,
-                    }
-                    potential(&energy, &p, &act)
-                };
-                let fd = -(shifted(h) - shifted(-h)) / (2.0 * h);
-                let scale = if k == 2 { ea * l } else { ea };
-                prop_assert!(
-                    (fd - analytic).abs() <= 1e-6 * scale,
-                    "node {i} component {k}: analytic {analytic} finite difference {fd}"
-                );
-            }
-        }
+        let worst = check_forces(&ws, &u, 1e-8)?;
+        println!("observed: N = {}, worst {worst:.1e} of the node's scale", ws.len());
+    }
+}
+
+proptest! {
+    #![proptest_config(config(8))]
+
+    /// The same on the paper's mesh, N = 100, where the last element's `EA` is 1/90 of the first's.
+    #[test]
+    fn forces_and_couples_of_the_100_element_arm_are_the_negative_gradient_of_the_potential(
+        (ws, u) in case(Just(100usize))
+    ) {
+        let worst = check_forces(&ws, &u, 2e-7)?;
+        println!("observed: N = 100, worst {worst:.1e} of the node's scale");
     }
 }
 
@@ -80,8 +98,8 @@ proptest! {
 /// element's internal force in the lab frame, the reaction at the clamped base.
 #[test]
 fn nodal_forces_sum_to_the_base_reaction() {
-    let arm = Arm { elements: 12, ..Arm::default() };
-    let energy = StoredEnergy::octopus(arm.clone(), &MuscleParameters::default()).unwrap();
+    let energy = energy(12);
+    let arm = energy.arm().clone();
     let act = Activations::uniform(&[0.6, 0.1, 0.3], 12).unwrap();
     let strains: Vec<Strain> =
         (0..12).map(|j| Strain::new(1.0 + 0.01 * j as f64, 0.01, 8.0 - j as f64)).collect();
@@ -109,8 +127,8 @@ fn nodal_forces_sum_to_the_base_reaction() {
 fn contact_forces_are_the_negative_gradient_of_the_penalty_potential() {
     use dynamics_sim::Obstacle;
     let n = 8;
-    let arm = Arm { elements: n, ..Arm::default() };
-    let energy = StoredEnergy::octopus(arm.clone(), &MuscleParameters::default()).unwrap();
+    let energy = energy(n);
+    let arm = energy.arm().clone();
     let act = Activations::uniform(&[0.3, 0.1, 0.2], n).unwrap();
     let strains: Vec<Strain> = (0..n).map(|j| Strain::new(1.02, 0.01, 3.0 + j as f64)).collect();
     let poses = integrate(arm.element_length(), &strains);
