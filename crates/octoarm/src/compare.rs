@@ -510,21 +510,37 @@ mod tests {
 mod refinement {
     use super::*;
 
-    /// Our static tips of the comparison cases under refinement (activations of N = 100
-    /// resampled): `cargo test --release -p xtask -- --ignored --nocapture refinement`.
+    /// Our static tips of the comparison cases (activations of N = 100 resampled
+    /// piecewise constant onto N = 200 … 1600) converge at second order, and N = 100 is
+    /// already within 25 µm of N = 1600: the reference PyElastica is measured against.
+    /// `cargo test --release -p octoarm -- --nocapture refinement` prints the tips.
     #[test]
-    #[ignore = "diagnostic: prints the refinement study of docs/performance.md"]
-    fn static_tips_under_refinement() {
+    fn static_tips_of_the_comparison_cases_converge_under_refinement() {
         let e = energy(100).unwrap();
         for c in cases(&e, 100).unwrap() {
-            let tips: Vec<String> = [100, 200, 400, 800, 1600]
+            let tips: Vec<[f64; 2]> = [100, 200, 400, 800, 1600]
                 .iter()
-                .map(|&m| {
-                    let t = static_tip_resampled(&c, m).unwrap();
-                    format!("N={m}: ({:.6}, {:.6})", t[0], t[1])
-                })
+                .map(|&m| static_tip_resampled(&c, m).unwrap())
                 .collect();
-            println!("{}: {}", c.name, tips.join("  "));
+            let moves: Vec<f64> =
+                tips.windows(2).map(|t| (t[1][0] - t[0][0]).hypot(t[1][1] - t[0][1])).collect();
+            let total = (tips[4][0] - tips[0][0]).hypot(tips[4][1] - tips[0][1]);
+            let ratios: Vec<f64> = moves.windows(2).map(|m| m[0] / m[1]).collect();
+            println!(
+                "observed: {}: N=100 ({:.6}, {:.6}) m, N=1600 ({:.6}, {:.6}) m; moves {:?} m; \
+                 ratios {ratios:.3?}; N=100 to 1600 {total:.2e} m",
+                c.name,
+                tips[0][0],
+                tips[0][1],
+                tips[4][0],
+                tips[4][1],
+                moves.iter().map(|m| format!("{m:.2e}")).collect::<Vec<_>>()
+            );
+            // Observed: 2.4–17.7 µm; ratios 3.999–4.007.
+            assert!(total <= 2.5e-5, "{}: the tip moves {total:e} m from N = 100 to 1600", c.name);
+            for r in &ratios {
+                assert!((3.9..4.1).contains(r), "{}: not second order: {ratios:?}", c.name);
+            }
         }
     }
 }

@@ -2,9 +2,12 @@
 
 mod common;
 
+use bilevel_opt::{Problem, Reach, optimize};
+use muscle_energy::{LM_BOTTOM, LM_TOP, StoredEnergy};
 use octoarm::io::{merge_workspace as merge, workspace_file as run_file};
 use octoarm::run::Shard;
-use std::path::PathBuf;
+use octoarm::scenario::{Scenario, Task};
+use std::path::{Path, PathBuf};
 
 const SMALL: &str = "[arm]\nelements = 16\n[task]\nkind = \"workspace\"\nnx = 5\nny = 4\n";
 
@@ -47,6 +50,22 @@ fn a_target_just_off_the_axis_behind_the_arm_is_reached_past_the_mirror_saddle()
     let file = dir.join("strip.toml");
     let cell = "[task]\nkind = \"workspace\"\nx_range = [-0.1133, -0.1067]\ny_range = [0.0, 0.0067]\nnx = 1\nny = 1\n";
     std::fs::write(&file, cell).unwrap();
+    // The precondition: from α = 0 alone the optimiser stops on the saddle, mirror
+    // symmetric and far from the target (else this test would test nothing).
+    let scenario = Scenario::parse(cell, Path::new("strip.toml")).unwrap();
+    let Task::Workspace { mu_tip, reach_tolerance, .. } = scenario.task else { unreachable!() };
+    let energy = StoredEnergy::octopus(scenario.arm.clone(), &scenario.muscles).unwrap();
+    let target = [-0.11, 0.00335];
+    let problem = Problem::new(energy, Reach::new(target, mu_tip).unwrap()).unwrap();
+    let saddle = optimize(&problem, &scenario.optimizer).unwrap();
+    let (top, bottom) = (saddle.activations.profile(LM_TOP), saddle.activations.profile(LM_BOTTOM));
+    let asymmetry = top.iter().zip(&bottom).map(|(t, b)| (t - b).abs()).fold(0.0, f64::max);
+    let tip = saddle.static_tip();
+    let miss = (tip.x - target[0]).hypot(tip.y - target[1]);
+    println!(
+        "observed: from α = 0, |LM_t − LM_b| ≤ {asymmetry:.1e}, tip {miss:.3} m from the target"
+    );
+    assert!(asymmetry <= 1e-6 && miss > reach_tolerance, "α = 0 no longer lands on the saddle");
     let (summary, _) = run_file(&file, &dir.join("out"), Shard { index: 0, count: 1 }).unwrap();
     assert_eq!((summary.targets, summary.reachable), (1, 1));
     let csv = std::fs::read_to_string(dir.join("out").join("workspace.csv")).unwrap();
