@@ -4,10 +4,11 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use dynamics_sim::{
-    Job, Parameters, RecordOptions, Recording, Sampling, Schedule, Simulator, run_batch,
+    Job, NodeVelocity, Parameters, RecordOptions, Recording, Sampling, Schedule, Simulator, State,
+    run_batch,
 };
 use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
-use rod_kinematics::Arm;
+use rod_kinematics::{Arm, Pose};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -48,17 +49,40 @@ fn quiet() -> Recording {
     })
 }
 
-/// Largest Δt for which 8000 steps from rest under `act` stay finite and on the arm's
-/// scale, by bisection (relative resolution 1e-4).
-fn measured_stable_step(n: usize, act: &Activations) -> f64 {
+/// The rest state with every free node displaced by about 1e-9 m and 1e-9 rad, so that
+/// every mode is excited (a symmetric arm left exactly straight never grows its bending
+/// modes, however unstable).
+fn seeded_rest(n: usize) -> State {
+    let arm = Arm { elements: n, ..Arm::default() };
+    let l = arm.element_length();
+    let noise = |i: usize, k: usize| 1e-9 * (1.7 * i as f64 + 0.9 * k as f64).sin();
+    let poses: Vec<Pose> = (0..=n)
+        .map(|i| {
+            if i == 0 {
+                Pose::BASE
+            } else {
+                Pose::new(i as f64 * l + noise(i, 0), noise(i, 1), noise(i, 2))
+            }
+        })
+        .collect();
+    State::from_poses(&arm, &poses, &vec![NodeVelocity::default(); n + 1]).unwrap()
+}
+
+/// Largest Δt for which 8000 steps from (seeded) rest under `act` stay finite and on the
+/// arm's scale, by bisection between `guess / 8` and `4 guess` (relative resolution 1e-4).
+fn measured_stable_step(n: usize, act: &Activations, guess: f64) -> f64 {
     let e = energy(n);
     let stable = |dt: f64| {
         let p =
             Parameters { time_step: dt, allow_unstable_time_step: true, ..Parameters::default() };
-        let mut sim = Simulator::new(&e, Schedule::constant(act.clone()), p).unwrap();
+        let mut sim = Simulator::new(&e, Schedule::constant(act.clone()), p)
+            .unwrap()
+            .with_state(seeded_rest(n))
+            .unwrap();
         (0..8000).all(|_| sim.step().is_ok() && sim.state().tip().x.abs() < 1.0)
     };
-    let (mut lo, mut hi) = (1e-4 * 100.0 / n as f64, 2e-3 * 100.0 / n as f64);
+    let (mut lo, mut hi) = (guess / 8.0, 4.0 * guess);
+    assert!(stable(lo) && !stable(hi), "N = {n}: the limit is not within [{lo:e}, {hi:e}] s");
     while hi - lo > 1e-4 * lo {
         let mid = 0.5 * (lo + hi);
         if stable(mid) { lo = mid } else { hi = mid }
@@ -66,32 +90,42 @@ fn measured_stable_step(n: usize, act: &Activations) -> f64 {
     lo
 }
 
+/// The activations the stability report and test use at each scale: the unequal
+/// profiles of [`scaled_activations`], and every muscle fully on, one muscle at a time and
+/// all at once.
+fn stability_cases(n: usize) -> Vec<(String, Activations)> {
+    let mut cases: Vec<(String, Activations)> = [0.25, 1.0]
+        .iter()
+        .map(|&s| (format!("profiles × {s}"), scaled_activations(n, s)))
+        .collect();
+    for u in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]] {
+        cases.push((format!("uniform {u:?}"), Activations::uniform(&u, n).unwrap()));
+    }
+    cases
+}
+
 fn report_stability() {
     if std::env::var_os("SKIP_STABILITY").is_some() {
         return;
     }
-    let zero = Simulator::new(
-        &energy(100),
-        Schedule::constant(Activations::zeros(3, 100)),
-        Parameters::default(),
-    )
-    .unwrap()
-    .stability();
-    println!("N = 100, zero activation: estimate 2/ω_max = {:.4e} s", zero.max_time_step);
-    for n in [50, 100, 200] {
-        for scale in [0.25, 1.0] {
-            let act = scaled_activations(n, scale);
-            let est =
-                Simulator::new(&energy(n), Schedule::constant(act.clone()), Parameters::default())
-                    .unwrap()
-                    .stability();
-            let measured = measured_stable_step(n, &act);
+    for n in [25, 50, 100, 200, 400] {
+        let est = Simulator::new(
+            &energy(n),
+            Schedule::constant(Activations::zeros(3, n)),
+            Parameters::default(),
+        )
+        .unwrap()
+        .stability();
+        println!(
+            "N = {n}: bound 2/ω̂ = {:.4e} s (passive arm 2/ω = {:.4e} s), {} Lanczos steps",
+            est.max_time_step,
+            2.0 / est.passive_frequency,
+            est.lanczos_steps
+        );
+        for (name, act) in stability_cases(n) {
+            let measured = measured_stable_step(n, &act, est.max_time_step);
             println!(
-                "N = {n}, activations × {scale}: estimate {:.4e} s (linearised at rest {:.4e} s, stiffest tangent {:.4e} s); measured {:.4e} s; measured/estimate {:.3}",
-                est.max_time_step,
-                2.0 / est.linearised_frequency,
-                2.0 / est.stiffest_frequency,
-                measured,
+                "  {name}: measured {measured:.4e} s; measured/bound {:.3}",
                 measured / est.max_time_step
             );
         }

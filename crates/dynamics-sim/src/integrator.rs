@@ -11,9 +11,9 @@ use crate::fma::mul_add;
 use crate::forces::Forces;
 use crate::recorder::{Energy, Probe, Recording, Sample, Sampling};
 use crate::schedule::{Schedule, Segment};
-use crate::stability::{StabilityEstimate, linearised_frequency, stiffest_frequency};
+use crate::stability::{self, StabilityEstimate};
 use crate::state::{LumpedMass, State};
-use muscle_energy::{StoredEnergy, StressBatch};
+use muscle_energy::{Activations, StoredEnergy, StressBatch};
 use std::ops::ControlFlow;
 
 /// Everything about a run that is not the arm or the activations.
@@ -79,9 +79,15 @@ pub struct Simulator {
     gain_r: Vec<f64>,
     /// The translational and rotational decay when each is the same at every free node.
     uniform_decay: Option<(f64, f64)>,
-    /// Element-major activations in use, and the held piece they are (if any).
+    /// Element-major activations in use.
     activations: Vec<f64>,
-    loaded: Option<usize>,
+    /// Index of the constant interval they are (a schedule piece, or one per
+    /// [`Simulator::set_activations`] after it); `None` on a ramp.
+    interval: Option<usize>,
+    /// The last interval index given out.
+    last_interval: usize,
+    /// The step at which the schedule next changes the activations (`u64::MAX`: never).
+    next_change: u64,
     steps: u64,
     stability: StabilityEstimate,
     failure: Option<SimError>,
@@ -157,24 +163,26 @@ impl Simulator {
             decay_r,
             gain_r,
             uniform_decay,
-            activations: Vec::new(),
-            loaded: None,
+            activations: vec![0.0; energy.muscle_count() * energy.elements()],
+            interval: None,
+            last_interval: 0,
+            next_change: 0,
             steps: 0,
             stability: StabilityEstimate {
-                linearised_frequency: 0.0,
-                stiffest_frequency: 0.0,
+                passive_frequency: 0.0,
                 max_frequency: 0.0,
                 max_time_step: 0.0,
                 lanczos_steps: 0,
             },
             failure: None,
         };
+        sim.follow_schedule();
         sim.estimate_and_check()?;
         Ok(sim)
     }
 
-    /// The same simulator started from `state` (time 0) instead of rest; the stability
-    /// estimate is redone about it.
+    /// The same simulator started from `state` (time 0, at the start of its schedule)
+    /// instead of rest; the stability bound is redone about it.
     pub fn with_state(mut self, state: State) -> Result<Self, SimError> {
         if state.elements() != self.energy.elements() {
             return Err(SimError::Shape {
@@ -186,58 +194,89 @@ impl Simulator {
         self.state = state;
         self.steps = 0;
         self.failure = None;
+        self.interval = None;
+        self.last_interval = 0;
+        self.follow_schedule();
         self.estimate_and_check()?;
         Ok(self)
     }
 
+    /// Bounds `ω_max` over every activation in `[0, 1]` about the current state (module
+    /// [`stability`]) and refuses a time step above the bound.
     fn estimate_and_check(&mut self) -> Result<(), SimError> {
-        // V_h is affine in α, so ω_max² (convex in α) peaks at one of the pieces.
-        let (mut linear, mut stiffest, mut steps) = (0.0f64, 0.0f64, 0);
-        for k in 0..self.schedule.pieces().len() {
-            let values = self.schedule.pieces()[k].activations.as_slice();
-            self.forces.batch.set_activation_values(values)?;
-            let (w, s1) = linearised_frequency(&mut self.forces, &self.state, &self.mass);
-            let (b, s2) =
-                stiffest_frequency(&mut self.forces, &self.energy, &self.state, &self.mass, values);
-            (linear, stiffest, steps) = (linear.max(w), stiffest.max(b), steps.max(s1).max(s2));
-        }
-        self.loaded = None;
-        self.load_activations(self.midpoint_time(0));
-        let omega = linear.max(stiffest);
-        self.stability = StabilityEstimate {
-            linearised_frequency: linear,
-            stiffest_frequency: stiffest,
-            max_frequency: omega,
-            max_time_step: if omega > 0.0 { 2.0 / omega } else { f64::INFINITY },
-            lanczos_steps: steps,
-        };
+        self.stability = stability::estimate(
+            &self.energy,
+            &self.state,
+            &self.mass,
+            self.forces.contact.as_ref(),
+        );
         let h = self.parameters.time_step;
         if h > self.stability.max_time_step && !self.parameters.allow_unstable_time_step {
             return Err(SimError::UnstableTimeStep {
                 time_step: h,
                 limit: self.stability.max_time_step,
-                max_frequency: omega,
+                max_frequency: self.stability.max_frequency,
             });
         }
         Ok(())
     }
 
-    fn midpoint_time(&self, step: u64) -> f64 {
-        (step as f64 + 0.5) * self.parameters.time_step
+    /// Loads what the schedule holds for the coming step and when it next changes.
+    fn follow_schedule(&mut self) {
+        let (n, h) = (self.steps, self.parameters.time_step);
+        let segment = self.schedule.segment(n, h);
+        self.next_change = self.schedule.next_change(n, h);
+        let interval = match segment {
+            Segment::Hold(k) if self.interval == Some(k) => return,
+            Segment::Hold(k) => Some(k),
+            Segment::Ramp { .. } => None,
+        };
+        self.schedule.values_into(segment, &mut self.activations);
+        self.load(interval);
     }
 
-    fn load_activations(&mut self, t: f64) {
-        match self.schedule.segment(t) {
-            Segment::Hold(k) if self.loaded == Some(k) => return,
-            Segment::Hold(k) => self.loaded = Some(k),
-            Segment::Ramp { .. } => self.loaded = None,
-        }
-        self.schedule.values_into(t, &mut self.activations);
-        // Same shape as the batch, checked in `new`.
+    /// Hands `self.activations` to the force loop as constant interval `interval`.
+    fn load(&mut self, interval: Option<usize>) {
+        // Same shape as the batch, checked in `new` and `set_activations`.
         let _ = self.forces.batch.set_activation_values(&self.activations);
+        self.interval = interval;
+        if let Some(k) = interval {
+            self.last_interval = k;
+        }
     }
 
-    /// The stability estimate for this arm, state and schedule.
+    /// Holds `activations` from the next step on, until they are changed again: the
+    /// pieces of the schedule that have not started yet are dropped. `O(M·N)`, no new
+    /// stability estimate (the bound holds for every activation in `[0, 1]`). A change
+    /// opens a new constant interval (the `piece` of the samples that follow, one more
+    /// than the last); setting the activations already held changes nothing.
+    pub fn set_activations(&mut self, activations: &Activations) -> Result<(), SimError> {
+        let values = activations.as_slice();
+        if activations.muscles() != self.energy.muscle_count()
+            || values.len() != self.activations.len()
+        {
+            return Err(SimError::Shape {
+                what: "activations (muscles × elements)",
+                expected: self.activations.len(),
+                got: values.len(),
+            });
+        }
+        let k = match self.schedule.segment(self.steps, self.parameters.time_step) {
+            Segment::Hold(k) => k,
+            Segment::Ramp { to, .. } => to,
+        };
+        self.schedule.truncate_after(k);
+        self.next_change = u64::MAX;
+        if self.interval.is_some() && self.activations == values {
+            return Ok(());
+        }
+        self.activations.copy_from_slice(values);
+        self.load(Some(self.last_interval + 1));
+        Ok(())
+    }
+
+    /// The stability bound for this arm about its initial state, valid for every
+    /// activation in `[0, 1]`.
     pub fn stability(&self) -> StabilityEstimate {
         self.stability
     }
@@ -247,7 +286,7 @@ impl Simulator {
         &self.parameters
     }
 
-    /// The schedule.
+    /// The schedule (without the pieces that [`Simulator::set_activations`] dropped).
     pub fn schedule(&self) -> &Schedule {
         &self.schedule
     }
@@ -318,7 +357,9 @@ impl Simulator {
         if let Some(e) = &self.failure {
             return Err(e.clone());
         }
-        self.load_activations(self.midpoint_time(self.steps));
+        if self.steps == self.next_change {
+            self.follow_schedule();
+        }
         let bad = self.advance();
         self.steps += 1;
         if bad != 0 {
@@ -464,10 +505,11 @@ impl Simulator {
         let progress_every = progress_every.max(1);
         self.record_due(recording, every);
         while self.steps < end_step {
-            let now = self.steps;
-            recording.pending.retain(|p| p.1 >= now);
+            while recording.pending.last().is_some_and(|p| p.1 < self.steps) {
+                recording.pending.pop();
+            }
             let next_sample = (self.steps / every + 1).saturating_mul(every);
-            let next_probe = recording.pending.first().map_or(u64::MAX, |p| p.1);
+            let next_probe = recording.pending.last().map_or(u64::MAX, |p| p.1);
             let next_progress = (self.steps / progress_every + 1).saturating_mul(progress_every);
             let stop = end_step.min(next_sample).min(next_probe).min(next_progress);
             while self.steps < stop {
@@ -513,8 +555,11 @@ impl Simulator {
                 }
                 pending.push((t, (t / h).round() as u64));
             }
+            // Latest first, so that the next one is popped off the end; equal steps keep
+            // the order asked for.
             pending.sort_by_key(|p| p.1);
             pending.retain(|p| p.1 >= self.steps);
+            pending.reverse();
             recording.pending = pending;
         }
         Ok(())
@@ -524,7 +569,7 @@ impl Simulator {
         let step = self.steps;
         let sample_due =
             step.is_multiple_of(every) && recording.samples.last().is_none_or(|s| s.step != step);
-        let probe_due = recording.pending.first().is_some_and(|p| p.1 == step);
+        let probe_due = recording.pending.last().is_some_and(|p| p.1 == step);
         if !sample_due && !probe_due {
             return;
         }
@@ -534,7 +579,7 @@ impl Simulator {
             recording.samples.push(Sample {
                 step,
                 time: self.time(),
-                piece: self.loaded,
+                piece: self.interval,
                 energy,
                 tip,
             });
@@ -544,8 +589,8 @@ impl Simulator {
                     .extend((0..=self.state.elements()).map(|i| self.state.node_pose(i)));
             }
         }
-        while recording.pending.first().is_some_and(|p| p.1 == step) {
-            let (t, _) = recording.pending.remove(0);
+        while let Some(&(t, _)) = recording.pending.last().filter(|p| p.1 == step) {
+            recording.pending.pop();
             recording.probes.push(Probe {
                 requested_time: t,
                 step,

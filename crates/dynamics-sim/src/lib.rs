@@ -1,5 +1,6 @@
 //! dynamics-sim: the damped Hamiltonian arm of Chang et al. (CDC 2021) under
-//! piecewise-constant muscle activations, on the discrete energy the statics uses.
+//! muscle activations that may change while it moves, on the discrete energy the statics
+//! uses.
 //!
 //! - Eq. (3): `q̇ = M⁻¹p`, `ṗ = −∂V_h/∂q − D M⁻¹p`, with
 //!   `V_h(q; u) = Σ_j ℓ W(w_j(q); u_j)` (eq. (7), MODEL.md §4), `W` from muscle-energy and
@@ -14,8 +15,15 @@
 //!   `v ← e^(−λΔt) v + (1 − e^(−λΔt))/λ · f/m`, inside position Verlet.
 //!
 //! Forces are the exact gradient of `V_h` (module `forces`), evaluated through
-//! [`muscle_energy::StressBatch`]; [`stability`] estimates the largest stable `Δt`, and a
-//! larger one is refused; [`Recording`] keeps `H`, its parts, the tip and the shape.
+//! [`muscle_energy::StressBatch`]; [`stability`] bounds the largest stable `Δt` once, for
+//! every activation in `[0, 1]`, and a larger one is refused; [`Recording`] keeps `H`, its
+//! parts, the tip and the shape.
+//!
+//! Activations follow a [`Schedule`] (constant pieces, optional ramps), or change while the
+//! arm moves: [`Simulator::set_activations`] (`O(M·N)`, no new estimate) or a
+//! [`Controller`] asked every `k` steps ([`Simulator::run_controlled`]); a schedule is the
+//! same mechanism at its switch steps. Between changes `u` is constant and Prop. 2 holds:
+//! [`Recording::monotonicity`] checks `H` within each constant interval.
 //! An optional rigid disc ([`Obstacle`]) acts through a penalty potential added to `V_h`.
 //!
 //! ```no_run
@@ -43,6 +51,7 @@
 
 mod batch;
 mod contact;
+mod controller;
 mod damping;
 mod error;
 mod fma;
@@ -56,6 +65,7 @@ mod trig;
 
 pub use batch::{Job, run_batch};
 pub use contact::Obstacle;
+pub use controller::Controller;
 pub use damping::{Damping, Kick};
 pub use error::SimError;
 pub use integrator::{Parameters, Progress, RunStatus, Simulator};

@@ -122,28 +122,60 @@ impl Schedule {
         self.pieces[0].activations.elements()
     }
 
-    /// Which piece or ramp holds at time `t` (s).
-    pub fn segment(&self, t: f64) -> Segment {
-        let k = self.pieces.partition_point(|p| p.start <= t).saturating_sub(1);
+    /// The step at which piece `k` takes over, `round(start_k / h)` for steps of `h`
+    /// seconds (the step a run to `start_k` stops at).
+    pub fn start_step(&self, k: usize, h: f64) -> u64 {
+        (self.pieces[k].start / h).round() as u64
+    }
+
+    /// The first step after piece `k`'s ramp, `round((start_k + ramp_k) / h)`.
+    fn ramp_end_step(&self, k: usize, h: f64) -> u64 {
         let p = &self.pieces[k];
-        if k > 0 && t < p.start + p.ramp {
-            Segment::Ramp { to: k, fraction: (t - p.start) / p.ramp }
+        ((p.start + p.ramp) / h).round() as u64
+    }
+
+    /// What step `n` of length `h` (s) holds: piece `k` from its
+    /// [`start step`](Schedule::start_step) on, after a ramp over the steps before
+    /// `round((start_k + ramp_k) / h)`, each of which holds the linear interpolation at its
+    /// midpoint time `(n + ½) h`.
+    pub fn segment(&self, n: u64, h: f64) -> Segment {
+        let k =
+            self.pieces.partition_point(|p| (p.start / h).round() as u64 <= n).saturating_sub(1);
+        if k > 0 && n < self.ramp_end_step(k, h) {
+            let p = &self.pieces[k];
+            let fraction = ((n as f64 + 0.5) * h - p.start) / p.ramp;
+            Segment::Ramp { to: k, fraction: fraction.clamp(0.0, 1.0) }
         } else {
             Segment::Hold(k)
         }
     }
 
-    /// The activations at time `t` (s), element-major, into `out`.
-    pub fn values_into(&self, t: f64, out: &mut Vec<f64>) {
-        out.clear();
-        match self.segment(t) {
-            Segment::Hold(k) => out.extend_from_slice(self.pieces[k].activations.as_slice()),
+    /// The step after `n` at which [`Schedule::segment`] next changes (`u64::MAX`: never).
+    pub fn next_change(&self, n: u64, h: f64) -> u64 {
+        match self.segment(n, h) {
+            Segment::Ramp { .. } => n + 1,
+            Segment::Hold(k) if k + 1 < self.pieces.len() => self.start_step(k + 1, h),
+            Segment::Hold(_) => u64::MAX,
+        }
+    }
+
+    /// The activations of `segment`, element-major, into `out` (its length `M · N`).
+    pub fn values_into(&self, segment: Segment, out: &mut [f64]) {
+        match segment {
+            Segment::Hold(k) => out.copy_from_slice(self.pieces[k].activations.as_slice()),
             Segment::Ramp { to, fraction } => {
                 let a = self.pieces[to - 1].activations.as_slice();
                 let b = self.pieces[to].activations.as_slice();
-                out.extend(a.iter().zip(b).map(|(&a, &b)| a + fraction * (b - a)));
+                for ((o, &a), &b) in out.iter_mut().zip(a).zip(b) {
+                    *o = a + fraction * (b - a);
+                }
             }
         }
+    }
+
+    /// Drops the pieces after piece `k`.
+    pub(crate) fn truncate_after(&mut self, k: usize) {
+        self.pieces.truncate(k + 1);
     }
 }
 
@@ -156,17 +188,23 @@ mod tests {
     }
 
     #[test]
-    fn pieces_hold_and_ramps_interpolate() {
+    fn pieces_hold_and_ramps_interpolate_at_step_midpoints() {
         let mut s = Schedule::constant(uniform(0.0));
         s.switch_to(1.0, uniform(1.0), 0.5).unwrap().switch_to(2.0, uniform(0.2), 0.0).unwrap();
-        assert_eq!(s.segment(0.5), Segment::Hold(0));
-        assert_eq!(s.segment(1.25), Segment::Ramp { to: 1, fraction: 0.5 });
-        assert_eq!(s.segment(1.75), Segment::Hold(1));
-        assert_eq!(s.segment(2.0), Segment::Hold(2));
-        let mut v = Vec::new();
-        s.values_into(1.25, &mut v);
-        assert_eq!(v[0], 0.5);
-        s.values_into(3.0, &mut v);
+        let h = 0.1;
+        assert_eq!(s.segment(9, h), Segment::Hold(0));
+        // Step 12 spans [1.2, 1.3] s: its midpoint is 0.25 s into the 0.5 s ramp.
+        let Segment::Ramp { to: 1, fraction } = s.segment(12, h) else { panic!() };
+        assert!((fraction - 0.5).abs() < 1e-12);
+        let Segment::Ramp { to: 1, fraction } = s.segment(14, h) else { panic!() };
+        assert!((fraction - 0.9).abs() < 1e-12);
+        assert_eq!(s.segment(15, h), Segment::Hold(1));
+        assert_eq!(s.segment(20, h), Segment::Hold(2));
+        assert_eq!([9, 10, 14, 15, 20].map(|n| s.next_change(n, h)), [10, 11, 15, 20, u64::MAX]);
+        let mut v = vec![0.0; 12];
+        s.values_into(s.segment(12, h), &mut v);
+        assert!((v[0] - 0.5).abs() < 1e-12 && v[1] == 0.0);
+        s.values_into(s.segment(30, h), &mut v);
         assert_eq!(v[0], 0.2);
         assert_eq!(s.switch_times(), vec![1.0, 2.0]);
     }

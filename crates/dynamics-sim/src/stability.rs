@@ -1,153 +1,186 @@
-//! The stability (CFL) limit of position Verlet for the configured arm:
-//! `Δt < 2/ω_max`, `ω_max² = λ_max(M^{-1/2} K M^{-1/2})`, with `K = ∂²V_h/∂q²` at a
-//! configuration (the linearised arm).
+//! The stability (CFL) limit of position Verlet for the configured arm, bounded once for
+//! every activation: `Δt < 2/ω_max`, `ω_max² = λ_max(M^{-1/2} K M^{-1/2})`, with
+//! `K = ∂²V_h/∂q²` (the linearised arm).
 //!
-//! `ω_max²` comes from Lanczos with full reorthogonalisation on `M^{-1/2} K M^{-1/2}`,
-//! `K u` by central differences of the nodal forces (exact for the quadratic part of
-//! `V_h`, `O(ε²)` otherwise); the largest Ritz value of the tridiagonal matrix is the
-//! estimate. The arm stiffens as its fibres shorten toward the steep end of `f_l`, so
-//! a second estimate replaces each element's tangent by the bound `Q̂` (every fibre at
-//! its steepest slope), and the larger frequency is used. Damping is not counted: the exact damped kick only shrinks the
-//! amplification, so the undamped limit is the conservative one.
+//! # What is bounded
+//!
+//! Element `j` stores `ℓ W(w_j(q); α_j)`. In the coordinates
+//! `y = (δν1, δν2, δκ, δθ̄)` of its two nodes' motion (strain changes and the mean angle;
+//! `δν = R(θ̄)ᵀ δΔr/ℓ + (ν2, −ν1) δθ̄`, `δκ = δΔθ/ℓ`: an invertible map of the nodal
+//! differences `z = (Δx, Δy, θ̄, Δθ)`) its Hessian is
+//!
+//! `ℓ [δwᵀ Q δw + 2 δθ̄ pᵀ δν + t δθ̄²]`, `p = (−n2, n1)`, `t = n1 ν1 + n2 ν2`,
+//!
+//! with the material tangent `Q = ∂P/∂w = K_e + Σ_m α_m c_m f_l'(ν^m) g_m g_mᵀ` and the
+//! geometric terms `p`, `t` linear in the stress `P = (n1, n2, m) = P_e + Σ_m α_m P_m`
+//! (`P_m = c_m f_l(ν^m) g_m`: muscle `m` fully active; `t` is the stiffness of the
+//! element's rigid rotation, positive under tension). For every `α ∈ [0, 1]^{M×N}` and
+//! every fibre slope `f_l' ≤ ŝ = max(0, max f_l')`:
+//!
+//! - `Q ≼ Q̂ = K_e + Σ_m c_m ŝ g_m g_mᵀ` (each term is a non-negative multiple of
+//!   `g gᵀ`, largest at `α_m = 1` and the steepest slope);
+//! - `|p| ≤ p̂ = |p_e| + Σ_m |p_m|` and `t ≤ t̂ = t_e + Σ_m max(0, t_m)`;
+//! - `2 δθ̄ pᵀ δν ≤ p̂ (|δν|² + δθ̄²)` (Young's inequality).
+//!
+//! So the Hessian is `≼ ℓ diag(Q̂ + p̂ diag(1, 1, 0), t̂ + p̂)` in `y`, for every
+//! activation in the box (a controller may jump anywhere in it); summed over the elements
+//! this is `K̂ ≽ K(α)`, and since the Loewner order survives the congruence by
+//! `M^{-1/2}`, `ω_max(α) ≤ ω̂ = λ_max(M^{-1/2} K̂ M^{-1/2})^{1/2}`. `ω̂` is taken at the
+//! simulator's initial state (the strains and angles above), by Lanczos with full
+//! reorthogonalisation on the assembled `K̂`. The obstacle adds its stiffest spring
+//! `k ℓ_i / m_i` (`λ_max(A + C) ≤ λ_max(A) + λ_max(C)`).
+//!
+//! `ω̂` bounds the linearised arm about the initial state; the arm moves away from it,
+//! and while it whips through its transient its strains and stresses stiffen it beyond
+//! that (the bound about the state 0.2 s into a full LM_t curl, N = 100, is 0.78 × the
+//! one about rest). [`SAFETY_FACTOR`] covers that: a test over `N = 25 … 400` and
+//! activations from a quarter of the profiles to every muscle fully on shows that the
+//! arm stays stable at the accepted step (bench `dynamics`: the measured largest stable
+//! step is 0.78–2.4 × `2/ω̂`, the least with every muscle fully on at N = 400). Damping is
+//! not counted: the exact damped kick only shrinks the amplification, so the undamped
+//! limit is the conservative one.
 
-use crate::forces::Forces;
+use crate::contact::Contact;
 use crate::state::{LumpedMass, State};
+use crate::trig::sin_cos;
 use muscle_energy::StoredEnergy;
-use nalgebra::{DMatrix, Matrix3, SymmetricEigen, Vector3};
+use nalgebra::{DMatrix, Matrix3, Matrix4, SymmetricEigen, Vector3};
+use rod_kinematics::Strain;
 
 /// Most Lanczos steps taken (fewer when the arm has fewer unknowns).
 pub const LANCZOS_STEPS: usize = 120;
 
-/// The estimated stability limit.
+/// The accepted time step is this fraction of `2/ω̂` (module docs: the least measured
+/// ratio is 0.78).
+pub const SAFETY_FACTOR: f64 = 0.7;
+
+/// The stability limit, valid for every activation in `[0, 1]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StabilityEstimate {
-    /// Highest undamped angular frequency of the arm linearised about its state,
-    /// rad/s (`K` the exact Hessian of `V_h` there).
-    pub linearised_frequency: f64,
-    /// The same with every muscle at the steepest slope of its force–length curve
-    /// (`Q̂` of [`muscle_energy::ElementEnergy::stiffness_bound`]), rad/s: the arm stiffens
-    /// as fibres shorten toward `z = 0.6`, and this bounds that stiffening.
-    pub stiffest_frequency: f64,
-    /// `ω_max`, the larger of the two, rad/s.
+    /// `ω_max` of the passive arm (every activation 0) linearised about the initial
+    /// state, rad/s: the part of `max_frequency` that no muscle adds.
+    pub passive_frequency: f64,
+    /// `ω̂ ≥ ω_max(α)` for every activation `α ∈ [0, 1]` and every fibre slope up to the
+    /// steepest, about the initial state (module docs), rad/s.
     pub max_frequency: f64,
-    /// Largest stable time step of position Verlet, `2/ω_max`, s.
+    /// Largest time step accepted, `SAFETY_FACTOR · 2/ω̂`, s.
     pub max_time_step: f64,
-    /// Lanczos steps used.
+    /// Lanczos steps used (for the larger of the two frequencies).
     pub lanczos_steps: usize,
 }
 
-/// Mass-weighted coordinates: unknown `k` of node `k / 3 + 1`, component `k % 3`.
-fn inverse_sqrt_masses(mass: &LumpedMass, n: usize) -> Vec<f64> {
-    (0..3 * n)
+/// The bound of the module docs for the arm of `energy` (masses `mass`) about `state`.
+pub(crate) fn estimate(
+    energy: &StoredEnergy,
+    state: &State,
+    mass: &LumpedMass,
+    contact: Option<&Contact>,
+) -> StabilityEstimate {
+    let contact = contact.map_or(0.0, |c| c.max_rate_squared(&mass.translational));
+    let (passive, _) = top_frequency(&element_bounds(energy, state, false), mass);
+    let (bound, steps) = top_frequency(&element_bounds(energy, state, true), mass);
+    let max_frequency = (bound * bound + contact).sqrt();
+    StabilityEstimate {
+        passive_frequency: (passive * passive + contact).sqrt(),
+        max_frequency,
+        max_time_step: if max_frequency > 0.0 {
+            SAFETY_FACTOR * 2.0 / max_frequency
+        } else {
+            f64::INFINITY
+        },
+        lanczos_steps: steps,
+    }
+}
+
+/// Per element, the 4×4 matrix `S_j` of `ℓ W` in `z = (Δx, Δy, θ̄, Δθ)`: with `muscles`,
+/// the bound of the module docs; without, the Hessian of the passive arm.
+fn element_bounds(energy: &StoredEnergy, state: &State, muscles: bool) -> Vec<Matrix4<f64>> {
+    let n = state.elements();
+    let l = state.element_length;
+    let all = vec![1.0; energy.muscle_count()];
+    let none = vec![0.0; energy.muscle_count()];
+    (0..n)
+        .map(|j| {
+            let (s, c) = sin_cos(0.5 * (state.theta[j] + state.theta[j + 1]));
+            let ex = 1.0 + (state.ux[j + 1] - state.ux[j]) / l;
+            let ey = (state.y[j + 1] - state.y[j]) / l;
+            let w = Strain::new(
+                c * ex + s * ey,
+                c * ey - s * ex,
+                (state.theta[j + 1] - state.theta[j]) / l,
+            );
+            // y = A z = (δν1, δν2, δκ, δθ̄).
+            #[rustfmt::skip]
+            let to_y = Matrix4::new(
+                c / l,  s / l, w.nu2,  0.0,
+                -s / l, c / l, -w.nu1, 0.0,
+                0.0,    0.0,   0.0,    1.0 / l,
+                0.0,    0.0,   1.0,    0.0,
+            );
+            let el = energy.element(j);
+            let coupling = |p: Vector3<f64>| Vector3::new(-p.y, p.x, 0.0);
+            let rigid = |p: Vector3<f64>| p.x * w.nu1 + p.y * w.nu2;
+            let elastic = el.stress(&w, &none);
+            let mut y = Matrix4::zeros();
+            if muscles {
+                let stresses: Vec<Vector3<f64>> =
+                    (0..energy.muscle_count()).map(|m| el.muscle_stress(&w, m)).collect();
+                let p = stresses.iter().map(|&p| coupling(p).norm()).sum::<f64>()
+                    + coupling(elastic).norm();
+                let t = stresses.iter().map(|&p| rigid(p).max(0.0)).sum::<f64>() + rigid(elastic);
+                let tangent =
+                    el.stiffness_bound(&all) + Matrix3::from_diagonal(&Vector3::new(p, p, 0.0));
+                y.fixed_view_mut::<3, 3>(0, 0).copy_from(&tangent);
+                y[(3, 3)] = t + p;
+            } else {
+                y.fixed_view_mut::<3, 3>(0, 0).copy_from(&el.stiffness_bound(&none));
+                let p = coupling(elastic);
+                y.fixed_view_mut::<3, 1>(0, 3).copy_from(&p);
+                y.fixed_view_mut::<1, 3>(3, 0).copy_from(&p.transpose());
+                y[(3, 3)] = rigid(elastic);
+            }
+            to_y.transpose() * y * to_y * l
+        })
+        .collect()
+}
+
+/// `λ_max(M^{-1/2} K M^{-1/2})^{1/2}` for `K = Σ_j T_jᵀ S_j T_j`, `T_j` the map from the
+/// free nodal unknowns to element `j`'s `z`, and the Lanczos steps used.
+fn top_frequency(elements: &[Matrix4<f64>], mass: &LumpedMass) -> (f64, usize) {
+    let n = elements.len();
+    let inv_sqrt_m: Vec<f64> = (0..3 * n)
         .map(|k| {
             let i = k / 3 + 1;
             let m = if k % 3 == 2 { mass.rotational[i] } else { mass.translational[i] };
             1.0 / m.sqrt()
         })
-        .collect()
-}
-
-/// `ω_max` of the arm linearised about `state`, with the stresses of `forces`'s current
-/// activations: `K u` by central differences of the nodal forces.
-pub(crate) fn linearised_frequency(
-    forces: &mut Forces,
-    state: &State,
-    mass: &LumpedMass,
-) -> (f64, usize) {
-    let n = state.elements();
-    let dim = 3 * n;
-    let inv_sqrt_m = inverse_sqrt_masses(mass, n);
-    let l = state.element_length;
-    let mut work = state.clone();
-    let mut plus = vec![0.0; dim];
-    let apply = |w: &[f64], out: &mut [f64]| {
-        let u: Vec<f64> = w.iter().zip(&inv_sqrt_m).map(|(a, b)| a * b).collect();
-        let scale = u
-            .chunks(3)
-            .map(|c| (c[0].abs() / l).max(c[1].abs() / l).max(c[2].abs()))
-            .fold(0.0, f64::max);
-        let eps = 1e-7 / scale.max(f64::MIN_POSITIVE);
-        for sign in [1.0, -1.0] {
-            for i in 1..=n {
-                let c = &u[3 * (i - 1)..3 * i];
-                work.ux[i] = state.ux[i] + sign * eps * c[0];
-                work.y[i] = state.y[i] + sign * eps * c[1];
-                work.theta[i] = state.theta[i] + sign * eps * c[2];
-            }
-            forces.evaluate(&work.ux, &work.y, &work.theta);
-            for i in 1..=n {
-                for (k, fk) in forces.node(i).into_iter().enumerate() {
-                    let o = 3 * (i - 1) + k;
-                    if sign > 0.0 {
-                        plus[o] = fk;
-                    } else {
-                        // K u = −∂f/∂q · u.
-                        out[o] = -(plus[o] - fk) / (2.0 * eps) * inv_sqrt_m[o];
-                    }
-                }
-            }
-        }
-    };
-    lanczos_top(dim, apply)
-}
-
-/// `ω_max` of `K̂ = Σ_j ℓ B_jᵀ Q̂_j B_j`, the material stiffness of the arm about `state`
-/// with each element's tangent replaced by its bound `Q̂_j` for the activations
-/// `activations` (element-major); `B_j` is the linearised strain map,
-/// `δν1 = R(θ̄)ᵀ₁ δ(Δr)/ℓ + ν2 δθ̄`, `δν2 = R(θ̄)ᵀ₂ δ(Δr)/ℓ − ν1 δθ̄`, `δκ = δ(Δθ)/ℓ`.
-pub(crate) fn stiffest_frequency(
-    forces: &mut Forces,
-    energy: &StoredEnergy,
-    state: &State,
-    mass: &LumpedMass,
-    activations: &[f64],
-) -> (f64, usize) {
-    let n = state.elements();
-    let muscles = energy.muscle_count();
-    let l = state.element_length;
-    forces.strains_of(&state.ux, &state.y, &state.theta);
-    let q: Vec<Matrix3<f64>> = (0..n)
-        .map(|j| {
-            energy.element(j).stiffness_bound(&activations[j * muscles..(j + 1) * muscles]) * l
-        })
         .collect();
-    let (sin, cos) = (forces.sin.clone(), forces.cos.clone());
-    let (nu1, nu2) = (forces.strains.nu1.clone(), forces.strains.nu2.clone());
-    let inv_sqrt_m = inverse_sqrt_masses(mass, n);
     let apply = |w: &[f64], out: &mut [f64]| {
         let u = |i: usize, k: usize| {
             if i == 0 { 0.0 } else { w[3 * (i - 1) + k] * inv_sqrt_m[3 * (i - 1) + k] }
         };
         out.iter_mut().for_each(|o| *o = 0.0);
-        for j in 0..n {
-            let (dx, dy) = ((u(j + 1, 0) - u(j, 0)) / l, (u(j + 1, 1) - u(j, 1)) / l);
-            let mean_theta = 0.5 * (u(j, 2) + u(j + 1, 2));
-            let (s, c) = (sin[j], cos[j]);
-            let dw = Vector3::new(
-                c * dx + s * dy + nu2[j] * mean_theta,
-                -s * dx + c * dy - nu1[j] * mean_theta,
-                (u(j + 1, 2) - u(j, 2)) / l,
+        for (j, s) in elements.iter().enumerate() {
+            let z = nalgebra::Vector4::new(
+                u(j + 1, 0) - u(j, 0),
+                u(j + 1, 1) - u(j, 1),
+                0.5 * (u(j, 2) + u(j + 1, 2)),
+                u(j + 1, 2) - u(j, 2),
             );
-            let g = q[j] * dw;
-            // Bᵀ g, spread to the two nodes.
-            let fx = (c * g.x - s * g.y) / l;
-            let fy = (s * g.x + c * g.y) / l;
-            let ft = 0.5 * (nu2[j] * g.x - nu1[j] * g.y);
+            let f = s * z;
+            // T_jᵀ f, spread to the two nodes.
             for (node, sign) in [(j, -1.0), (j + 1, 1.0)] {
                 if node > 0 {
                     let o = 3 * (node - 1);
-                    out[o] += sign * fx;
-                    out[o + 1] += sign * fy;
-                    out[o + 2] += ft + sign * g.z / l;
+                    out[o] += sign * f.x;
+                    out[o + 1] += sign * f.y;
+                    out[o + 2] += 0.5 * f.z + sign * f.w;
                 }
             }
         }
         out.iter_mut().zip(&inv_sqrt_m).for_each(|(o, m)| *o *= m);
     };
-    let (omega, steps) = lanczos_top(3 * n, apply);
-    // λ_max(A + C) ≤ λ_max(A) + λ_max(C), and the obstacle's spring is at most k ℓ_i.
-    let contact = forces.contact.as_ref().map_or(0.0, |c| c.max_rate_squared(&mass.translational));
-    ((omega * omega + contact).sqrt(), steps)
+    lanczos_top(3 * n, apply)
 }
 
 /// The largest eigenvalue's square root of the symmetric operator `apply` of dimension

@@ -255,19 +255,22 @@ fn progress_callback_stops_a_run_and_keeps_the_recording() {
 }
 
 #[test]
-fn time_step_above_the_estimate_is_refused_with_the_estimate() {
+fn time_step_above_the_bound_is_refused_with_the_bound() {
     let e = energy(100);
     let sched = Schedule::constant(Activations::zeros(3, 100));
     let est = Simulator::new(&e, sched.clone(), Parameters::default()).unwrap().stability();
-    // MODEL.md §5: 2/ω_max ≈ 5.64e-4 s for the paper's arm (ω_max ≈ 3545 rad/s).
-    assert!((est.max_time_step / 5.64e-4 - 1.0).abs() < 2e-3, "{est:?}");
+    // MODEL.md §5: ω_max ≈ 3545 rad/s for the paper's passive arm, 2/ω_max ≈ 5.64e-4 s.
+    assert!((est.passive_frequency / 3545.46 - 1.0).abs() < 1e-4, "{est:?}");
+    assert!(est.max_frequency > est.passive_frequency);
     let above = Parameters { time_step: 1.01 * est.max_time_step, ..Parameters::default() };
     match Simulator::new(&e, sched.clone(), above) {
-        Err(SimError::UnstableTimeStep { limit, .. }) => assert_eq!(limit, est.max_time_step),
+        Err(SimError::UnstableTimeStep { limit, max_frequency, .. }) => {
+            assert_eq!((limit, max_frequency), (est.max_time_step, est.max_frequency))
+        }
         other => panic!("expected a refusal, got {other:?}"),
     }
     let msg = Simulator::new(&e, sched.clone(), above).unwrap_err().to_string();
-    assert!(msg.contains("5.64"), "{msg}");
+    assert!(msg.contains(&format!("{:e}", est.max_time_step)), "{msg}");
     let below = Parameters { time_step: 0.99 * est.max_time_step, ..Parameters::default() };
     assert!(Simulator::new(&e, sched, below).is_ok());
 }
@@ -278,8 +281,9 @@ fn forced_unstable_run_ends_with_the_non_finite_error() {
     let est = Simulator::new(&e, Schedule::constant(activations(50, 0.5)), Parameters::default())
         .unwrap()
         .stability();
+    // The accepted step is a bound with a margin: this arm's limit is ≈ 2.6 × it.
     let p = Parameters {
-        time_step: 1.5 * est.max_time_step,
+        time_step: 4.0 * est.max_time_step,
         allow_unstable_time_step: true,
         ..Parameters::default()
     };
@@ -368,34 +372,269 @@ fn obstacle_stops_the_arm_and_keeps_energy_non_increasing() {
     assert_eq!(run(Some(far)), run(None));
 }
 
-/// The estimate tracks the real limit of the nonlinear arm (N = 100, strong and weak
-/// activations of all three muscles, from rest): 8000 steps at 0.97 × the estimate stay
-/// bounded, at 1.25 × they diverge into the non-finite error. (Bisection in the bench
-/// finds the measured limit at 1.01–1.08 × the estimate for N = 100 and 200, and at
-/// 0.91 × for N = 50 under the strongest activations: see docs/performance.md.)
+/// A deterministic stream of numbers in `[0, 1)` (xorshift64).
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Activations of one of three kinds: a vertex of the box (every value 0 or 1),
+    /// independent values in `[0, 1]`, or smooth profiles along the arm.
+    fn activations(&mut self, n: usize) -> Activations {
+        let kind = (3.0 * self.uniform()) as usize;
+        let profiles: Vec<Vec<f64>> = (0..3)
+            .map(|_| {
+                let (a, b) = (self.uniform(), self.uniform());
+                (0..n)
+                    .map(|j| match kind {
+                        0 => (self.uniform() < 0.5) as u8 as f64,
+                        1 => self.uniform(),
+                        _ => a + (b - a) * j as f64 / n as f64,
+                    })
+                    .collect()
+            })
+            .collect();
+        Activations::from_profiles(&profiles).unwrap()
+    }
+}
+
 #[test]
-fn stability_estimate_separates_stable_from_unstable_steps() {
-    let e = energy(100);
-    for scale in [0.25, 1.0] {
-        let act = activations(100, scale);
-        let est = Simulator::new(&e, Schedule::constant(act.clone()), Parameters::default())
-            .unwrap()
-            .stability();
-        let run = |factor: f64| {
+fn set_activations_at_the_switch_steps_equals_the_schedule_bit_for_bit() {
+    let n = 30;
+    let e = energy(n);
+    let pieces = [
+        (0.0, activations(n, 1.0)),
+        (0.004, activations(n, 0.3)),
+        (0.0105, Activations::uniform(&[0.0, 0.7, 0.2], n).unwrap()),
+        (0.017, Activations::zeros(3, n)),
+    ];
+    let schedule =
+        Schedule::from_pieces(pieces.iter().map(|(t, a)| (*t, 0.0, a.clone())).collect()).unwrap();
+    let options = RecordOptions {
+        sampling: Sampling::EverySteps(7),
+        shape: true,
+        probe_times: schedule.switch_times(),
+    };
+    let p = Parameters::default();
+    let end = 0.025;
+    let mut scheduled = Simulator::new(&e, schedule, p).unwrap();
+    let mut r1 = Recording::new(options.clone());
+    scheduled.run_until(end, &mut r1).unwrap();
+    assert_eq!(r1.samples.last().unwrap().piece, Some(3));
+
+    let mut by_hand = Simulator::new(&e, Schedule::constant(pieces[0].1.clone()), p).unwrap();
+    let mut r2 = Recording::new(options.clone());
+    for (t, a) in &pieces[1..] {
+        by_hand.run_until(*t, &mut r2).unwrap();
+        by_hand.set_activations(a).unwrap();
+    }
+    by_hand.run_until(end, &mut r2).unwrap();
+    assert_eq!(scheduled.state(), by_hand.state());
+    assert_eq!(r1, r2);
+
+    // A controller asked at every step, answering what the schedule holds then.
+    let h = p.time_step;
+    let mut replay = |t: f64, _: &State, a: &mut Activations| {
+        let k = pieces.iter().rposition(|(s, _)| (s / h).round() <= (t / h).round()).unwrap();
+        *a = pieces[k].1.clone();
+    };
+    let mut controlled = Simulator::new(&e, Schedule::constant(pieces[0].1.clone()), p).unwrap();
+    let mut r3 = Recording::new(options);
+    controlled.run_controlled(end, 1, &mut replay, &mut r3).unwrap();
+    assert_eq!(scheduled.state(), controlled.state());
+    assert_eq!(r1, r3);
+}
+
+/// The arm at a bent, sheared and shortened configuration (strains varying along it).
+fn deformed(n: usize) -> State {
+    let arm = Arm { elements: n, ..Arm::default() };
+    let l = arm.element_length();
+    let mut poses = vec![rod_kinematics::Pose::BASE];
+    for j in 0..n {
+        let s = j as f64 / n as f64;
+        let (nu1, nu2, kappa) = (0.7 + 0.25 * s, 0.03 * (1.0 - s), 8.0 * s);
+        let q = poses[j];
+        let mid = q.theta + 0.5 * l * kappa;
+        poses.push(rod_kinematics::Pose::new(
+            q.x + l * (mid.cos() * nu1 - mid.sin() * nu2),
+            q.y + l * (mid.sin() * nu1 + mid.cos() * nu2),
+            q.theta + l * kappa,
+        ));
+    }
+    State::from_poses(&arm, &poses, &vec![dynamics_sim::NodeVelocity::default(); n + 1]).unwrap()
+}
+
+/// `ω_max` of the arm linearised about `state` under `act`, rebuilt from scratch: `K` by
+/// central differences of the simulator's nodal forces, the largest eigenvalue of
+/// `M^{-1/2} K M^{-1/2}` by a dense symmetric eigensolver.
+fn linearised_frequency(e: &StoredEnergy, state: &State, act: &Activations) -> f64 {
+    let n = e.elements();
+    let arm = e.arm();
+    let p = Parameters { allow_unstable_time_step: true, ..Parameters::default() };
+    let sim = Simulator::new(e, Schedule::constant(act.clone()), p).unwrap();
+    let mass = sim.mass().clone();
+    let (poses, velocities) = (state.poses(), state.velocities());
+    let forces = |col: usize, delta: f64| {
+        let mut q = poses.clone();
+        let node = &mut q[col / 3 + 1];
+        match col % 3 {
+            0 => node.x += delta,
+            1 => node.y += delta,
+            _ => node.theta += delta,
+        }
+        let s = State::from_poses(arm, &q, &velocities).unwrap();
+        sim.clone().with_state(s).unwrap().forces()
+    };
+    let dim = 3 * n;
+    let scale = |k: usize| if k % 3 == 2 { 1.0 } else { arm.element_length() };
+    let mut k = nalgebra::DMatrix::zeros(dim, dim);
+    for col in 0..dim {
+        let eps = 1e-6 * scale(col);
+        let (plus, minus) = (forces(col, eps), forces(col, -eps));
+        for row in 0..dim {
+            let (i, c) = (row / 3, row % 3);
+            k[(row, col)] = -(plus[i][c] - minus[i][c]) / (2.0 * eps);
+        }
+    }
+    let m = |k: usize| {
+        let i = k / 3 + 1;
+        if k % 3 == 2 { mass.rotational[i] } else { mass.translational[i] }
+    };
+    let a = nalgebra::DMatrix::from_fn(dim, dim, |r, c| {
+        0.5 * (k[(r, c)] + k[(c, r)]) / (m(r) * m(c)).sqrt()
+    });
+    let top = nalgebra::SymmetricEigen::new(a).eigenvalues.max();
+    top.max(0.0).sqrt()
+}
+
+/// The bound holds for the box: no activation in `[0, 1]` — its vertices, random values,
+/// random profiles — gives the arm linearised about its initial state a higher frequency
+/// than `ω̂`, at rest and at a deformed state (there the fibres sit on the steep part of
+/// `f_l` and the elastic stress is large).
+#[test]
+fn no_activation_in_the_box_exceeds_the_stability_bound() {
+    let n = 8;
+    let e = energy(n);
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    for (name, state) in [("rest", State::rest(e.arm())), ("deformed", deformed(n))] {
+        let sim =
+            Simulator::new(&e, Schedule::constant(Activations::zeros(3, n)), Parameters::default())
+                .unwrap()
+                .with_state(state.clone())
+                .unwrap();
+        let bound = sim.stability().max_frequency;
+        let mut cases: Vec<Activations> = (0..8)
+            .map(|v| {
+                let u = [v & 1, (v >> 1) & 1, (v >> 2) & 1].map(|b| b as f64);
+                Activations::uniform(&u, n).unwrap()
+            })
+            .collect();
+        cases.extend((0..48).map(|_| rng.activations(n)));
+        let worst = cases.iter().map(|a| linearised_frequency(&e, &state, a)).fold(0.0, f64::max);
+        let passive = linearised_frequency(&e, &state, &Activations::zeros(3, n));
+        println!(
+            "{name}: largest ω_max {worst:.2} rad/s, bound {bound:.2} rad/s ({:.3}); passive {passive:.2} rad/s against {:.2}",
+            worst / bound,
+            sim.stability().passive_frequency
+        );
+        assert!(worst <= bound * (1.0 + 1e-6), "{name}: ω_max {worst} above the bound {bound}");
+        assert!((passive / sim.stability().passive_frequency - 1.0).abs() < 1e-6);
+    }
+}
+
+/// The measured stability limit is at least the accepted step, for N = 25 … 400 and
+/// activations from a quarter of the profiles to every muscle fully on: 8000 steps at
+/// `max_time_step` from a slightly disturbed rest (every mode excited) stay bounded, and
+/// so do 20 000 steps under a controller jumping to random activations every 1000
+/// steps. The margin is not idle: at 2 × `2/ω̂` the fully active LM_t diverges.
+#[test]
+fn accepted_time_step_is_stable_for_every_arm_size_and_activation() {
+    let mut rng = Rng(42);
+    for n in [25, 50, 100, 200, 400] {
+        let e = energy(n);
+        let arm = e.arm().clone();
+        let l = arm.element_length();
+        let noise = |i: usize, k: usize| 1e-9 * (1.7 * i as f64 + 0.9 * k as f64).sin();
+        let poses: Vec<rod_kinematics::Pose> = (0..=n)
+            .map(|i| match i {
+                0 => rod_kinematics::Pose::BASE,
+                _ => {
+                    rod_kinematics::Pose::new(i as f64 * l + noise(i, 0), noise(i, 1), noise(i, 2))
+                }
+            })
+            .collect();
+        let seeded = State::from_poses(&arm, &poses, &vec![Default::default(); n + 1]).unwrap();
+        let start = |act: &Activations, dt: f64| {
             let p = Parameters {
-                time_step: factor * est.max_time_step,
+                time_step: dt,
                 allow_unstable_time_step: true,
                 ..Parameters::default()
             };
-            let mut sim = Simulator::new(&e, Schedule::constant(act.clone()), p).unwrap();
-            for _ in 0..8000 {
-                if sim.step().is_err() || sim.state().tip().x.abs() > 1.0 {
-                    return false;
-                }
-            }
-            true
+            Simulator::new(&e, Schedule::constant(act.clone()), p)
+                .unwrap()
+                .with_state(seeded.clone())
+                .unwrap()
         };
-        assert!(run(0.97), "scale {scale}: unstable below the estimate {est:?}");
-        assert!(!run(1.25), "scale {scale}: stable well above the estimate {est:?}");
+        let bounded = |sim: &Simulator| sim.state().tip().x.abs() < 1.0;
+        let limit = start(&Activations::zeros(3, n), 1e-5).stability().max_time_step;
+        let mut cases: Vec<Activations> = [0.25, 1.0].map(|s| activations(n, s)).to_vec();
+        for u in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]] {
+            cases.push(Activations::uniform(&u, n).unwrap());
+        }
+        for (k, act) in cases.iter().enumerate() {
+            let mut sim = start(act, limit);
+            let stable = (0..8000).all(|_| sim.step().is_ok() && bounded(&sim));
+            assert!(stable, "N = {n}, case {k}: diverged at the accepted Δt = {limit:e} s");
+        }
+        let mut sim = start(&cases[0], limit);
+        let mut jump = |_: f64, _: &State, a: &mut Activations| *a = rng.activations(n);
+        let mut rec = every(u64::MAX);
+        let outcome = sim.run_controlled(20_000.0 * limit, 1000, &mut jump, &mut rec);
+        assert!(outcome.is_ok() && bounded(&sim), "N = {n}: diverged under the controller");
+        let beyond = 2.0 * limit / dynamics_sim::stability::SAFETY_FACTOR;
+        let mut sim = start(&cases[2], beyond);
+        let stable = (0..8000).all(|_| sim.step().is_ok() && bounded(&sim));
+        assert!(!stable, "N = {n}: LM_t stable at {beyond:e} s, 2 × 2/ω̂");
     }
+}
+
+/// Prop. 2 between changes: under a controller that jumps to random activations every
+/// 3 ms (box vertices, random values, random profiles), `H` never rises within a
+/// constant interval beyond the integrator's error. Observed: 19 of the 20 intervals
+/// never rise at all; one rises by 5.9e-6 T_max in one step — jagged activations drive
+/// fibres across the jump of `f_l` at z = 0.6, where position Verlet's energy error is
+/// O(Δt), not O(Δt²) (see the undamped test). Allowed: 1e-5 T_max per step.
+#[test]
+fn energy_never_rises_within_an_interval_under_a_random_controller() {
+    let n = 40;
+    let e = energy(n);
+    let mut rng = Rng(7);
+    let mut sim =
+        Simulator::new(&e, Schedule::constant(Activations::zeros(3, n)), Parameters::default())
+            .unwrap();
+    let mut rec = every(1);
+    let mut random = |_: f64, _: &State, a: &mut Activations| *a = rng.activations(n);
+    sim.run_controlled(0.06, 300, &mut random, &mut rec).unwrap();
+    let mono = rec.monotonicity();
+    assert_eq!(mono.len(), 20, "one interval per change");
+    // The sample at a change still belongs to the interval before it.
+    assert!(mono.iter().all(|m| m.pairs >= 299), "{mono:?}");
+    let t_max = rec.samples.iter().map(|s| s.energy.kinetic()).fold(0.0, f64::max);
+    let worst = mono.iter().map(|m| m.max_rise).fold(f64::MIN, f64::max);
+    let rising = mono.iter().filter(|m| m.max_rise > 0.0).count();
+    println!(
+        "largest rise within an interval {worst:.3e} J = {:.2e} T_max ({rising} of 20 intervals rise); T_max {t_max:.3e} J",
+        worst / t_max
+    );
+    assert!(t_max > 1e-6, "the arm must move");
+    assert!(worst <= 1e-5 * t_max && rising <= 2, "{mono:?}");
+    // Across the changes H does jump (V_h(α) changes with α): the intervals matter.
+    let h = rec.hamiltonian();
+    let jumps = (1..20).map(|k| (h[300 * k + 1] - h[300 * k]).abs()).fold(0.0, f64::max);
+    assert!(jumps > 1e3 * worst.max(0.0), "largest jump at a change {jumps:e} J");
 }
