@@ -148,6 +148,58 @@ fn step(c: &mut Criterion) {
     group.finish();
 }
 
+/// One change of activations on a running N = 100 arm, alternating between two sets so
+/// that every call is a real change.
+fn activation_change(c: &mut Criterion) {
+    let mut sim = moving(100);
+    let sets = [scaled_activations(100, 0.3), scaled_activations(100, 0.9)];
+    let mut k = 0;
+    c.bench_function("dynamics_set_activations_n100", |b| {
+        b.iter(|| {
+            k ^= 1;
+            black_box(&mut sim).set_activations(black_box(&sets[k])).unwrap()
+        })
+    });
+}
+
+/// 6 s (600,000 steps) of the N = 100 arm under a schedule of `pieces` equal pieces
+/// cycling through three fixed sets of activations (no optimisation), recorded as the
+/// pipeline records it: 100 samples per second with the shape, and (if `probed`) a probe
+/// just before each switch.
+fn schedule_run(pieces: usize, probed: bool) -> (Simulator, Recording) {
+    let n = 100;
+    let sets = [scaled_activations(n, 1.0), scaled_activations(n, 0.4), scaled_activations(n, 0.7)];
+    let at = |k: usize| 6.0 * k as f64 / pieces as f64;
+    let schedule =
+        Schedule::from_pieces((0..pieces).map(|k| (at(k), 0.0, sets[k % 3].clone())).collect())
+            .unwrap();
+    let mut probe_times = if probed { schedule.switch_times() } else { Vec::new() };
+    probe_times.push(6.0);
+    let sim = Simulator::new(&energy(n), schedule, Parameters::default()).unwrap();
+    let rec =
+        Recording::new(RecordOptions { sampling: Sampling::Rate(100.0), shape: true, probe_times });
+    (sim, rec)
+}
+
+fn long_schedule(c: &mut Criterion) {
+    let mut group = c.benchmark_group("dynamics_schedule_6s_n100");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(1))
+        .measurement_time(Duration::from_secs(10));
+    for (pieces, probed) in [(3, true), (20_000, true), (20_000, false)] {
+        let id = format!("{pieces}{}", if probed { "" } else { "_unprobed" });
+        group.bench_with_input(BenchmarkId::new("pieces", id), &pieces, |b, &pieces| {
+            b.iter(|| {
+                let (mut sim, mut rec) = schedule_run(pieces, probed);
+                sim.run_until(6.0, &mut rec).unwrap();
+                black_box(rec)
+            })
+        });
+    }
+    group.finish();
+}
+
 /// 8 arms × 5000 steps each, on a pool of one and of two threads.
 fn batch(c: &mut Criterion) {
     let jobs: Vec<Job> = (0..8)
@@ -176,6 +228,6 @@ fn batch(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
-    targets = step, batch
+    targets = step, activation_change, long_schedule, batch
 }
 criterion_main!(benches);
