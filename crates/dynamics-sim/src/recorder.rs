@@ -64,7 +64,9 @@ pub struct Sample {
     pub step: u64,
     /// Time, s.
     pub time: f64,
-    /// The schedule piece whose activations the last step held (`None` on a ramp).
+    /// The constant interval whose activations the last step held: the schedule piece,
+    /// or one more per [`Simulator::set_activations`](crate::Simulator::set_activations)
+    /// after it (`None` on a ramp).
     pub piece: Option<usize>,
     /// `H` and its parts, J (with those activations).
     pub energy: Energy,
@@ -178,8 +180,9 @@ impl Recording {
         (0..n_t).flat_map(|_| self.radii.iter().copied()).collect()
     }
 
-    /// Per held piece, how much `H` rose at most between consecutive samples (pairs on
-    /// or across a ramp or a switch are not compared).
+    /// Per held piece (constant interval), in time order, how much `H` rose at most
+    /// between consecutive samples (pairs on or across a ramp or a change are not
+    /// compared). Linear in the samples.
     pub fn monotonicity(&self) -> Vec<PieceMonotonicity> {
         let mut out: Vec<PieceMonotonicity> = Vec::new();
         let mut scale: Vec<f64> = Vec::new();
@@ -193,10 +196,12 @@ impl Recording {
             }
             let rise = b.energy.total() - a.energy.total();
             let h = a.energy.total().abs().max(b.energy.total().abs());
-            match out.iter().position(|m| m.piece == pa) {
-                Some(k) => {
-                    out[k].pairs += 1;
-                    out[k].max_rise = out[k].max_rise.max(rise);
+            // A piece's samples are consecutive: it continues the last entry or starts one.
+            match out.last_mut().filter(|m| m.piece == pa) {
+                Some(m) => {
+                    m.pairs += 1;
+                    m.max_rise = m.max_rise.max(rise);
+                    let k = scale.len() - 1;
                     scale[k] = scale[k].max(h);
                 }
                 None => {
