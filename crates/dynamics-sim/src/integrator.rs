@@ -275,6 +275,33 @@ impl Simulator {
         Ok(())
     }
 
+    /// Adds the impulse `impulse` (N·s, N·s, N·m·s along `x`, `y`, `θ`) to free node
+    /// `node` (1 = next to the base, N = the tip): its velocity jumps by `impulse / m`
+    /// (the rotational part by `/ J`), as a blow of negligible duration would leave it.
+    /// The potential is unchanged, so `H` jumps by the kinetic energy given.
+    pub fn apply_impulse(&mut self, node: usize, impulse: [f64; 3]) -> Result<(), SimError> {
+        let n = self.state.elements();
+        if !(1..=n).contains(&node) {
+            return Err(SimError::Parameter {
+                field: "impulse.node",
+                value: node.to_string(),
+                allowed: "a free node, 1 ..= N (the base is clamped)",
+            });
+        }
+        if !impulse.iter().all(|v| v.is_finite()) {
+            return Err(SimError::Parameter {
+                field: "impulse",
+                value: format!("{impulse:?}"),
+                allowed: "finite N·s, N·s, N·m·s",
+            });
+        }
+        let s = &mut self.state;
+        s.vx[node] += impulse[0] / self.mass.translational[node];
+        s.vy[node] += impulse[1] / self.mass.translational[node];
+        s.omega[node] += impulse[2] / self.mass.rotational[node];
+        Ok(())
+    }
+
     /// The stability bound for this arm about its initial state, valid for every
     /// activation in `[0, 1]`.
     pub fn stability(&self) -> StabilityEstimate {

@@ -638,3 +638,44 @@ fn energy_never_rises_within_an_interval_under_a_random_controller() {
     let jumps = (1..20).map(|k| (h[300 * k + 1] - h[300 * k]).abs()).fold(0.0, f64::max);
     assert!(jumps > 1e3 * worst.max(0.0), "largest jump at a change {jumps:e} J");
 }
+
+/// Disturbance rejection: a blow on the tip mid-reach (0.3 s into the response) changes
+/// the tip's momentum by exactly the impulse, sets the arm swinging, and the damped arm
+/// returns to the same equilibrium, the statics solution of its activations (Prop. 2:
+/// the equilibrium is the minimiser of `V_h`, whatever the state the arm starts from).
+#[test]
+fn a_blow_on_the_tip_mid_reach_decays_back_to_the_planned_equilibrium() {
+    let n = 50;
+    let e = energy(n);
+    let act = activations(n, 0.6);
+    let planned = statics_solver::solve(&e, &act).unwrap().tip();
+    let p = Parameters { time_step: 5e-5, ..Parameters::default() };
+    let mut sim = Simulator::new(&e, Schedule::constant(act), p).unwrap();
+    let mut rec = every(20);
+    sim.run_until(0.3, &mut rec).unwrap();
+    let mut calm = sim.clone();
+    let mut calm_rec = rec.clone();
+    let before = sim.state().velocity(n).unwrap();
+    let impulse = [2e-5, -3e-5, 1e-8];
+    sim.apply_impulse(n, impulse).unwrap();
+    let after = sim.state().velocity(n).unwrap();
+    let m = sim.mass();
+    assert_eq!(after.vx - before.vx, impulse[0] / m.translational[n]);
+    assert_eq!(after.vy - before.vy, impulse[1] / m.translational[n]);
+    assert_eq!(after.omega - before.omega, impulse[2] / m.rotational[n]);
+    assert!(sim.apply_impulse(0, impulse).is_err() && sim.apply_impulse(n + 1, impulse).is_err());
+    assert!(sim.apply_impulse(n, [f64::NAN, 0.0, 0.0]).is_err());
+    let kicked = rec.samples.len();
+    sim.run_until(8.0, &mut rec).unwrap();
+    calm.run_until(8.0, &mut calm_rec).unwrap();
+    // How far the blow throws the tip off the path it was on.
+    let excursion = rec.samples[kicked..]
+        .iter()
+        .zip(&calm_rec.samples[kicked..])
+        .map(|(a, b)| distance(a.tip, b.tip))
+        .fold(0.0, f64::max);
+    let err = distance(sim.state().tip(), planned);
+    println!("largest tip excursion after the blow {excursion:.3e} m; final error {err:.3e} m");
+    assert!(excursion > 1e-3, "the blow must move the tip");
+    assert!(err < 1e-9, "tip {err} m from the planned equilibrium");
+}
