@@ -117,7 +117,8 @@ fn report_stability() {
         .unwrap()
         .stability();
         println!(
-            "N = {n}: bound 2/ω̂ = {:.4e} s (passive arm 2/ω = {:.4e} s), {} Lanczos steps",
+            "N = {n}: bound 2/ω̂ = {:.4e} s, accepted {:.4e} s (passive arm 2/ω = {:.4e} s), {} Lanczos steps",
+            2.0 / est.max_frequency,
             est.max_time_step,
             2.0 / est.passive_frequency,
             est.lanczos_steps
@@ -125,7 +126,8 @@ fn report_stability() {
         for (name, act) in stability_cases(n) {
             let measured = measured_stable_step(n, &act, est.max_time_step);
             println!(
-                "  {name}: measured {measured:.4e} s; measured/bound {:.3}",
+                "  {name}: measured {measured:.4e} s; measured × ω̂/2 = {:.3}, measured / accepted = {:.3}",
+                measured * est.max_frequency / 2.0,
                 measured / est.max_time_step
             );
         }
