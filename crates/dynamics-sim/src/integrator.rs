@@ -224,8 +224,12 @@ impl Simulator {
     /// Loads what the schedule holds for the coming step and when it next changes.
     fn follow_schedule(&mut self) {
         let (n, h) = (self.steps, self.parameters.time_step);
-        let segment = self.schedule.segment(n, h);
-        self.next_change = self.schedule.next_change(n, h);
+        let from = match self.interval {
+            Some(k) if k < self.schedule.pieces().len() => k,
+            _ => self.schedule.segment(n, h).piece(),
+        };
+        let segment = self.schedule.segment_after(from, n, h);
+        self.next_change = self.schedule.next_change(segment, n, h);
         let interval = match segment {
             Segment::Hold(k) if self.interval == Some(k) => return,
             Segment::Hold(k) => Some(k),
@@ -261,10 +265,7 @@ impl Simulator {
                 got: values.len(),
             });
         }
-        let k = match self.schedule.segment(self.steps, self.parameters.time_step) {
-            Segment::Hold(k) => k,
-            Segment::Ramp { to, .. } => to,
-        };
+        let k = self.schedule.segment(self.steps, self.parameters.time_step).piece();
         self.schedule.truncate_after(k);
         self.next_change = u64::MAX;
         if self.interval.is_some() && self.activations == values {

@@ -28,6 +28,15 @@ pub enum Segment {
     },
 }
 
+impl Segment {
+    /// The piece held, or ramped to.
+    pub fn piece(&self) -> usize {
+        match *self {
+            Segment::Hold(k) | Segment::Ramp { to: k, .. } => k,
+        }
+    }
+}
+
 /// Activations `u(s, t)` piecewise constant in time, with optional linear ramps: the
 /// energy-shaping control of Proposition 2 applied one target after another.
 #[derive(Clone, Debug, PartialEq)]
@@ -141,6 +150,21 @@ impl Schedule {
     pub fn segment(&self, n: u64, h: f64) -> Segment {
         let k =
             self.pieces.partition_point(|p| (p.start / h).round() as u64 <= n).saturating_sub(1);
+        self.segment_of(k, n, h)
+    }
+
+    /// [`Schedule::segment`] of step `n` when piece `from` has started by then: a scan
+    /// forward from `from` (one step for a simulator that goes on from the last step).
+    pub(crate) fn segment_after(&self, from: usize, n: u64, h: f64) -> Segment {
+        let mut k = from;
+        while k + 1 < self.pieces.len() && self.start_step(k + 1, h) <= n {
+            k += 1;
+        }
+        self.segment_of(k, n, h)
+    }
+
+    /// Step `n` once piece `k` is known to be the last one started.
+    fn segment_of(&self, k: usize, n: u64, h: f64) -> Segment {
         if k > 0 && n < self.ramp_end_step(k, h) {
             let p = &self.pieces[k];
             let fraction = ((n as f64 + 0.5) * h - p.start) / p.ramp;
@@ -150,9 +174,10 @@ impl Schedule {
         }
     }
 
-    /// The step after `n` at which [`Schedule::segment`] next changes (`u64::MAX`: never).
-    pub fn next_change(&self, n: u64, h: f64) -> u64 {
-        match self.segment(n, h) {
+    /// The step after `n`, which holds `segment`, at which the schedule next changes
+    /// (`u64::MAX`: never).
+    pub fn next_change(&self, segment: Segment, n: u64, h: f64) -> u64 {
+        match segment {
             Segment::Ramp { .. } => n + 1,
             Segment::Hold(k) if k + 1 < self.pieces.len() => self.start_step(k + 1, h),
             Segment::Hold(_) => u64::MAX,
@@ -200,7 +225,9 @@ mod tests {
         assert!((fraction - 0.9).abs() < 1e-12);
         assert_eq!(s.segment(15, h), Segment::Hold(1));
         assert_eq!(s.segment(20, h), Segment::Hold(2));
-        assert_eq!([9, 10, 14, 15, 20].map(|n| s.next_change(n, h)), [10, 11, 15, 20, u64::MAX]);
+        let next = [9, 10, 14, 15, 20].map(|n| s.next_change(s.segment(n, h), n, h));
+        assert_eq!(next, [10, 11, 15, 20, u64::MAX]);
+        assert!((0..30).all(|n| s.segment_after(0, n, h) == s.segment(n, h)));
         let mut v = vec![0.0; 12];
         s.values_into(s.segment(12, h), &mut v);
         assert!((v[0] - 0.5).abs() < 1e-12 && v[1] == 0.0);
