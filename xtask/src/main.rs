@@ -142,9 +142,63 @@ impl Observer for Bars {
     }
 }
 
+/// Targets up to which the console lists each one; above, it prints counts and quantiles.
+const LISTED_TARGETS: usize = 20;
+
+/// `"median …, 90 % …, worst …"` of `values` (in `unit`), or `"–"` if there are none.
+fn quantiles(values: &mut [f64], unit: &str) -> String {
+    if values.is_empty() {
+        return "–".into();
+    }
+    values.sort_by(f64::total_cmp);
+    let at = |q: f64| values[(q * (values.len() - 1) as f64).round() as usize];
+    format!(
+        "median {:.3e} {unit}, 90 % {:.3e} {unit}, worst {:.3e} {unit}",
+        at(0.5),
+        at(0.9),
+        at(1.0)
+    )
+}
+
+/// The per-target table as counts and quantiles, for many targets.
+fn print_target_summary(s: &octoarm::run::Summary) {
+    let n = s.solutions.len();
+    let converged = s.solutions.iter().filter(|x| x.optimizer.converged).count();
+    println!("{n} targets; the optimiser converged on {converged}");
+    let mut static_err: Vec<f64> = s.solutions.iter().filter_map(|x| x.static_tip_error).collect();
+    println!("  static tip error: {}", quantiles(&mut static_err, "m"));
+    let mut opt: Vec<f64> = s.solutions.iter().map(|x| x.optimizer.seconds * 1e3).collect();
+    println!("  optimiser time: {}", quantiles(&mut opt, "ms"));
+    if let Some(sim) = &s.simulation {
+        let mut err = sim.settled_tip_error.clone();
+        println!("  simulated tip error before each switch: {}", quantiles(&mut err, "m"));
+        let mut settle: Vec<f64> = sim.settling_time.iter().flatten().copied().collect();
+        println!(
+            "  settled on {} of {n}; settling time: {}",
+            settle.len(),
+            quantiles(&mut settle, "s")
+        );
+    }
+}
+
 fn print_report(o: &TaskReport, files: usize, out: &Path) {
     let s = &o.summary;
     println!("{}: {}", s.task, s.status);
+    if s.solutions.len() > LISTED_TARGETS {
+        print_target_summary(s);
+    } else {
+        print_target_table(s);
+    }
+    print_simulation(s);
+    let t = &s.timing;
+    println!(
+        "wall time: optimisation {:.3} s, simulation {:.3} s, outputs {:.3} s",
+        t.optimization_seconds, t.simulation_seconds, t.output_seconds
+    );
+    println!("wrote {files} files to {}", out.display());
+}
+
+fn print_target_table(s: &octoarm::run::Summary) {
     println!(
         "{:>6} {:>18} {:>14} {:>14} {:>12} {:>6} {:>10} {:>11}",
         "target",
@@ -189,10 +243,17 @@ fn print_report(o: &TaskReport, files: usize, out: &Path) {
             );
         }
     }
+}
+
+fn print_simulation(s: &octoarm::run::Summary) {
     if let Some(sim) = &s.simulation {
+        let monotone = sim.energy_monotone.iter().filter(|&&m| m).count();
         println!(
-            "simulation: {} steps of {:.0e} s to t = {:.3} s; H non-increasing in each interval: {:?}",
-            sim.steps, sim.dt, sim.time_reached, sim.energy_monotone
+            "simulation: {} steps of {:.0e} s to t = {:.3} s; H non-increasing in {monotone} of {} intervals",
+            sim.steps,
+            sim.dt,
+            sim.time_reached,
+            sim.energy_monotone.len()
         );
         if let (Some(c), Some(p)) = (sim.final_contact_fraction, sim.max_penetration) {
             let k =
@@ -207,15 +268,11 @@ fn print_report(o: &TaskReport, files: usize, out: &Path) {
             );
         }
     }
-    let t = &s.timing;
-    println!(
-        "wall time: optimisation {:.3} s, simulation {:.3} s, outputs {:.3} s",
-        t.optimization_seconds, t.simulation_seconds, t.output_seconds
-    );
-    println!("wrote {files} files to {}", out.display());
 }
 
-fn run_task(kind: &'static str, args: TaskArgs) -> Result<(), Error> {
+/// Runs a task; exit code 130 (as for SIGINT) when Ctrl-C stopped it, after the honest
+/// partial outputs are written, so that scripts and job arrays see the interruption.
+fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
     let path = args.common.scenario.unwrap_or_else(|| default_scenario(kind));
     let out = args.common.out.unwrap_or_else(|| default_out(kind));
     let quiet = args.common.quiet;
@@ -231,7 +288,8 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<(), Error> {
             std::process::exit(130);
         }
     });
-    let mut bars = Bars { bar: None, show: !quiet && std::io::stdout().is_terminal(), stop };
+    let mut bars =
+        Bars { bar: None, show: !quiet && std::io::stdout().is_terminal(), stop: stop.clone() };
     let options = RunOptions {
         statics_only: args.statics_only,
         max_recording_bytes: (args.max_recording_gib.max(0.0) * (1u64 << 30) as f64) as u64,
@@ -244,7 +302,8 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<(), Error> {
     }
     match report.failure {
         Some(source) => Err(Error::SimulationFailed { out, source }),
-        None => Ok(()),
+        None if stop.load(Ordering::Relaxed) => Ok(ExitCode::from(130)),
+        None => Ok(ExitCode::SUCCESS),
     }
 }
 
@@ -256,7 +315,7 @@ fn main() -> ExitCode {
             let out = common.out.unwrap_or_else(|| default_out("statics"));
             io::statics_file(&scenario, &out).map(|(s, path)| {
                 if common.quiet {
-                    return;
+                    return ExitCode::SUCCESS;
                 }
                 println!("statics: {}", scenario.display());
                 println!("  tip  x = {:.6} m   y = {:.6} m   θ = {:.6} rad", s.tip[0], s.tip[1], s.tip[2]);
@@ -268,11 +327,12 @@ fn main() -> ExitCode {
                     );
                 }
                 println!("  solved in {:.1} µs; wrote {}", s.seconds * 1e6, path.display());
+                ExitCode::SUCCESS
             })
         }
         Command::Reach(args) => run_task("reach", args),
         Command::Grasp(args) => run_task("grasp", args),
-        Command::BenchCompare(args) => compare::run_cli(args),
+        Command::BenchCompare(args) => compare::run_cli(args).map(|()| ExitCode::SUCCESS),
         Command::Workspace { common, shard } => {
             let scenario = common.scenario.unwrap_or_else(|| default_scenario("workspace"));
             let out = common.out.unwrap_or_else(|| default_out("workspace"));
@@ -280,6 +340,7 @@ fn main() -> ExitCode {
                 if !common.quiet {
                     print_workspace(&s, files.len(), &out)
                 }
+                ExitCode::SUCCESS
             })
         }
         Command::WorkspaceMerge { dirs, out, quiet } => {
@@ -288,11 +349,12 @@ fn main() -> ExitCode {
                 if !quiet {
                     print_workspace(&s, files.len(), &out)
                 }
+                ExitCode::SUCCESS
             })
         }
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
