@@ -4,10 +4,11 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use dynamics_sim::{
-    Job, Parameters, RecordOptions, Recording, Sampling, Schedule, Simulator, run_batch,
+    Job, NodeVelocity, Parameters, RecordOptions, Recording, Sampling, Schedule, Simulator, State,
+    run_batch,
 };
 use muscle_energy::{Activations, MuscleParameters, StoredEnergy};
-use rod_kinematics::Arm;
+use rod_kinematics::{Arm, Pose};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -48,17 +49,40 @@ fn quiet() -> Recording {
     })
 }
 
-/// Largest Δt for which 8000 steps from rest under `act` stay finite and on the arm's
-/// scale, by bisection (relative resolution 1e-4).
-fn measured_stable_step(n: usize, act: &Activations) -> f64 {
+/// The rest state with every free node displaced by about 1e-9 m and 1e-9 rad, so that
+/// every mode is excited (a symmetric arm left exactly straight never grows its bending
+/// modes, however unstable).
+fn seeded_rest(n: usize) -> State {
+    let arm = Arm { elements: n, ..Arm::default() };
+    let l = arm.element_length();
+    let noise = |i: usize, k: usize| 1e-9 * (1.7 * i as f64 + 0.9 * k as f64).sin();
+    let poses: Vec<Pose> = (0..=n)
+        .map(|i| {
+            if i == 0 {
+                Pose::BASE
+            } else {
+                Pose::new(i as f64 * l + noise(i, 0), noise(i, 1), noise(i, 2))
+            }
+        })
+        .collect();
+    State::from_poses(&arm, &poses, &vec![NodeVelocity::default(); n + 1]).unwrap()
+}
+
+/// Largest Δt for which 8000 steps from (seeded) rest under `act` stay finite and on the
+/// arm's scale, by bisection between `guess / 8` and `4 guess` (relative resolution 1e-4).
+fn measured_stable_step(n: usize, act: &Activations, guess: f64) -> f64 {
     let e = energy(n);
     let stable = |dt: f64| {
         let p =
             Parameters { time_step: dt, allow_unstable_time_step: true, ..Parameters::default() };
-        let mut sim = Simulator::new(&e, Schedule::constant(act.clone()), p).unwrap();
+        let mut sim = Simulator::new(&e, Schedule::constant(act.clone()), p)
+            .unwrap()
+            .with_state(seeded_rest(n))
+            .unwrap();
         (0..8000).all(|_| sim.step().is_ok() && sim.state().tip().x.abs() < 1.0)
     };
-    let (mut lo, mut hi) = (1e-4 * 100.0 / n as f64, 2e-3 * 100.0 / n as f64);
+    let (mut lo, mut hi) = (guess / 8.0, 4.0 * guess);
+    assert!(stable(lo) && !stable(hi), "N = {n}: the limit is not within [{lo:e}, {hi:e}] s");
     while hi - lo > 1e-4 * lo {
         let mid = 0.5 * (lo + hi);
         if stable(mid) { lo = mid } else { hi = mid }
@@ -66,32 +90,44 @@ fn measured_stable_step(n: usize, act: &Activations) -> f64 {
     lo
 }
 
+/// The activations the stability report and test use at each scale: the unequal
+/// profiles of [`scaled_activations`], and every muscle fully on, one muscle at a time and
+/// all at once.
+fn stability_cases(n: usize) -> Vec<(String, Activations)> {
+    let mut cases: Vec<(String, Activations)> = [0.25, 1.0]
+        .iter()
+        .map(|&s| (format!("profiles × {s}"), scaled_activations(n, s)))
+        .collect();
+    for u in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]] {
+        cases.push((format!("uniform {u:?}"), Activations::uniform(&u, n).unwrap()));
+    }
+    cases
+}
+
 fn report_stability() {
     if std::env::var_os("SKIP_STABILITY").is_some() {
         return;
     }
-    let zero = Simulator::new(
-        &energy(100),
-        Schedule::constant(Activations::zeros(3, 100)),
-        Parameters::default(),
-    )
-    .unwrap()
-    .stability();
-    println!("N = 100, zero activation: estimate 2/ω_max = {:.4e} s", zero.max_time_step);
-    for n in [50, 100, 200] {
-        for scale in [0.25, 1.0] {
-            let act = scaled_activations(n, scale);
-            let est =
-                Simulator::new(&energy(n), Schedule::constant(act.clone()), Parameters::default())
-                    .unwrap()
-                    .stability();
-            let measured = measured_stable_step(n, &act);
+    for n in [25, 50, 100, 200, 400] {
+        let est = Simulator::new(
+            &energy(n),
+            Schedule::constant(Activations::zeros(3, n)),
+            Parameters::default(),
+        )
+        .unwrap()
+        .stability();
+        println!(
+            "N = {n}: bound 2/ω̂ = {:.4e} s, accepted {:.4e} s (passive arm 2/ω = {:.4e} s), {} Lanczos steps",
+            2.0 / est.max_frequency,
+            est.max_time_step,
+            2.0 / est.passive_frequency,
+            est.lanczos_steps
+        );
+        for (name, act) in stability_cases(n) {
+            let measured = measured_stable_step(n, &act, est.max_time_step);
             println!(
-                "N = {n}, activations × {scale}: estimate {:.4e} s (linearised at rest {:.4e} s, stiffest tangent {:.4e} s); measured {:.4e} s; measured/estimate {:.3}",
-                est.max_time_step,
-                2.0 / est.linearised_frequency,
-                2.0 / est.stiffest_frequency,
-                measured,
+                "  {name}: measured {measured:.4e} s; measured × ω̂/2 = {:.3}, measured / accepted = {:.3}",
+                measured * est.max_frequency / 2.0,
                 measured / est.max_time_step
             );
         }
@@ -109,6 +145,58 @@ fn step(c: &mut Criterion) {
         let mut sim = moving(n);
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter(|| black_box(&mut sim).step().unwrap())
+        });
+    }
+    group.finish();
+}
+
+/// One change of activations on a running N = 100 arm, alternating between two sets so
+/// that every call is a real change.
+fn activation_change(c: &mut Criterion) {
+    let mut sim = moving(100);
+    let sets = [scaled_activations(100, 0.3), scaled_activations(100, 0.9)];
+    let mut k = 0;
+    c.bench_function("dynamics_set_activations_n100", |b| {
+        b.iter(|| {
+            k ^= 1;
+            black_box(&mut sim).set_activations(black_box(&sets[k])).unwrap()
+        })
+    });
+}
+
+/// 6 s (600,000 steps) of the N = 100 arm under a schedule of `pieces` equal pieces
+/// cycling through three fixed sets of activations (no optimisation), recorded as the
+/// pipeline records it: 100 samples per second with the shape, and (if `probed`) a probe
+/// just before each switch.
+fn schedule_run(pieces: usize, probed: bool) -> (Simulator, Recording) {
+    let n = 100;
+    let sets = [scaled_activations(n, 1.0), scaled_activations(n, 0.4), scaled_activations(n, 0.7)];
+    let at = |k: usize| 6.0 * k as f64 / pieces as f64;
+    let schedule =
+        Schedule::from_pieces((0..pieces).map(|k| (at(k), 0.0, sets[k % 3].clone())).collect())
+            .unwrap();
+    let mut probe_times = if probed { schedule.switch_times() } else { Vec::new() };
+    probe_times.push(6.0);
+    let sim = Simulator::new(&energy(n), schedule, Parameters::default()).unwrap();
+    let rec =
+        Recording::new(RecordOptions { sampling: Sampling::Rate(100.0), shape: true, probe_times });
+    (sim, rec)
+}
+
+fn long_schedule(c: &mut Criterion) {
+    let mut group = c.benchmark_group("dynamics_schedule_6s_n100");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(1))
+        .measurement_time(Duration::from_secs(10));
+    for (pieces, probed) in [(3, true), (20_000, true), (20_000, false)] {
+        let id = format!("{pieces}{}", if probed { "" } else { "_unprobed" });
+        group.bench_with_input(BenchmarkId::new("pieces", id), &pieces, |b, &pieces| {
+            b.iter(|| {
+                let (mut sim, mut rec) = schedule_run(pieces, probed);
+                sim.run_until(6.0, &mut rec).unwrap();
+                black_box(rec)
+            })
         });
     }
     group.finish();
@@ -142,6 +230,6 @@ fn batch(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
-    targets = step, batch
+    targets = step, activation_change, long_schedule, batch
 }
 criterion_main!(benches);
