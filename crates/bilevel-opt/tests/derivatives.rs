@@ -117,11 +117,13 @@ proptest! {
         println!("observed: reach Hessian, worst error {worst:.1e} of the largest entry");
     }
 
-    /// The grasp's Hessian is exact but for the obstacle's pose-space curvature, of which
-    /// it keeps the positive part `ξ ℓ n nᵀ` (Gauss–Newton) and leaves out
-    /// `−ξ ℓ (p/d) t tᵀ` (penetration `p`, distance `d` from the centre, tangent `t`).
-    /// Central differences of the gradient equal the Hessian plus that left-out part,
-    /// carried to the activations by `∂r_i/∂α = (∂r_i/∂w)(∂w/∂α)`.
+    /// The grasp's Hessian is exact but for the concave parts of the pose-space curvature
+    /// at a penetrating node (penetration `p`, distance `d` from the centre, tangent `t`):
+    /// of the obstacle it keeps `ξ ℓ n nᵀ` (Gauss–Newton) and leaves out `−ξ ℓ (p/d) t tᵀ`;
+    /// of the smoothed pull `Φ_ε(g)` on a grasping node it keeps `μ ℓ Φ_ε'' n nᵀ` and leaves
+    /// out `μ ℓ (Φ_ε'(g)/d) t tᵀ` (negative inside the surface, `g < 0`). Central
+    /// differences of the gradient equal the Hessian plus that left-out part, carried to
+    /// the activations by `∂r_i/∂α = (∂r_i/∂w)(∂w/∂α)`.
     #[test]
     fn grasp_hessian_is_central_differences_of_the_gradient_less_the_obstacle_concavity(
         a in interior(8), node in 4usize..=8, angle in 0.0..std::f64::consts::TAU,
@@ -130,17 +132,20 @@ proptest! {
         let reach = Problem::new(energy(8), Reach::paper([0.1, 0.1]).unwrap()).unwrap();
         let grasp = grasp_touching(&reach, &a, node, angle, depth);
         prop_assume!(grasp.is_some());
-        // ξ = 1e7 (the optimiser's softest relaxation): the same terms, a matrix whose
-        // entries central differences resolve.
+        // ξ = 1e7 and ε = 1e-2 m (the optimiser's softest relaxation): the same terms, a
+        // matrix whose entries central differences resolve (at ε = 1e-4 m the pull's
+        // third derivative, ~1/ε², puts the differences' own error near 2e-8).
         let mut grasp = grasp.unwrap();
         grasp.obstacle.xi = 1e7;
+        grasp.smoothing = 1e-2;
         let p = Problem::new(energy(8), grasp).unwrap();
         prop_assume!(!near_kink(&p, &a, 1e-3));
         let eq = statics_solver::solve(p.energy(), &a).unwrap();
         let disc: Disc = *grasp.disc();
         let (l, radii) = (p.arm().element_length(), p.arm().node_radii());
-        // The pull's Hessian is exact outside the disc only: no centreline node inside.
+        // The pull's curvature needs `d > 0`: no centreline node at the centre.
         prop_assume!(eq.poses.iter().all(|q| (q.position() - disc.center).norm() > disc.radius));
+        let first_grasping = (grasp.from_fraction * p.arm().length / l - 1e-9).ceil().max(1.0) as usize;
         prop_assert!(penalty(&grasp, &p, &a) > 0.0, "the obstacle penalty must be active");
         let sens = eq.sensitivity(p.energy());
         // Per penetrating node: −ξ ℓ p/d and the row tᵀ ∂r_i/∂α.
@@ -156,7 +161,10 @@ proptest! {
                     .flat_map(|j| (0..3).map(move |m| (j, m)))
                     .map(|(j, m)| t.dot(&(jac[j] * sens.get(j, m))))
                     .collect();
-                concave.push((-grasp.obstacle.xi * l * depth / d, row));
+                // Φ_ε'(g) = g/√(g² + ε²) at the surface gap g = −depth.
+                let pull_slope = -depth / depth.hypot(grasp.smoothing);
+                let pull = if i >= first_grasping { grasp.mu_grasp * l * pull_slope / d } else { 0.0 };
+                concave.push((-grasp.obstacle.xi * l * depth / d + pull, row));
             }
         }
         let left_out = |r: usize, c: usize| concave.iter().map(|(w, row)| w * row[r] * row[c]).sum::<f64>();

@@ -4,7 +4,8 @@ use dynamics_sim::{
     Damping, Job, Parameters, RecordOptions, Recording, RunStatus, Sampling, Schedule, SimError,
     Simulator, State, run_batch,
 };
-use muscle_energy::Activations;
+use muscle_energy::{Activations, StoredEnergy};
+use rod_kinematics::Arm;
 use std::ops::ControlFlow;
 use test_support::energy;
 

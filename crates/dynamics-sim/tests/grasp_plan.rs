@@ -22,6 +22,7 @@ struct Outcome {
     max_relative_rise: f64,
     /// Per stage, the largest node distance (m) from the stage's static shape at the end
     /// of its hold (diagnostic).
+    #[allow(dead_code)] // printed through Debug as a diagnostic
     stage_errors: Vec<f64>,
 }
 
@@ -34,8 +35,7 @@ fn simulate_plan(center: [f64; 2], radius: f64) -> Outcome {
         GraspPlan::new(&energy, grasp.disc(), &sol.activations, &PlanOptions::default()).unwrap();
     let (m, n) = (energy.muscle_count(), energy.elements());
     let schedule = Schedule::from_pieces(plan.pieces(m, n)).unwrap();
-    let obstacle =
-        Obstacle { center_x: center[0], center_y: center[1], radius, stiffness: CONTACT_STIFFNESS };
+    let obstacle = Obstacle { disc: *grasp.disc(), stiffness: CONTACT_STIFFNESS };
     let params = Parameters { obstacle: Some(obstacle), ..Parameters::default() };
     let mut sim = Simulator::new(&energy, schedule, params).unwrap();
     let mut rec = Recording::new(RecordOptions {
