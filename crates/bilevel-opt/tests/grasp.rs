@@ -58,12 +58,10 @@ fn the_optimised_grasp_touches_the_sphere_without_penetrating_it() {
     let eq = statics_solver::solve(problem.energy(), &sol.activations).unwrap();
     let d = grasp.diagnostics(problem.arm(), &eq.poses);
     println!("{:?}\n{:?}\nobserved: {d:?}", sol.report, sol.cost);
-    // Observed: penetration 0.050 mm, contact 0.5245, wrap 2.602 rad (the optimiser stops
-    // at its iteration cap with a KKT residual of 0.83 here: the shape, not the
-    // convergence, is what this test asserts).
-    assert!(d.max_penetration > 0.0 && d.max_penetration <= 1e-4, "{d:?}");
-    assert!(d.contact_fraction >= 0.5, "{d:?}");
-    assert!(d.wrap_angle >= 2.5, "{d:?}");
+    // Observed: penetration 0.027 mm, contact 0.524, wrap 2.604 rad (the cold first-order check is in grasp_plan.rs).
+    assert!(d.max_penetration > 0.0 && d.max_penetration <= 5e-5, "{d:?}");
+    assert!(d.contact_fraction >= 0.52, "{d:?}");
+    assert!(d.wrap_angle >= 2.58, "{d:?}");
 }
 
 #[test]
