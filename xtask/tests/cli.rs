@@ -3,35 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const VALID: &str = r#"[arm]
-elements = 12
-length = 0.2
-radius_base = 0.012
-radius_tip = 0.0012
-youngs_modulus = 1.0e4
-shear_modulus = 4444.4
-density = 1050.0
-[muscles]
-lm_max_stress = 19890.0
-tm_max_stress = 13260.0
-[damping]
-model = "mass-proportional"
-rate = 6.0
-gamma = 0.02
-[task]
-kind = "reach"
-targets = [[0.12, 0.14], [0.16, 0.06]]
-mu_tip = 1.0e5
-switch_times = [0.0, 1.0]
-[optimizer]
-method = "projected-newton"
-tolerance = 1.0e-8
-max_iterations = 50
-[simulation]
-dt = 1.0e-4
-final_time = 2.0
-record_fps = 20.0
-"#;
+const VALID: &str = include_str!("../../crates/octoarm/tests/fixtures/every-key.toml");
 
 fn fresh_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("octoarm-cli-{name}-{}", std::process::id()));

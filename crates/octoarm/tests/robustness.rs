@@ -6,35 +6,7 @@ use octoarm::Scenario;
 use proptest::prelude::*;
 use std::path::Path;
 
-const VALID: &str = r#"[arm]
-elements = 12
-length = 0.2
-radius_base = 0.012
-radius_tip = 0.0012
-youngs_modulus = 1.0e4
-shear_modulus = 4444.4
-density = 1050.0
-[muscles]
-lm_max_stress = 19890.0
-tm_max_stress = 13260.0
-[damping]
-model = "mass-proportional"
-rate = 6.0
-gamma = 0.02
-[task]
-kind = "reach"
-targets = [[0.12, 0.14], [0.16, 0.06]]
-mu_tip = 1.0e5
-switch_times = [0.0, 1.0]
-[optimizer]
-method = "projected-newton"
-tolerance = 1.0e-8
-max_iterations = 50
-[simulation]
-dt = 1.0e-4
-final_time = 2.0
-record_fps = 20.0
-"#;
+const VALID: &str = include_str!("fixtures/every-key.toml");
 
 /// Values a mutation may put in place of a valid one.
 fn replacement() -> impl Strategy<Value = String> {
