@@ -23,8 +23,6 @@ pub struct Parameters {
     pub time_step: f64,
     /// Damping model (default: mass-proportional, 6 s⁻¹).
     pub damping: Damping,
-    /// Density `ρ`, kg/m³, overriding the arm's (Table I: 1050).
-    pub density: Option<f64>,
     /// Run even with `Δt` above the stability estimate (for experiments only).
     pub allow_unstable_time_step: bool,
     /// A rigid disc the arm pushes against (the grasp), through a penalty potential.
@@ -36,7 +34,6 @@ impl Default for Parameters {
         Self {
             time_step: 1e-5,
             damping: Damping::default(),
-            density: None,
             allow_unstable_time_step: false,
             obstacle: None,
         }
@@ -112,14 +109,6 @@ impl Simulator {
                 allowed: "a finite time > 0 s",
             });
         }
-        let density = parameters.density.unwrap_or(arm.density);
-        if !(density.is_finite() && density > 0.0) {
-            return Err(SimError::Parameter {
-                field: "density",
-                value: density.to_string(),
-                allowed: "a finite density > 0 kg/m³",
-            });
-        }
         parameters.damping.validate()?;
         if schedule.muscles() != energy.muscle_count() || schedule.elements() != energy.elements() {
             return Err(SimError::Shape {
@@ -128,7 +117,7 @@ impl Simulator {
                 got: schedule.muscles() * schedule.elements(),
             });
         }
-        let mass = LumpedMass::of(&arm, density);
+        let mass = LumpedMass::of(&arm, arm.density);
         let (lt, lr) = parameters.damping.decay_rates(&arm, &mass);
         let kicks = |lambda: &[f64], m: &[f64]| -> (Vec<f64>, Vec<f64>) {
             lambda

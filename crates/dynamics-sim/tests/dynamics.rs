@@ -302,7 +302,6 @@ fn bad_parameters_are_errors_not_panics() {
     for p in [
         Parameters { time_step: 0.0, ..Parameters::default() },
         Parameters { time_step: f64::NAN, ..Parameters::default() },
-        Parameters { density: Some(-1.0), ..Parameters::default() },
         Parameters {
             damping: Damping::MassProportional { rate: f64::INFINITY },
             ..Parameters::default()
