@@ -48,9 +48,10 @@ impl SpatialArm {
         Self { shear_modulus: 4e4 / 9.0, shear_coefficient: 1.0, ..Self::coomm() }
     }
 
-    /// Checks every parameter; the first one out of range is returned.
-    pub fn validate(&self) -> Result<(), ArmError> {
-        let planar = crate::Arm {
+    /// The same geometry and material as the planar arm (the shear coefficient aside): the
+    /// taper, the element length and the shared range checks come from it.
+    pub fn planar(&self) -> crate::Arm {
+        crate::Arm {
             elements: self.elements,
             length: self.length,
             radius_base: self.radius_base,
@@ -58,8 +59,12 @@ impl SpatialArm {
             youngs_modulus: self.youngs_modulus,
             shear_modulus: self.shear_modulus,
             density: self.density,
-        };
-        planar.validate()?;
+        }
+    }
+
+    /// Checks every parameter; the first one out of range is returned.
+    pub fn validate(&self) -> Result<(), ArmError> {
+        self.planar().validate()?;
         let c = self.shear_coefficient;
         if !(c.is_finite() && c > 0.0) {
             return Err(ArmError {
@@ -73,12 +78,12 @@ impl SpatialArm {
 
     /// Element length `ℓ = L0 / N`, m.
     pub fn element_length(&self) -> f64 {
-        self.length / self.elements as f64
+        self.planar().element_length()
     }
 
     /// Radius `φ(s)`, m, of the linear taper at arc length `s` (m).
     pub fn radius_at(&self, s: f64) -> f64 {
-        (self.radius_tip * s + self.radius_base * (self.length - s)) / self.length
+        self.planar().radius_at(s)
     }
 
     /// The section of element `j`: radius the mean of its two node radii (as COOMM
