@@ -62,6 +62,9 @@ enum Command {
     Reach(TaskArgs),
     /// Grasp a sphere: optimise, then simulate (default scenarios/grasp.toml → out/grasp).
     Grasp(TaskArgs),
+    /// Follow a target moving on a circle, re-planning the reach while the arm moves
+    /// (default scenarios/track.toml → out/track).
+    Track(Common),
     /// Cross-check against PyElastica: same arm, activations, Δt and N in both (→ out/bench-compare).
     BenchCompare(compare::BenchCompareArgs),
     /// Map the reachable workspace: the optimal reach of every target of a grid
@@ -270,8 +273,35 @@ fn print_simulation(s: &octoarm::run::Summary) {
     }
 }
 
-/// Runs a task; exit code 130 (as for SIGINT) when Ctrl-C stopped it, after the honest
-/// partial outputs are written, so that scripts and job arrays see the interruption.
+/// Progress bars (unless `quiet` or not on a terminal) that also carry Ctrl-C: the first
+/// asks the run to stop (it writes its honest partial outputs), a second exits at once.
+fn interruptible_bars(quiet: bool) -> Bars {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    // A failure to install the handler leaves Ctrl-C's default.
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::Relaxed) {
+            std::process::exit(130);
+        }
+    });
+    Bars { bar: None, show: !quiet && std::io::stdout().is_terminal(), stop }
+}
+
+/// Exit code 130 (as for SIGINT) when Ctrl-C stopped the run, after the honest partial
+/// outputs are written, so that scripts and job arrays see the interruption.
+fn exit_code(
+    failure: Option<octoarm::dynamics_sim::SimError>,
+    bars: &Bars,
+    out: PathBuf,
+) -> Result<ExitCode, Error> {
+    match failure {
+        Some(source) => Err(Error::SimulationFailed { out, source }),
+        None if bars.stop_requested() => Ok(ExitCode::from(130)),
+        None => Ok(ExitCode::SUCCESS),
+    }
+}
+
+/// Runs a reach or grasp.
 fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
     let path = args.common.scenario.unwrap_or_else(|| default_scenario(kind));
     let out = args.common.out.unwrap_or_else(|| default_out(kind));
@@ -280,16 +310,7 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
     if let Some(method) = args.method {
         scenario.set_method(method);
     }
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    // A second Ctrl-C (or a failure to install the handler) falls back to the default.
-    let _ = ctrlc::set_handler(move || {
-        if flag.swap(true, Ordering::Relaxed) {
-            std::process::exit(130);
-        }
-    });
-    let mut bars =
-        Bars { bar: None, show: !quiet && std::io::stdout().is_terminal(), stop: stop.clone() };
+    let mut bars = interruptible_bars(quiet);
     let options = RunOptions {
         statics_only: args.statics_only,
         max_recording_bytes: (args.max_recording_gib.max(0.0) * (1u64 << 30) as f64) as u64,
@@ -300,11 +321,62 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
         println!("scenario {}", path.display());
         print_report(&report, files.len(), &out);
     }
-    match report.failure {
-        Some(source) => Err(Error::SimulationFailed { out, source }),
-        None if stop.load(Ordering::Relaxed) => Ok(ExitCode::from(130)),
-        None => Ok(ExitCode::SUCCESS),
+    exit_code(report.failure, &bars, out)
+}
+
+/// Runs a tracking scenario.
+fn run_track(args: Common) -> Result<ExitCode, Error> {
+    let path = args.scenario.unwrap_or_else(|| default_scenario("track"));
+    let out = args.out.unwrap_or_else(|| default_out("track"));
+    let scenario = Scenario::load(&path)?;
+    let mut bars = interruptible_bars(args.quiet);
+    let mut report = octoarm::run::track(&scenario, &RunOptions::default(), &mut bars)?;
+    let files = io::write_track(&out, &mut report)?;
+    if !args.quiet {
+        let s = &report.summary;
+        println!("scenario {}", path.display());
+        println!(
+            "track: {}; target on a circle of {} m about ({}, {}) m, {} s per lap",
+            s.status, s.path.radius, s.path.center[0], s.path.center[1], s.path.period
+        );
+        let line = |name: &str, t: &octoarm::run::TrackingSummary| {
+            println!(
+                "  {name:<17} tip to target over t ∈ [{:.1}, {:.1}] s: mean {:.2e} m, median {:.2e} m, 95 % {:.2e} m, worst {:.2e} m; {} re-plans ({} failed, {} not converged), {:.2} ms each (max {:.2})",
+                t.window[0],
+                t.window[1],
+                t.mean_error,
+                t.median_error,
+                t.p95_error,
+                t.worst_error,
+                t.replans,
+                t.failed_replans,
+                t.unconverged_replans,
+                1e3 * t.replan_seconds[0],
+                1e3 * t.replan_seconds[1]
+            )
+        };
+        line("moving target:", &s.tracking);
+        if let Some(h) = &s.held_still {
+            line("held still:", h);
+        }
+        let sim = &s.simulation;
+        println!(
+            "simulation: {} steps of {:.0e} s to t = {:.3} s, re-planned every {} steps; H non-increasing in {} of {} intervals",
+            sim.steps,
+            sim.dt,
+            sim.time_reached,
+            sim.steps_per_replan,
+            sim.energy_monotone_intervals,
+            sim.intervals
+        );
+        let t = &s.timing;
+        println!(
+            "wall time: re-planning {:.3} s, simulation {:.3} s, outputs {:.3} s",
+            t.optimization_seconds, t.simulation_seconds, t.output_seconds
+        );
+        println!("wrote {} files to {}", files.len(), out.display());
     }
+    exit_code(report.failure, &bars, out)
 }
 
 fn main() -> ExitCode {
@@ -332,6 +404,7 @@ fn main() -> ExitCode {
         }
         Command::Reach(args) => run_task("reach", args),
         Command::Grasp(args) => run_task("grasp", args),
+        Command::Track(args) => run_track(args),
         Command::BenchCompare(args) => compare::run_cli(args).map(|()| ExitCode::SUCCESS),
         Command::Workspace { common, shard } => {
             let scenario = common.scenario.unwrap_or_else(|| default_scenario("workspace"));

@@ -480,6 +480,110 @@ impl MapFigure {
     }
 }
 
+/// A tracking run: the target's path and the tip's, and the tip-to-target distance over
+/// time, moving and held still.
+#[derive(Clone, Debug, Default)]
+pub struct TrackingFigure {
+    /// Title.
+    pub title: String,
+    /// The target's path `[x, y]`, m.
+    pub path: Vec<[f64; 2]>,
+    /// The tip's path `[x, y]` after the first lap, m.
+    pub tip: Vec<[f64; 2]>,
+    /// `[t, distance]` (s, m) for the moving target.
+    pub error: Vec<[f64; 2]>,
+    /// `[t, distance]` (s, m) for the target held still.
+    pub held_still_error: Vec<[f64; 2]>,
+    /// Where the measured window starts, s.
+    pub window_start: f64,
+}
+
+impl TrackingFigure {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        text: bool,
+    ) -> DrawResult<DB> {
+        root.fill(&WHITE)?;
+        let root = root.titled(&self.title, style_for(text, 20))?;
+        let (top, bottom) = root.split_vertically(420);
+        let pts = self.path.iter().chain(&self.tip);
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for p in pts {
+            (x0, x1, y0, y1) = (x0.min(p[0]), x1.max(p[0]), y0.min(p[1]), y1.max(p[1]));
+        }
+        // Equal scales on both axes, centred on the paths.
+        let half = 0.5 * (x1 - x0).max(y1 - y0).max(1e-3) + 0.01;
+        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        let mut chart = ChartBuilder::on(&top)
+            .margin(12)
+            .x_label_area_size(if text { 36 } else { 0 })
+            .y_label_area_size(if text { 56 } else { 0 })
+            .build_cartesian_2d((cx - half)..(cx + half), (cy - half)..(cy + half))?;
+        chart
+            .configure_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style(style_for(text, 14))
+            .draw()?;
+        let series = [
+            (&self.path, TARGET, "target path"),
+            (&self.tip, SNAPSHOT, "tip, after the first lap"),
+        ];
+        for (points, colour, name) in series {
+            let drawn = chart.draw_series(LineSeries::new(
+                points.iter().map(|p| (p[0], p[1])),
+                colour.stroke_width(2),
+            ))?;
+            if text {
+                drawn.label(name).legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 16, y)], colour.stroke_width(3))
+                });
+            }
+        }
+        if text {
+            draw_legend(&mut chart, 14)?;
+        }
+        let t1 = self.error.iter().chain(&self.held_still_error).map(|e| e[0]).fold(1e-9, f64::max);
+        let hi = 1e3
+            * self.error.iter().chain(&self.held_still_error).map(|e| e[1]).fold(1e-9, f64::max);
+        let mut chart = ChartBuilder::on(&bottom)
+            .margin(12)
+            .x_label_area_size(if text { 36 } else { 0 })
+            .y_label_area_size(if text { 56 } else { 0 })
+            .build_cartesian_2d(0.0..t1, 0.0..1.05 * hi)?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("tip to target (mm)")
+            .label_style(style_for(text, 14))
+            .draw()?;
+        chart.draw_series(LineSeries::new(
+            [(self.window_start, 0.0), (self.window_start, 1.05 * hi)],
+            BLACK.mix(0.4).stroke_width(1),
+        ))?;
+        let series = [
+            (&self.error, SNAPSHOT, "moving target"),
+            (&self.held_still_error, TRANSVERSE, "target held still"),
+        ];
+        for (points, colour, name) in series {
+            let drawn = chart.draw_series(LineSeries::new(
+                points.iter().map(|e| (e[0], 1e3 * e[1])),
+                colour.stroke_width(2),
+            ))?;
+            if text {
+                drawn.label(name).legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 16, y)], colour.stroke_width(3))
+                });
+            }
+        }
+        if text {
+            draw_legend(&mut chart, 14)?;
+        }
+        root.present()
+    }
+}
+
 /// A figure of any kind.
 pub enum Figure<'a> {
     /// The arm.
@@ -490,6 +594,8 @@ pub enum Figure<'a> {
     Energy(&'a EnergyFigure),
     /// A map over a grid of targets.
     Map(&'a MapFigure),
+    /// A tracking run.
+    Tracking(&'a TrackingFigure),
 }
 
 impl Figure<'_> {
@@ -503,6 +609,7 @@ impl Figure<'_> {
             Figure::Activations(f) => f.draw(root, text),
             Figure::Energy(f) => f.draw(root, text),
             Figure::Map(f) => f.draw(root, text),
+            Figure::Tracking(f) => f.draw(root, text),
         }
     }
 
@@ -516,6 +623,7 @@ impl Figure<'_> {
             }
             Figure::Activations(_) => (800, 900),
             Figure::Energy(_) => (900, 500),
+            Figure::Tracking(_) => (700, 760),
             Figure::Map(f) => {
                 let (x0, x1, y0, y1) = f.bounds();
                 (900, ((860.0 * (y1 - y0) / (x1 - x0)).clamp(300.0, 1400.0)) as u32 + 60)

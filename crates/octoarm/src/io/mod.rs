@@ -6,10 +6,12 @@
 
 mod npz;
 mod task;
+mod track;
 mod workspace;
 
 pub use npz::{NpyArray, npy_bytes, write_npz};
 pub use task::write_task;
+pub use track::write_track;
 pub use workspace::{
     merge_workspace, read_workspace_csv, workspace_csv, workspace_file, write_workspace,
 };

@@ -24,7 +24,7 @@ fn csv_error(e: csv::Error) -> std::io::Error {
 }
 
 /// Writes `dir/name` as CSV: the header, then each row.
-fn write_csv(
+pub(super) fn write_csv(
     dir: &Path,
     name: &str,
     header: &[String],
@@ -115,7 +115,6 @@ fn write_outputs(dir: &Path, report: &TaskReport) -> Result<Vec<PathBuf>, Error>
             .collect(),
     };
     if let Some(rec) = rec {
-        let n_t = rec.samples.len();
         let header: Vec<String> =
             ["t_s", "tip_x_m", "tip_y_m", "tip_theta_rad", "H_J", "T_J", "V_J"]
                 .map(String::from)
@@ -134,36 +133,10 @@ fn write_outputs(dir: &Path, report: &TaskReport) -> Result<Vec<PathBuf>, Error>
                 .collect()
         });
         files.push(write_csv(dir, "trajectory.csv", &header, rows)?);
-        // shapes.npz: PyElastica's layout for one rod (`position_collection`,
-        // `radius_collection`: per node), and the keys GazzolaLab's Blender converter
-        // reads (`position_history` (n_t, 3, N + 1), `radius_history` (n_t, N): per element).
-        let n_nodes = arm.elements + 1;
-        let time = rec.times();
-        let pos = rec.position_collection();
-        let rad = rec.radius_collection();
-        let element_radii: Vec<f64> = (0..arm.elements).map(|j| arm.section(j).radius).collect();
-        let rad_elements: Vec<f64> = (0..n_t).flat_map(|_| element_radii.iter().copied()).collect();
-        files.push(write_npz(
-            dir,
-            "shapes.npz",
-            &[
-                NpyArray { name: "time", shape: vec![n_t], data: &time },
-                NpyArray {
-                    name: "position_collection",
-                    shape: vec![1, n_t, 3, n_nodes],
-                    data: &pos,
-                },
-                NpyArray { name: "radius_collection", shape: vec![1, n_t, n_nodes], data: &rad },
-                NpyArray { name: "position_history", shape: vec![n_t, 3, n_nodes], data: &pos },
-                NpyArray {
-                    name: "radius_history",
-                    shape: vec![n_t, arm.elements],
-                    data: &rad_elements,
-                },
-            ],
-        )?);
+        files.push(write_shapes(dir, arm, rec)?);
         #[cfg(feature = "figures")]
         {
+            let n_t = rec.samples.len();
             let stride = (n_t / 24).max(1);
             arm_fig.snapshots = (0..n_t)
                 .step_by(stride)
@@ -172,7 +145,7 @@ fn write_outputs(dir: &Path, report: &TaskReport) -> Result<Vec<PathBuf>, Error>
             let energy_fig = EnergyFigure {
                 title: "Energy H = T + V_h(α) of the simulated arm; activation switches marked"
                     .into(),
-                t: time,
+                t: rec.times(),
                 h: rec.hamiltonian(),
                 kinetic: rec.samples.iter().map(|x| x.energy.kinetic()).collect(),
                 switches: summary
@@ -189,4 +162,36 @@ fn write_outputs(dir: &Path, report: &TaskReport) -> Result<Vec<PathBuf>, Error>
         files.extend(crate::figures::save(&Figure::Activations(&act_fig), dir, "activations")?);
     }
     Ok(files)
+}
+
+/// `shapes.npz`: PyElastica's layout for one rod (`position_collection`,
+/// `radius_collection`: per node), and the keys GazzolaLab's Blender converter reads
+/// (`position_history` (n_t, 3, N + 1), `radius_history` (n_t, N): per element).
+pub(super) fn write_shapes(
+    dir: &Path,
+    arm: &rod_kinematics::Arm,
+    rec: &dynamics_sim::Recording,
+) -> Result<PathBuf, Error> {
+    let n_t = rec.samples.len();
+    let n_nodes = arm.elements + 1;
+    let time = rec.times();
+    let pos = rec.position_collection();
+    let rad = rec.radius_collection();
+    let element_radii: Vec<f64> = (0..arm.elements).map(|j| arm.section(j).radius).collect();
+    let rad_elements: Vec<f64> = (0..n_t).flat_map(|_| element_radii.iter().copied()).collect();
+    write_npz(
+        dir,
+        "shapes.npz",
+        &[
+            NpyArray { name: "time", shape: vec![n_t], data: &time },
+            NpyArray { name: "position_collection", shape: vec![1, n_t, 3, n_nodes], data: &pos },
+            NpyArray { name: "radius_collection", shape: vec![1, n_t, n_nodes], data: &rad },
+            NpyArray { name: "position_history", shape: vec![n_t, 3, n_nodes], data: &pos },
+            NpyArray {
+                name: "radius_history",
+                shape: vec![n_t, arm.elements],
+                data: &rad_elements,
+            },
+        ],
+    )
 }

@@ -3,10 +3,12 @@
 //! - [`statics`]: the equilibrium for given activations (Proposition 3).
 //! - [`reach`], [`grasp`] ([`task`] with options and progress): optimise each target
 //!   (eq. (14)), then simulate the energy-shaping control (Proposition 2).
+//! - [`track`]: follow a moving target, re-planning the reach while the arm moves.
 //! - [`workspace_map`]: the optimal reach of every target of a grid.
 
 mod statics;
 mod task;
+mod track;
 mod workspace;
 
 pub use statics::{Parameters, StaticsSummary, pose_array, statics};
@@ -14,6 +16,7 @@ pub use task::{
     CostSummary, ObjectSummary, OptimizerSummary, RunParameters, SETTLED, SimulationSummary,
     SolutionSummary, Summary, TaskReport, Timing, grasp, reach, recording_bytes, task,
 };
+pub use track::{TrackReport, TrackSimulation, TrackSummary, TrackingSummary, track};
 pub use workspace::{
     Point, Shard, WorkspaceMap, WorkspaceSummary, cell, centre_and_area, grid_from_json, rows_cols,
     summarise, workspace_map,

@@ -309,7 +309,7 @@ fn parameters(scenario: &Scenario, t: &Targets) -> RunParameters {
             task.insert("grasp_from", json!(grasp.from_fraction));
             task.insert("contact_stiffness", json!(contact_stiffness(scenario)));
         }
-        Task::Statics { .. } | Task::Workspace { .. } => {}
+        Task::Statics { .. } | Task::Workspace { .. } | Task::Track { .. } => {}
     }
     RunParameters {
         model: ModelParameters { arm: scenario.arm.clone(), muscles: scenario.muscles },

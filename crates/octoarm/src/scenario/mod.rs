@@ -76,6 +76,42 @@ pub enum Task {
         /// per unit length of arm (0: the object is absent from the simulation).
         contact_stiffness: f64,
     },
+    /// `kind = "track"`: follow a target moving on a circle, re-planning the reach while
+    /// the arm moves (feedback beyond the paper).
+    Track {
+        /// `center`, `radius`, `period`: where the target goes.
+        path: CirclePath,
+        /// `mu_tip`, 1/m.
+        mu_tip: f64,
+        /// `replan_rate`: re-plans per simulated second, 1/s.
+        replan_rate: f64,
+        /// `lead`: each re-plan aims where the target will be this long after it, s.
+        lead: f64,
+    },
+}
+
+/// A target going round a circle at constant speed, counter-clockwise from angle 0.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct CirclePath {
+    /// Centre `[x, y]`, m.
+    pub center: [f64; 2],
+    /// Radius, m.
+    pub radius: f64,
+    /// Time per lap, s.
+    pub period: f64,
+}
+
+impl CirclePath {
+    /// Where the target is at time `t` (s), m.
+    pub fn at(&self, t: f64) -> [f64; 2] {
+        let phase = std::f64::consts::TAU * t / self.period;
+        [self.center[0] + self.radius * phase.cos(), self.center[1] + self.radius * phase.sin()]
+    }
+
+    /// The same target held still where the path starts (angle 0).
+    pub fn held_still(&self) -> Self {
+        Self { radius: 0.0, center: self.at(0.0), ..*self }
+    }
 }
 
 impl Task {
@@ -86,6 +122,7 @@ impl Task {
             Task::Reach { .. } => "reach",
             Task::Grasp { .. } => "grasp",
             Task::Workspace { .. } => "workspace",
+            Task::Track { .. } => "track",
         }
     }
 }
@@ -217,7 +254,7 @@ impl Scenario {
         let kind = task_section.choice(
             "kind",
             "statics",
-            &["statics", "reach", "grasp", "workspace"],
+            &["statics", "reach", "grasp", "workspace", "track"],
             &mut problems,
         );
         let mut activations_section = root.section("activations", &mut problems);
@@ -225,6 +262,7 @@ impl Scenario {
             "reach" => read_reach(&mut task_section, &arm, &simulation, &mut problems),
             "grasp" => read_grasp(&mut task_section, &arm, &simulation, &mut problems),
             "workspace" => read_workspace(&mut task_section, &mut problems),
+            "track" => read_track(&mut task_section, &arm, &simulation, &mut problems),
             _ => Task::Statics {
                 activations: read_activations(
                     &mut activations_section,
@@ -467,6 +505,49 @@ fn read_grasp(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems
     Task::Grasp { grasp, switch_times, contact_stiffness }
 }
 
+fn read_track(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems) -> Task {
+    let pos = |x: f64| x > 0.0;
+    let path = CirclePath {
+        center: s.point("center", [0.10, 0.10], p),
+        radius: s.number("radius", 0.02, "a finite number > 0 (m)", pos, p),
+        period: s.number("period", 4.0, "a finite number > 0 (s)", pos, p),
+    };
+    let mu_tip =
+        s.number("mu_tip", Reach::PAPER_MU_TIP, "a finite number > 0 (1/m)", |x| x > 0.0, p);
+    let max_rate = 1.0 / sim.dt;
+    let replan_rate = s.number(
+        "replan_rate",
+        20.0,
+        &format!("a finite number > 0 and ≤ 1/dt = {max_rate} (1/s)"),
+        |x| x > 0.0 && x <= max_rate,
+        p,
+    );
+    let lead = s.number("lead", 0.35, "a finite number ≥ 0 (s)", |x| x >= 0.0, p);
+    // The target must be a valid reach all the way round (checked at 64 points).
+    let field = s.field("center");
+    if let Some(t) = (0..64)
+        .map(|k| path.at(path.period * k as f64 / 64.0))
+        .find(|t| Reach::new(*t, mu_tip).and_then(|r| r.validate(arm)).is_err())
+    {
+        p.push(
+            &field,
+            format!("{:?} with radius {} m", path.center, path.radius),
+            format!("a circle whose every point is a valid reach target; {t:?} m is not"),
+        );
+    }
+    if sim.final_time <= path.period {
+        p.push(
+            "simulation.final_time",
+            sim.final_time.to_string(),
+            format!(
+                "a time > task.period = {} s (the error is measured after the first lap)",
+                path.period
+            ),
+        );
+    }
+    Task::Track { path, mu_tip, replan_rate, lead }
+}
+
 fn read_range(s: &mut Section<'_>, name: &str, default: [f64; 2], p: &mut Problems) -> [f64; 2] {
     let r = s.point(name, default, p);
     if r[1] <= r[0] {
@@ -588,6 +669,21 @@ mod tests {
             parse("[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14], [0.16, 0.06]]\n").unwrap();
         assert!(
             matches!(ok.task, Task::Reach { ref switch_times, .. } if switch_times == &vec![0.0, 3.0])
+        );
+    }
+
+    #[test]
+    fn track_checks_its_path_rate_and_duration() {
+        let err = parse("[task]\nkind = \"track\"\ncenter = [0.02, 0.0]\nreplan_rate = 1e9\n[simulation]\nfinal_time = 3.0\n").unwrap_err();
+        let fields: Vec<&str> = err.problems().iter().map(|p| p.field.as_str()).collect();
+        for f in ["task.center", "task.replan_rate", "simulation.final_time"] {
+            assert!(fields.contains(&f), "{f} missing from {fields:?}");
+        }
+        let ok = parse("[task]\nkind = \"track\"\n[simulation]\nfinal_time = 8.0\n").unwrap();
+        let Task::Track { path, replan_rate, .. } = ok.task else { panic!("{:?}", ok.task) };
+        assert_eq!(
+            (path.center, path.radius, path.period, replan_rate),
+            ([0.1, 0.1], 0.02, 4.0, 20.0)
         );
     }
 
