@@ -61,7 +61,13 @@ fn every_command_accepts_quiet_and_then_prints_nothing_on_success() {
     let map = dir.join("map.toml");
     std::fs::write(&map, "[arm]\nelements = 10\n[task]\nkind = \"workspace\"\nnx = 2\nny = 2\n")
         .unwrap();
-    for (command, scenario) in [("statics", &statics), ("workspace", &map)] {
+    let track = dir.join("track.toml");
+    std::fs::write(
+        &track,
+        "[arm]\nelements = 10\n[task]\nkind = \"track\"\nperiod = 0.2\n[simulation]\ndt = 1e-4\nfinal_time = 0.3\n",
+    )
+    .unwrap();
+    for (command, scenario) in [("statics", &statics), ("workspace", &map), ("track", &track)] {
         let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
             .args([command, "--quiet", "--scenario"])
             .arg(scenario)
@@ -80,4 +86,37 @@ fn every_command_accepts_quiet_and_then_prints_nothing_on_success() {
         .output()
         .unwrap();
     assert!(merged.status.success() && merged.stdout.is_empty());
+}
+
+/// Ctrl-C: the run stops, writes a complete summary saying so, and exits 130 (as a shell
+/// reports SIGINT) so that scripts and job arrays see it.
+#[test]
+fn an_interrupted_run_exits_130_with_an_honest_summary() {
+    let dir = fresh_dir("interrupt");
+    let file = dir.join("long.toml");
+    std::fs::write(
+        &file,
+        "[arm]\nelements = 20\n[task]\nkind = \"reach\"\ntargets = [[0.12, 0.14]]\n[simulation]\ndt = 1e-4\nfinal_time = 3000.0\nrecord_fps = 1.0\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["reach", "--quiet", "--scenario"])
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .spawn()
+        .unwrap();
+    // Long enough for the handler to be installed and the simulation to start (it would
+    // take minutes to finish).
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let said = summary["status"].as_str().unwrap();
+    assert!(said.starts_with("interrupted while simulating"), "{said}");
+    assert!(summary["simulation"]["time_reached"].as_f64().unwrap() < 3000.0);
 }
