@@ -43,6 +43,20 @@ pub(super) fn write_csv(
 #[cfg(feature = "figures")]
 use crate::figures::{ActivationFigure, ArmFigure, ArmShape, EnergyFigure, Figure};
 
+/// Most targets the figures draw.
+#[cfg(feature = "figures")]
+const FIGURE_TARGETS: usize = 24;
+
+/// The targets the figures draw: all up to [`FIGURE_TARGETS`], else that many evenly
+/// spread, the first and last among them.
+#[cfg(feature = "figures")]
+fn shown_targets(count: usize) -> Vec<usize> {
+    if count <= FIGURE_TARGETS {
+        return (0..count).collect();
+    }
+    (0..FIGURE_TARGETS).map(|i| i * (count - 1) / (FIGURE_TARGETS - 1)).collect()
+}
+
 fn write_outputs(dir: &Path, report: &TaskReport) -> Result<Vec<PathBuf>, Error> {
     let (summary, solutions, rec) = (&report.summary, &report.solutions, report.recording.as_ref());
     let arm = report.energy.arm();
@@ -60,10 +74,20 @@ fn write_outputs(dir: &Path, report: &TaskReport) -> Result<Vec<PathBuf>, Error>
     });
     files.push(write_csv(dir, "activations.csv", &header, rows)?);
 
+    // Figures draw at most FIGURE_TARGETS targets (evenly spread, first and last kept):
+    // thousands of overlaid arms are unreadable and their SVG would be hundreds of MB.
     #[cfg(feature = "figures")]
-    let shapes: Vec<ArmShape> = solutions
+    let shown: Vec<usize> = shown_targets(solutions.len());
+    #[cfg(feature = "figures")]
+    let drawn = if shown.len() < solutions.len() {
+        format!(" ({} of {} targets drawn)", shown.len(), solutions.len())
+    } else {
+        String::new()
+    };
+    #[cfg(feature = "figures")]
+    let shapes: Vec<ArmShape> = shown
         .iter()
-        .enumerate()
+        .map(|&k| (k, &solutions[k]))
         .map(|(k, sol)| ArmShape {
             nodes: sol.equilibrium.poses.iter().map(pose_array).collect(),
             radii: arm.node_radii(),
@@ -82,9 +106,9 @@ fn write_outputs(dir: &Path, report: &TaskReport) -> Result<Vec<PathBuf>, Error>
             "grasp" => {
                 "Grasp: static arm, activations (red LM_t, blue LM_b, green TM) and motion".into()
             }
-            _ => {
-                "Reach: static arms, activations (red LM_t, blue LM_b, green TM) and motion".into()
-            }
+            _ => format!(
+                "Reach: static arms, activations (red LM_t, blue LM_b, green TM) and motion{drawn}"
+            ),
         },
         targets: report.targets.iter().flatten().copied().collect(),
         object: summary.object.as_ref().map(|o| (o.center, o.radius)),
@@ -93,11 +117,11 @@ fn write_outputs(dir: &Path, report: &TaskReport) -> Result<Vec<PathBuf>, Error>
     };
     #[cfg(feature = "figures")]
     let act_fig = ActivationFigure {
-        title: "Optimal activations along the arm".into(),
+        title: format!("Optimal activations along the arm{drawn}"),
         s: (0..arm.elements).map(|j| arm.element_s(j)).collect(),
-        sets: solutions
+        sets: shown
             .iter()
-            .enumerate()
+            .map(|&k| (k, &solutions[k]))
             .map(|(k, sol)| {
                 let label = match report.targets[k] {
                     Some(p) => format!("target {} ({:.2}, {:.2}) m", k + 1, p[0], p[1]),

@@ -197,10 +197,27 @@ pub struct TaskReport {
 
 struct Targets {
     kind: &'static str,
-    problems: Vec<Problem>,
+    /// One task per target, checked against the arm; each becomes a [`Problem`] only when
+    /// it is optimised, so that many targets do not hold a copy of the arm each.
+    tasks: Vec<TargetTask>,
     points: Vec<Option<[f64; 2]>>,
     grasp: Option<Grasp>,
     switch_times: Vec<f64>,
+}
+
+#[derive(Clone, Copy)]
+enum TargetTask {
+    Reach(Reach),
+    Grasp(Grasp),
+}
+
+impl TargetTask {
+    fn problem(self, energy: &StoredEnergy) -> Result<Problem, bilevel_opt::TaskError> {
+        match self {
+            TargetTask::Reach(r) => Problem::new(energy.clone(), r),
+            TargetTask::Grasp(g) => Problem::new(energy.clone(), g),
+        }
+    }
 }
 
 fn targets(
@@ -208,31 +225,32 @@ fn targets(
     energy: &StoredEnergy,
     expected: &'static str,
 ) -> Result<Targets, Error> {
+    use bilevel_opt::Task as _;
     match (&scenario.task, expected) {
         (Task::Reach { targets, mu_tip, switch_times }, "reach") => {
-            let problems = targets
+            let tasks = targets
                 .iter()
                 .enumerate()
                 .map(|(k, t)| {
                     let task_error = |source| Error::Task { target: k, source };
-                    Problem::new(energy.clone(), Reach::new(*t, *mu_tip).map_err(task_error)?)
-                        .map_err(task_error)
+                    let reach = Reach::new(*t, *mu_tip).map_err(task_error)?;
+                    reach.validate(energy.arm()).map_err(task_error)?;
+                    Ok(TargetTask::Reach(reach))
                 })
-                .collect::<Result<Vec<_>, _>>()?;
+                .collect::<Result<Vec<_>, Error>>()?;
             Ok(Targets {
                 kind: "reach",
-                problems,
+                tasks,
                 points: targets.iter().map(|t| Some(*t)).collect(),
                 grasp: None,
                 switch_times: switch_times.clone(),
             })
         }
         (Task::Grasp { grasp, switch_times, .. }, "grasp") => {
-            let problem = Problem::new(energy.clone(), *grasp)
-                .map_err(|source| Error::Task { target: 0, source })?;
+            grasp.validate(energy.arm()).map_err(|source| Error::Task { target: 0, source })?;
             Ok(Targets {
                 kind: "grasp",
-                problems: vec![problem],
+                tasks: vec![TargetTask::Grasp(*grasp)],
                 points: vec![None],
                 grasp: Some(*grasp),
                 switch_times: switch_times.clone(),
@@ -398,17 +416,18 @@ pub fn task(
     }
 
     let clock = Instant::now();
-    observer.begin("optimising", t.problems.len() as u64);
-    let mut solutions = Vec::with_capacity(t.problems.len());
+    observer.begin("optimising", t.tasks.len() as u64);
+    let mut solutions = Vec::with_capacity(t.tasks.len());
     let mut status = String::from("complete");
-    for (k, problem) in t.problems.iter().enumerate() {
+    for (k, task) in t.tasks.iter().enumerate() {
         if observer.stop_requested() {
             status =
-                format!("interrupted while optimising (target {} of {})", k + 1, t.problems.len());
+                format!("interrupted while optimising (target {} of {})", k + 1, t.tasks.len());
             break;
         }
+        let problem = task.problem(&energy).map_err(|source| Error::Task { target: k, source })?;
         solutions.push(
-            optimize(problem, options)
+            optimize(&problem, options)
                 .map_err(|source| Error::Optimization { target: k, source })?,
         );
         observer.advance(k as u64 + 1);
@@ -435,7 +454,7 @@ pub fn task(
 
     let mut recording = None;
     let mut failure = None;
-    if !run.statics_only && solutions.len() == t.problems.len() {
+    if !run.statics_only && solutions.len() == t.tasks.len() {
         let clock = Instant::now();
         let (sim_summary, rec, end) =
             simulate(scenario, &energy, &solutions, &t, simulator_parameters, record, observer)?;
@@ -572,11 +591,15 @@ fn simulate(
         .map(|((&start, &end), q)| rec.settling_time(start, end + 0.5 * s.dt, [q.x, q.y], SETTLED))
         .collect();
     let mono = rec.monotonicity();
-    let piece = |k: usize| mono.iter().find(|m| m.piece == k);
-    let energy_monotone =
-        (0..solutions.len()).map(|k| piece(k).is_none_or(|m| m.non_increasing())).collect();
+    let mut by_piece = vec![None; solutions.len()];
+    for m in &mono {
+        if let Some(slot) = by_piece.get_mut(m.piece) {
+            *slot = Some(m);
+        }
+    }
+    let energy_monotone = by_piece.iter().map(|m| m.is_none_or(|m| m.non_increasing())).collect();
     let max_relative_energy_rise =
-        (0..solutions.len()).map(|k| piece(k).map_or(0.0, |m| m.relative_rise)).collect();
+        by_piece.iter().map(|m| m.map_or(0.0, |m| m.relative_rise)).collect();
     let (final_contact_fraction, max_penetration) = match &t.grasp {
         Some(g) => {
             let n_t = rec.samples.len();
