@@ -526,24 +526,11 @@ impl TrackingFigure {
             .y_desc("y (m)")
             .label_style(style_for(text, 14))
             .draw()?;
-        let series = [
+        let paths = [
             (&self.path, TARGET, "target path"),
             (&self.tip, SNAPSHOT, "tip, after the first lap"),
         ];
-        for (points, colour, name) in series {
-            let drawn = chart.draw_series(LineSeries::new(
-                points.iter().map(|p| (p[0], p[1])),
-                colour.stroke_width(2),
-            ))?;
-            if text {
-                drawn.label(name).legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 16, y)], colour.stroke_width(3))
-                });
-            }
-        }
-        if text {
-            draw_legend(&mut chart, 14)?;
-        }
+        draw_labelled_lines(&mut chart, &paths, 1.0, text)?;
         let t1 = self.error.iter().chain(&self.held_still_error).map(|e| e[0]).fold(1e-9, f64::max);
         let hi = 1e3
             * self.error.iter().chain(&self.held_still_error).map(|e| e[1]).fold(1e-9, f64::max);
@@ -562,26 +549,37 @@ impl TrackingFigure {
             [(self.window_start, 0.0), (self.window_start, 1.05 * hi)],
             BLACK.mix(0.4).stroke_width(1),
         ))?;
-        let series = [
+        let errors = [
             (&self.error, SNAPSHOT, "moving target"),
             (&self.held_still_error, TRANSVERSE, "target held still"),
         ];
-        for (points, colour, name) in series {
-            let drawn = chart.draw_series(LineSeries::new(
-                points.iter().map(|e| (e[0], 1e3 * e[1])),
-                colour.stroke_width(2),
-            ))?;
-            if text {
-                drawn.label(name).legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 16, y)], colour.stroke_width(3))
-                });
-            }
-        }
-        if text {
-            draw_legend(&mut chart, 14)?;
-        }
+        draw_labelled_lines(&mut chart, &errors, 1e3, text)?;
         root.present()
     }
+}
+
+/// Draws each `(points, colour, label)` as a line through `[x, y · y_scale]`, with a legend.
+fn draw_labelled_lines<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    lines: &[(&Vec<[f64; 2]>, RGBColor, &str)],
+    y_scale: f64,
+    text: bool,
+) -> DrawResult<DB> {
+    for &(points, colour, name) in lines {
+        let drawn = chart.draw_series(LineSeries::new(
+            points.iter().map(|p| (p[0], y_scale * p[1])),
+            colour.stroke_width(2),
+        ))?;
+        if text {
+            drawn.label(name).legend(move |(x, y)| {
+                PathElement::new([(x, y), (x + 16, y)], colour.stroke_width(3))
+            });
+        }
+    }
+    if text {
+        draw_legend(chart, 14)?;
+    }
+    Ok(())
 }
 
 /// A figure of any kind.
