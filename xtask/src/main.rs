@@ -8,6 +8,7 @@ use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use octoarm::bilevel_opt::Method;
 use octoarm::run::{Observer, RunOptions, Shard, TaskReport, WorkspaceSummary};
+use octoarm::scenario::StaticsScenario;
 use octoarm::{Error, Scenario, io};
 use paths::{default_out, default_scenario};
 use std::io::IsTerminal;
@@ -307,29 +308,63 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
     }
 }
 
+/// `cargo xtask statics`: the planar or the spatial arm, as `[arm] dimension` says.
+fn statics(common: Common) -> Result<ExitCode, Error> {
+    let path = common.scenario.unwrap_or_else(|| default_scenario("statics"));
+    let out = common.out.unwrap_or_else(|| default_out("statics"));
+    match StaticsScenario::load(&path)? {
+        StaticsScenario::Planar(scenario) => {
+            let (s, file) = io::write_statics(&scenario, &out)?;
+            if !common.quiet {
+                println!("statics: {}", path.display());
+                println!(
+                    "  tip  x = {:.6} m   y = {:.6} m   θ = {:.6} rad",
+                    s.tip[0], s.tip[1], s.tip[2]
+                );
+                print_statics_footer(s.arm_length, s.max_residual, &s.indefinite_elements);
+                println!("  solved in {:.1} µs; wrote {}", s.seconds * 1e6, file.display());
+            }
+        }
+        StaticsScenario::Spatial(scenario) => {
+            let (s, files) = io::write_statics3d(&scenario, &out)?;
+            if !common.quiet {
+                println!("statics (3D, preset {}): {}", scenario.preset.name(), path.display());
+                println!(
+                    "  tip  x = {:.6} m   y = {:.6} m   z = {:.6} m   q = [{:.6}, {:.6}, {:.6}, {:.6}]",
+                    s.tip[0],
+                    s.tip[1],
+                    s.tip[2],
+                    s.tip_quaternion[0],
+                    s.tip_quaternion[1],
+                    s.tip_quaternion[2],
+                    s.tip_quaternion[3]
+                );
+                print_statics_footer(s.arm_length, s.max_residual, &s.indefinite_elements);
+                println!(
+                    "  solved in {:.1} µs; wrote {} files to {}",
+                    s.seconds * 1e6,
+                    files.len(),
+                    out.display()
+                );
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_statics_footer(arm_length: f64, max_residual: f64, indefinite: &[usize]) {
+    println!("  arm length {arm_length:.6} m, max residual |P| = {max_residual:.3e} (N, N·m)");
+    if !indefinite.is_empty() {
+        println!(
+            "  warning: Q is not positive definite in elements {indefinite:?} (Proposition 2's condition fails)"
+        );
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Statics(common) => {
-            let scenario = common.scenario.unwrap_or_else(|| default_scenario("statics"));
-            let out = common.out.unwrap_or_else(|| default_out("statics"));
-            io::statics_file(&scenario, &out).map(|(s, path)| {
-                if common.quiet {
-                    return ExitCode::SUCCESS;
-                }
-                println!("statics: {}", scenario.display());
-                println!("  tip  x = {:.6} m   y = {:.6} m   θ = {:.6} rad", s.tip[0], s.tip[1], s.tip[2]);
-                println!("  arm length {:.6} m, max residual |P| = {:.3e} (N, N·m)", s.arm_length, s.max_residual);
-                if !s.indefinite_elements.is_empty() {
-                    println!(
-                        "  warning: Q is not positive definite in elements {:?} (Proposition 2's condition fails)",
-                        s.indefinite_elements
-                    );
-                }
-                println!("  solved in {:.1} µs; wrote {}", s.seconds * 1e6, path.display());
-                ExitCode::SUCCESS
-            })
-        }
+        Command::Statics(common) => statics(common),
         Command::Reach(args) => run_task("reach", args),
         Command::Grasp(args) => run_task("grasp", args),
         Command::BenchCompare(args) => compare::run_cli(args).map(|()| ExitCode::SUCCESS),

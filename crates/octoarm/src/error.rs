@@ -39,6 +39,9 @@ pub enum Error {
     /// No static equilibrium.
     #[error(transparent)]
     Statics(#[from] statics_solver::StaticsError),
+    /// No static equilibrium of the spatial arm.
+    #[error(transparent)]
+    SpatialStatics(#[from] statics_solver::spatial::SpatialStaticsError),
     /// A task does not fit the arm.
     #[error("task of target {}: {source}", target + 1)]
     Task {

@@ -1,8 +1,11 @@
 //! Figures, SVG and PNG: the arm with its targets and activations (the paper's Fig. 4a
-//! and 4c), activation profiles (Fig. 4b and 4d) and the energy `H(t)`.
+//! and 4c), activation profiles (Fig. 4b and 4d) and the energy `H(t)`; [`spatial`]: the
+//! 3D arm in three views.
 //!
 //! Text is laid out and rasterised with ab_glyph from the DejaVu Sans font embedded in
 //! the library (`assets/DejaVuSans.ttf`), so figures look the same on every machine.
+
+pub mod spatial;
 
 use crate::Error;
 use plotters::coord::Shift;
@@ -490,6 +493,8 @@ pub enum Figure<'a> {
     Energy(&'a EnergyFigure),
     /// A map over a grid of targets.
     Map(&'a MapFigure),
+    /// The spatial arm in three views.
+    Spatial(&'a spatial::SpatialArmFigure),
 }
 
 impl Figure<'_> {
@@ -503,6 +508,7 @@ impl Figure<'_> {
             Figure::Activations(f) => f.draw(root, text),
             Figure::Energy(f) => f.draw(root, text),
             Figure::Map(f) => f.draw(root, text),
+            Figure::Spatial(f) => f.draw(root, text),
         }
     }
 
@@ -516,6 +522,7 @@ impl Figure<'_> {
             }
             Figure::Activations(_) => (800, 900),
             Figure::Energy(_) => (900, 500),
+            Figure::Spatial(_) => (1200, 980),
             Figure::Map(f) => {
                 let (x0, x1, y0, y1) = f.bounds();
                 (900, ((860.0 * (y1 - y0) / (x1 - x0)).clamp(300.0, 1400.0)) as u32 + 60)

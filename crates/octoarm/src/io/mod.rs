@@ -5,10 +5,12 @@
 //! write into each other's files (the temporary file is removed on error).
 
 mod npz;
+mod statics3d;
 mod task;
 mod workspace;
 
 pub use npz::{NpyArray, npy_bytes, write_npz};
+pub use statics3d::write_statics3d;
 pub use task::write_task;
 pub use workspace::{
     merge_workspace, read_workspace_csv, workspace_csv, workspace_file, write_workspace,
@@ -65,8 +67,15 @@ pub fn statics_file(
     scenario_path: &Path,
     out_dir: &Path,
 ) -> Result<(crate::run::StaticsSummary, PathBuf), Error> {
-    let scenario = crate::Scenario::load(scenario_path)?;
-    let summary = crate::run::statics(&scenario)?;
+    write_statics(&crate::Scenario::load(scenario_path)?, out_dir)
+}
+
+/// Solves the planar statics scenario `scenario` and writes `out_dir/summary.json`.
+pub fn write_statics(
+    scenario: &crate::Scenario,
+    out_dir: &Path,
+) -> Result<(crate::run::StaticsSummary, PathBuf), Error> {
+    let summary = crate::run::statics(scenario)?;
     let path = write_json(out_dir, "summary.json", &summary)?;
     Ok((summary, path))
 }

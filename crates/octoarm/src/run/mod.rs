@@ -1,15 +1,20 @@
 //! Running a scenario: typed reports, no files and no printing.
 //!
-//! - [`statics`]: the equilibrium for given activations (Proposition 3).
+//! - [`statics`]: the equilibrium for given activations (Proposition 3);
+//!   [`statics3d`] the same for the spatial arm.
 //! - [`reach`], [`grasp`] ([`task`] with options and progress): optimise each target
 //!   (eq. (14)), then simulate the energy-shaping control (Proposition 2).
 //! - [`workspace_map`]: the optimal reach of every target of a grid.
 
 mod statics;
+mod statics3d;
 mod task;
 mod workspace;
 
 pub use statics::{Parameters, StaticsSummary, pose_array, statics};
+pub use statics3d::{
+    GroupParameters, SpatialParameters, SpatialStaticsReport, SpatialStaticsSummary, statics3d,
+};
 pub use task::{
     CostSummary, ObjectSummary, OptimizerSummary, RunParameters, SETTLED, SimulationSummary,
     SolutionSummary, Summary, TaskReport, Timing, grasp, reach, recording_bytes, task,

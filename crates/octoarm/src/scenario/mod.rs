@@ -3,9 +3,11 @@
 //! with its TOML path, and unknown keys are errors. See `docs/scenarios.md`.
 
 mod reader;
+pub mod spatial;
 
 pub use reader::FieldError;
 use reader::{Problems, Section};
+pub use spatial::SpatialScenario;
 
 use bilevel_opt::{Grasp, Method, OptimizerOptions, Reach, Task as _};
 use dynamics_sim::{Damping, Obstacle, RecordOptions, Sampling};
@@ -191,15 +193,18 @@ impl Scenario {
 
     /// Checks the scenario text `text`, naming `path` in messages.
     pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        Self::from_table(&parse_table(text, path)?, path)
+    }
+
+    /// Checks the parsed scenario `table`, naming `path` in messages.
+    fn from_table(table: &toml::Table, path: &Path) -> Result<Self, ScenarioError> {
         let file = path.to_path_buf();
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            ScenarioError::Syntax { file: file.clone(), message: e.to_string() }
-        })?;
         let mut problems = Problems::default();
-        let mut root = Section::root(&table);
+        let mut root = Section::root(table);
         let mut section = |name: &str, problems: &mut Problems| root.section(name, problems);
         let mut arm_section = section("arm", &mut problems);
         let arm = read_arm(&mut arm_section, &mut problems);
+        refuse_spatial_arm_keys(&mut arm_section, &mut problems);
         arm_section.finish(&mut problems);
         let mut muscles_section = section("muscles", &mut problems);
         let muscles = read_muscles(&mut muscles_section, &mut problems);
@@ -259,6 +264,67 @@ impl Scenario {
         } else {
             Err(ScenarioError::Invalid { file, problems: problems.0 })
         }
+    }
+}
+
+/// A statics scenario of either dimension: `[arm] dimension` = 2 (the default, the
+/// paper's planar arm) or 3 (the spatial arm of [`spatial`]).
+#[derive(Clone, Debug)]
+pub enum StaticsScenario {
+    /// The planar arm.
+    Planar(Scenario),
+    /// The spatial arm.
+    Spatial(SpatialScenario),
+}
+
+impl StaticsScenario {
+    /// Reads and checks the scenario in `path`.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ScenarioError::Io { file: path.to_path_buf(), source })?;
+        Self::parse(&text, path)
+    }
+
+    /// Checks the scenario text `text`, naming `path` in messages: a file with
+    /// `[arm] dimension = 3` is read as a spatial scenario, any other as a planar one.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let table = parse_table(text, path)?;
+        let dimension = table
+            .get("arm")
+            .and_then(|arm| arm.as_table())
+            .and_then(|arm| arm.get("dimension"))
+            .and_then(|d| d.as_integer());
+        if dimension == Some(3) {
+            spatial::from_table(&table, path).map(Self::Spatial)
+        } else {
+            Scenario::from_table(&table, path).map(Self::Planar)
+        }
+    }
+}
+
+fn parse_table(text: &str, path: &Path) -> Result<toml::Table, ScenarioError> {
+    text.parse().map_err(|e: toml::de::Error| ScenarioError::Syntax {
+        file: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// `[arm] dimension` (2 here) and `preset` (3D only) in a planar scenario.
+fn refuse_spatial_arm_keys(s: &mut Section<'_>, p: &mut Problems) {
+    if s.integer("dimension", 2, 2, 3, p) == 3 {
+        p.push(
+            s.field("dimension"),
+            "3",
+            "2 here: a 3D scenario is a statics scenario, read by `cargo xtask statics` \
+             (octoarm::scenario::StaticsScenario)",
+        );
+    }
+    if let Some(v) = s.raw("preset") {
+        p.push(
+            s.field("preset"),
+            reader::show(v),
+            "only with [arm] dimension = 3 (the planar arm is the paper's)",
+        );
     }
 }
 
@@ -526,6 +592,18 @@ fn read_workspace(s: &mut Section<'_>, p: &mut Problems) -> Task {
 }
 
 fn read_activations(s: &mut Section<'_>, n: usize, p: &mut Problems) -> Activations {
+    for key in spatial::ACTIVATION_KEYS.iter().filter(|k| !MUSCLE_NAMES.contains(k)) {
+        if let Some(v) = s.raw(key) {
+            p.push(
+                s.field(key),
+                reader::show(v),
+                format!(
+                    "only with [arm] dimension = 3; the planar keys are {}",
+                    MUSCLE_NAMES.join(", ")
+                ),
+            );
+        }
+    }
     let profiles: Vec<Vec<f64>> = MUSCLE_NAMES
         .iter()
         .map(|name| {

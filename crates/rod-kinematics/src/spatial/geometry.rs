@@ -1,13 +1,14 @@
 //! The spatial arm's parameters and its tapered circular sections.
 
 use crate::geometry::ArmError;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// The physical 3D arm: geometry, material and discretisation.
 ///
 /// Elastic energy per length `½ (ν − e3)ᵀ S (ν − e3) + ½ κᵀ B κ` with
 /// `S = diag(α_c G A, α_c G A, E A)` and `B = diag(E I, E I, G J)`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SpatialArm {
     /// Number of elements `N` (≥ 2).
     pub elements: usize,

@@ -1,0 +1,200 @@
+//! Spatial statics scenarios: `[arm] dimension = 3`, a `preset` (`"coomm"`, the default,
+//! or `"cdc2021"`) whose arm any `[arm]` key overrides one value of, and `[activations]`
+//! keyed by the preset's muscle groups (`tm`, `lm1`…`lm4`, `om_right`, `om_left`), each a
+//! number or an array of N, in [0, 1]. The 3D arm has statics only: `[task] kind` is
+//! `"statics"`, and the planar sections (`[muscles]`, `[damping]`, `[optimizer]`,
+//! `[simulation]`) are refused.
+
+use super::ScenarioError;
+use super::reader::{Problems, Section, show};
+use muscle_energy::spatial::{Preset, SpatialEnergy};
+use muscle_energy::{Activations, MUSCLE_NAMES};
+use rod_kinematics::ArmError;
+use rod_kinematics::spatial::SpatialArm;
+use std::path::{Path, PathBuf};
+
+/// Every activation key of the 3D presets, in the `coomm` preset's group order.
+pub const ACTIVATION_KEYS: [&str; 7] = ["tm", "lm1", "lm2", "lm3", "lm4", "om_right", "om_left"];
+
+/// Sections a planar scenario has and a spatial one refuses.
+const PLANAR_SECTIONS: [&str; 4] = ["muscles", "damping", "optimizer", "simulation"];
+
+/// A spatial statics scenario, checked and with the preset's defaults filled in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialScenario {
+    /// The file it was read from (for messages).
+    pub source: PathBuf,
+    /// `[arm] preset`: the muscle groups and the default arm.
+    pub preset: Preset,
+    /// `[arm]`: the preset's arm with the keys given overriding its values.
+    pub arm: SpatialArm,
+    /// `[activations]`: one profile per group of the preset, in its order, N values each.
+    pub activations: Activations,
+}
+
+impl SpatialScenario {
+    /// The stored energy of the preset's muscles on this arm.
+    pub fn energy(&self) -> Result<SpatialEnergy, ArmError> {
+        SpatialEnergy::preset_on(self.preset, self.arm.clone())
+    }
+}
+
+/// Reads a scenario whose `[arm] dimension` is 3.
+pub(super) fn from_table(
+    table: &toml::Table,
+    path: &Path,
+) -> Result<SpatialScenario, ScenarioError> {
+    let mut problems = Problems::default();
+    let p = &mut problems;
+    let mut root = Section::root(table);
+
+    let mut arm_section = root.section("arm", p);
+    arm_section.integer("dimension", 2, 2, 3, p);
+    let preset_name = arm_section.choice("preset", Preset::NAMES[0], &Preset::NAMES, p);
+    let preset = Preset::from_name(preset_name).expect("a name from Preset::NAMES");
+    let arm = read_arm(&mut arm_section, preset, p);
+    arm_section.finish(p);
+
+    for name in PLANAR_SECTIONS {
+        if root.raw(name).is_some() {
+            p.push(
+                name,
+                "(a table)",
+                "only with [arm] dimension = 2 (the 3D arm has statics only, and its preset \
+                 fixes the muscles)",
+            );
+        }
+    }
+
+    let mut task = root.section("task", p);
+    if let Some(kind) = task.raw("kind").filter(|k| k.as_str() != Some("statics")) {
+        p.push(
+            task.field("kind"),
+            show(kind),
+            "\"statics\" with [arm] dimension = 3 (the 3D arm has statics only)",
+        );
+    }
+    task.finish(p);
+
+    let mut section = root.section("activations", p);
+    let activations = read_activations(&mut section, preset, arm.elements, p);
+    section.finish(p);
+    root.finish(p);
+
+    if problems.0.is_empty() {
+        Ok(SpatialScenario { source: path.to_path_buf(), preset, arm, activations })
+    } else {
+        Err(ScenarioError::Invalid { file: path.to_path_buf(), problems: problems.0 })
+    }
+}
+
+fn read_arm(s: &mut Section<'_>, preset: Preset, p: &mut Problems) -> SpatialArm {
+    let d = preset.arm();
+    let before = p.0.len();
+    let pos = |x: f64| x > 0.0;
+    let arm = SpatialArm {
+        elements: s.integer("elements", d.elements as i64, 2, 100_000, p) as usize,
+        length: s.number("length", d.length, "a finite number > 0 (m)", pos, p),
+        radius_base: s.number("radius_base", d.radius_base, "a finite number > 0 (m)", pos, p),
+        radius_tip: s.number("radius_tip", d.radius_tip, "a finite number > 0 (m)", pos, p),
+        youngs_modulus: s.number(
+            "youngs_modulus",
+            d.youngs_modulus,
+            "a finite number > 0 (Pa)",
+            pos,
+            p,
+        ),
+        shear_modulus: s.number(
+            "shear_modulus",
+            d.shear_modulus,
+            "a finite number > 0 (Pa)",
+            pos,
+            p,
+        ),
+        shear_coefficient: s.number(
+            "shear_coefficient",
+            d.shear_coefficient,
+            "a finite number > 0 (the shear stiffness is shear_coefficient · G A)",
+            pos,
+            p,
+        ),
+        density: s.number("density", d.density, "a finite number > 0 (kg/m³)", pos, p),
+    };
+    if p.0.len() == before
+        && let Err(e) = arm.validate()
+    {
+        p.push(s.field(e.field), e.value, e.allowed);
+    }
+    arm
+}
+
+fn read_activations(
+    s: &mut Section<'_>,
+    preset: Preset,
+    n: usize,
+    p: &mut Problems,
+) -> Activations {
+    let names: Vec<&str> = preset.groups().iter().map(|g| g.name).collect();
+    let listed = names.join(", ");
+    for key in ACTIVATION_KEYS.iter().filter(|k| !names.contains(k)) {
+        if let Some(v) = s.raw(key) {
+            p.push(
+                s.field(key),
+                show(v),
+                format!("a group of preset {:?}: {listed} (it has no {key})", preset.name()),
+            );
+        }
+    }
+    for key in MUSCLE_NAMES.iter().filter(|k| !names.contains(k)) {
+        if let Some(v) = s.raw(key) {
+            p.push(
+                s.field(key),
+                show(v),
+                format!(
+                    "only with [arm] dimension = 2; the groups of preset {:?} are {listed} \
+                     (lm2 is the planar lm_top, lm4 lm_bottom)",
+                    preset.name()
+                ),
+            );
+        }
+    }
+    let profiles: Vec<Vec<f64>> = names
+        .iter()
+        .map(|name| {
+            s.number_or_array(name, 0.0, n, "a number in [0, 1]", |x| (0.0..=1.0).contains(&x), p)
+        })
+        .collect();
+    Activations::from_profiles(&profiles).unwrap_or_else(|_| Activations::zeros(names.len(), n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::StaticsScenario;
+    use super::*;
+
+    fn parse(text: &str) -> Result<SpatialScenario, ScenarioError> {
+        match StaticsScenario::parse(text, Path::new("arm3d.toml"))? {
+            StaticsScenario::Spatial(s) => Ok(s),
+            StaticsScenario::Planar(_) => panic!("read as planar: {text}"),
+        }
+    }
+
+    #[test]
+    fn dimension_three_defaults_to_the_coomm_arm_at_rest() {
+        let s = parse("[arm]\ndimension = 3\n").unwrap();
+        assert_eq!(s.preset, Preset::Coomm);
+        assert_eq!(s.arm, SpatialArm::coomm());
+        assert_eq!(s.activations, Activations::zeros(7, 100));
+    }
+
+    #[test]
+    fn arm_keys_override_one_value_of_the_preset() {
+        let s = parse(
+            "[arm]\ndimension = 3\npreset = \"cdc2021\"\nelements = 20\n[activations]\nlm2 = 0.5\n",
+        )
+        .unwrap();
+        assert_eq!(s.arm, SpatialArm { elements: 20, ..SpatialArm::cdc2021() });
+        assert_eq!(s.activations.profile(2), vec![0.5; 20]);
+        assert_eq!(s.activations.muscles(), 5);
+    }
+}
