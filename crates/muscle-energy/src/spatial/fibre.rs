@@ -178,12 +178,14 @@ impl Fibre {
                 let (force, slope) = f.force_and_slope(z);
                 // K = α t tᵀ + β (I − t tᵀ), α = ½ c z³ f_l', β = −c f_l/|ν|.
                 let beta = -c * force / r;
-                let v = [t.x, t.y, t.z, 0.0, 0.0, 0.0];
+                let s = 0.5 * c * z * z * z * slope - beta;
                 for i in 0..3 {
-                    p[i] -= c * force * v[i];
+                    p[i] -= c * force * t[i];
                     q[i][i] += beta;
+                    for k in i..3 {
+                        q[i][k] += s * t[i] * t[k];
+                    }
                 }
-                rank_one(q, 0.5 * c * z * z * z * slope - beta, &v);
             }
             FibreGeometry::Transverse(TransverseLaw::Linear) => {
                 let (force, slope) = f.force_and_slope(2.0 - w.nu.z);
@@ -191,6 +193,13 @@ impl Fibre {
                 q[2][2] += c * slope;
             }
         }
+    }
+
+    /// Whether the fibre is evaluated in a [`FibreChunk`](super::chunk::FibreChunk) (the
+    /// exact law off the centreline).
+    #[inline]
+    pub fn is_chunked(&self) -> bool {
+        matches!(self.geometry, FibreGeometry::Offset { law: FibreLaw::Exact, .. })
     }
 
     /// Whether the stretch lies within `margin` of a kink of the force–length curve.

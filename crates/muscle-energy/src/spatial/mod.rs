@@ -15,14 +15,16 @@
 //! left) and `cdc2021` (the seed paper's parameters and linear fibre laws, four LM, no
 //! OM), whose `lm2`, `lm4`, `tm` reproduce the planar arm's LM_t, LM_b and TM.
 
+pub mod chunk;
 pub mod curve;
 pub mod fibre;
 pub mod groups;
 pub mod stored_energy;
 
+pub use chunk::FibreChunk;
 pub use curve::SpatialCurve;
 pub use fibre::{Fibre, FibreGeometry};
 pub use groups::{
     FibreLaw, GroupKind, LM_NAMES, MuscleGroup, Preset, TransverseLaw, UnknownPreset,
 };
-pub use stored_energy::{SpatialElement, SpatialEnergy, SpatialStiffness};
+pub use stored_energy::{SpatialElement, SpatialEnergy, SpatialStiffness, symmetric};

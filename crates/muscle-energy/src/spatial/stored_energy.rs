@@ -2,6 +2,7 @@
 //! its gradient `P ∈ R⁶`, Hessian `Q ∈ R⁶ˣ⁶` and `∂P/∂u_g`, and the discrete potential
 //! `V_h = Σ_j ℓ W(w_j; u_j)`.
 
+use super::chunk::{FibreChunk, LaneSums};
 use super::fibre::{Fibre, FibreGeometry};
 use super::groups::{FibreLaw, GroupKind, MuscleGroup, Preset, helix_rate};
 use crate::activation::Activations;
@@ -48,6 +49,10 @@ pub struct SpatialEnergy {
     fibres: Vec<Fibre>,
     /// Element `j`'s fibres are `fibres[starts[j]..starts[j + 1]]`.
     starts: Vec<usize>,
+    /// The exact-law off-centre fibres again, packed four to a chunk.
+    chunks: Vec<FibreChunk>,
+    /// Element `j`'s chunks are `chunks[chunk_starts[j]..chunk_starts[j + 1]]`.
+    chunk_starts: Vec<usize>,
 }
 
 /// The stored energy of one element.
@@ -59,6 +64,10 @@ pub struct SpatialElement<'a> {
     pub elastic: SpatialStiffness,
     /// Its fibres, each naming its group.
     pub fibres: &'a [Fibre],
+    /// Its exact-law off-centre fibres packed for lane-wise evaluation (the same fibres
+    /// as in `fibres`; [`SpatialElement::energy`] and
+    /// [`SpatialElement::stress_and_stiffness`] evaluate them from here).
+    pub chunks: &'a [FibreChunk],
 }
 
 impl SpatialEnergy {
@@ -69,13 +78,17 @@ impl SpatialEnergy {
         let elastic = sections.iter().map(|s| SpatialStiffness::of(&arm, s)).collect();
         let mut fibres = Vec::new();
         let mut starts = vec![0];
+        let mut chunks = Vec::new();
+        let mut chunk_starts = vec![0];
         for section in &sections {
             for (g, group) in groups.iter().enumerate() {
                 push_fibres(&arm, section, g, group, &mut fibres);
             }
+            chunks.extend(FibreChunk::pack(&fibres[*starts.last().expect("starts at 0")..]));
             starts.push(fibres.len());
+            chunk_starts.push(chunks.len());
         }
-        Ok(Self { arm, groups, sections, elastic, fibres, starts })
+        Ok(Self { arm, groups, sections, elastic, fibres, starts, chunks, chunk_starts })
     }
 
     /// A preset's arm and muscles.
@@ -120,6 +133,7 @@ impl SpatialEnergy {
             section: self.sections[j],
             elastic: self.elastic[j],
             fibres: &self.fibres[self.starts[j]..self.starts[j + 1]],
+            chunks: &self.chunks[self.chunk_starts[j]..self.chunk_starts[j + 1]],
         }
     }
 
@@ -132,6 +146,12 @@ impl SpatialEnergy {
             .map(|(j, w)| l * self.element(j).energy(w, activations.element(j)))
             .sum()
     }
+}
+
+/// The symmetric matrix whose upper triangle is `q`'s.
+#[inline]
+pub fn symmetric(q: &[[f64; 6]; 6]) -> Matrix6<f64> {
+    Matrix6::from_fn(|i, k| if i <= k { q[i][k] } else { q[k][i] })
 }
 
 fn push_fibres(
@@ -202,11 +222,14 @@ impl SpatialElement<'_> {
     #[inline]
     pub fn energy(&self, w: &SpatialStrain, u: &[f64]) -> f64 {
         let mut e = self.elastic_energy(w);
-        for f in self.fibres {
+        for f in self.fibres.iter().filter(|f| !f.is_chunked()) {
             let a = u[f.group];
             if a != 0.0 {
                 e += a * f.energy(w);
             }
+        }
+        for c in self.chunks {
+            e += c.energy(w, u);
         }
         e
     }
@@ -235,6 +258,19 @@ impl SpatialElement<'_> {
         w: &SpatialStrain,
         u: &[f64],
     ) -> (Vector6<f64>, Matrix6<f64>) {
+        let (p, q) = self.stress_and_upper_stiffness(w, u);
+        (p, symmetric(&q))
+    }
+
+    /// `P` and the upper triangle of `Q` (`q[i][k]` for `i ≤ k`; below it zero), as
+    /// [`SpatialElement::stress_and_stiffness`] without filling the lower triangle (what
+    /// a Newton step needs).
+    #[inline]
+    pub fn stress_and_upper_stiffness(
+        &self,
+        w: &SpatialStrain,
+        u: &[f64],
+    ) -> (Vector6<f64>, [[f64; 6]; 6]) {
         let k = &self.elastic;
         let n = (w.nu - Vector3::z()).component_mul(&k.shear_stretch);
         let m = w.kappa.component_mul(&k.bend_twist);
@@ -244,13 +280,18 @@ impl SpatialElement<'_> {
         for i in 0..6 {
             q[i][i] = d[i];
         }
-        for f in self.fibres {
+        for f in self.fibres.iter().filter(|f| !f.is_chunked()) {
             let a = u[f.group];
             if a != 0.0 {
                 f.accumulate(w, a, &mut p, &mut q);
             }
         }
-        (p, Matrix6::from_fn(|i, k| if i <= k { q[i][k] } else { q[k][i] }))
+        let mut sums = LaneSums::default();
+        for c in self.chunks {
+            c.accumulate(w, u, &mut sums);
+        }
+        sums.finish(&mut p, &mut q);
+        (p, q)
     }
 
     /// `Q = ∂P/∂w`.

@@ -1,7 +1,7 @@
 //! One element's equilibrium `P(w; α) = 0 ∈ R⁶` by safeguarded Newton on `W(·; α)`.
 
 use crate::element::{LINE_SEARCH_STEPS, NewtonOptions};
-use muscle_energy::spatial::SpatialElement;
+use muscle_energy::spatial::{SpatialElement, symmetric};
 use nalgebra::{Matrix6, Vector6};
 use rod_kinematics::spatial::SpatialStrain;
 
@@ -52,17 +52,27 @@ pub fn solve_spatial_element(
     u: &[f64],
     options: &NewtonOptions,
 ) -> Result<SpatialElementSolution, SpatialNotConverged> {
-    let mut w = SpatialStrain::REST;
-    let (mut p, mut q) = el.stress_and_stiffness(&w, u);
+    solve_spatial_element_from(el, u, SpatialStrain::REST, options)
+}
+
+/// [`solve_spatial_element`] from the strain `start` instead of the rest strain.
+pub fn solve_spatial_element_from(
+    el: &SpatialElement<'_>,
+    u: &[f64],
+    start: SpatialStrain,
+    options: &NewtonOptions,
+) -> Result<SpatialElementSolution, SpatialNotConverged> {
+    let mut w = start;
+    let (mut p, mut q) = el.stress_and_upper_stiffness(&w, u);
     let mut res = scaled_residual(el, &p);
     let diag = el.elastic.diagonal();
     for iteration in 0..=options.max_iterations {
-        let (factor, positive_definite) = Ldlt6::modified(&q, &diag);
+        let (factor, positive_definite) = Ldlt6::modified_upper(&q, &diag);
         if res <= options.tolerance {
             return Ok(SpatialElementSolution {
                 strain: w,
                 residual: p,
-                stiffness: q,
+                stiffness: symmetric(&q),
                 iterations: iteration,
                 positive_definite,
             });
@@ -73,7 +83,7 @@ pub fn solve_spatial_element(
         let d = -factor.solve(&p);
         let x = w.to_vector();
         let full = SpatialStrain::from_vector(&(x + d));
-        let (p_full, q_full) = el.stress_and_stiffness(&full, u);
+        let (p_full, q_full) = el.stress_and_upper_stiffness(&full, u);
         let res_full = scaled_residual(el, &p_full);
         if positive_definite && res_full <= 0.5 * res {
             (w, p, q, res) = (full, p_full, q_full, res_full);
@@ -83,9 +93,10 @@ pub fn solve_spatial_element(
         let slope = p.dot(&d);
         let mut t = 1.0;
         let mut accepted = false;
-        for _ in 0..LINE_SEARCH_STEPS {
+        for step in 0..LINE_SEARCH_STEPS {
             let trial = SpatialStrain::from_vector(&(x + d * t));
-            let (p_trial, q_trial) = el.stress_and_stiffness(&trial, u);
+            let (p_trial, q_trial) =
+                if step == 0 { (p_full, q_full) } else { el.stress_and_upper_stiffness(&trial, u) };
             let res_trial = scaled_residual(el, &p_trial);
             let e_trial = el.energy(&trial, u);
             let roundoff = 8.0 * f64::EPSILON * (energy.abs() + e_trial.abs());
@@ -114,7 +125,8 @@ pub fn solve_spatial_element(
 pub struct Ldlt6 {
     /// Unit lower triangle, row-major (the diagonal unused).
     l: [[f64; 6]; 6],
-    d: [f64; 6],
+    /// `1/D`, the inverse pivots.
+    inverse_d: [f64; 6],
 }
 
 impl Ldlt6 {
@@ -126,17 +138,26 @@ impl Ldlt6 {
         positive_definite.then_some(factor)
     }
 
-    /// The factorisation of `q` with every pivot that is not positive replaced by
+    /// [`Ldlt6::modified_upper`] of `q`'s lower triangle.
+    #[inline]
+    pub fn modified(q: &Matrix6<f64>, scale: &Vector6<f64>) -> (Self, bool) {
+        let upper: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|k| q[(k, i)]));
+        Self::modified_upper(&upper, scale)
+    }
+
+    /// The factorisation of the symmetric matrix with upper triangle `q` (`q[i][k]`,
+    /// `i ≤ k`), with every pivot that is not positive replaced by
     /// `max(|pivot|, 1e-8 scale_j)` (`scale` a positive diagonal of the same units, e.g.
     /// the elastic stiffness), and whether no pivot needed replacing (`q` positive
     /// definite).
     #[inline]
-    pub fn modified(q: &Matrix6<f64>, scale: &Vector6<f64>) -> (Self, bool) {
+    pub fn modified_upper(q: &[[f64; 6]; 6], scale: &Vector6<f64>) -> (Self, bool) {
         let mut l = [[0.0; 6]; 6];
         let mut d = [0.0; 6];
+        let mut inverse_d = [0.0; 6];
         let mut positive_definite = true;
         for j in 0..6 {
-            let mut dj = q[(j, j)];
+            let mut dj = q[j][j];
             for k in 0..j {
                 dj -= l[j][k] * l[j][k] * d[k];
             }
@@ -145,15 +166,17 @@ impl Ldlt6 {
                 dj = dj.abs().max(1e-8 * scale[j]);
             }
             d[j] = dj;
+            let inverse = 1.0 / dj;
+            inverse_d[j] = inverse;
             for i in j + 1..6 {
-                let mut v = q[(i, j)];
+                let mut v = q[j][i];
                 for k in 0..j {
                     v -= l[i][k] * l[j][k] * d[k];
                 }
-                l[i][j] = v / dj;
+                l[i][j] = v * inverse;
             }
         }
-        (Self { l, d }, positive_definite)
+        (Self { l, inverse_d }, positive_definite)
     }
 
     /// `q⁻¹ b`.
@@ -166,7 +189,7 @@ impl Ldlt6 {
             }
         }
         for i in 0..6 {
-            x[i] /= self.d[i];
+            x[i] *= self.inverse_d[i];
         }
         for i in (0..5).rev() {
             for k in i + 1..6 {

@@ -1,6 +1,6 @@
 //! The whole spatial arm's equilibrium: every element solved, the shape integrated.
 
-use super::element::{Ldlt6, SpatialNotConverged, solve_spatial_element};
+use super::element::{Ldlt6, SpatialNotConverged, solve_spatial_element_from};
 use crate::element::NewtonOptions;
 use muscle_energy::Activations;
 use muscle_energy::spatial::SpatialEnergy;
@@ -145,7 +145,8 @@ pub fn solve_spatial_with(
     };
     for j in 0..n {
         let el = energy.element(j);
-        let sol = solve_spatial_element(&el, activations.element(j), options)
+        let start = eq.strains.last().copied().unwrap_or(SpatialStrain::REST);
+        let sol = solve_spatial_element_from(&el, activations.element(j), start, options)
             .map_err(|e| not_converged(energy, j, &e))?;
         if !sol.positive_definite {
             eq.indefinite_elements.push(j);
