@@ -146,3 +146,50 @@ fn rest_strain_carries_no_elastic_load_and_rest_stretch_is_one() {
         assert!((f.stretch(&w) - 1.0).abs() < 1e-15, "{:?}", f.geometry);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Eight elements in SIMD lanes give each element's own `P` and `Q` (the scalar
+    /// law's), at eight different strains and activations.
+    #[test]
+    fn lanes_evaluate_each_element_as_the_scalar_law_does(
+        ws in prop::collection::vec(strain(), 8),
+        us in prop::collection::vec(prop::collection::vec(0.0..1.0f64, 7), 8),
+        first in 0usize..92,
+    ) {
+        use muscle_energy::spatial::{SpatialLanes, upper_index};
+        let energy = SpatialEnergy::preset(Preset::Coomm);
+        let mut lanes = SpatialLanes::<8>::new(&energy).expect("the coomm arm fits lanes");
+        let mut w = [[0.0; 8]; 6];
+        for l in 0..8 {
+            lanes.load(l, &energy.element(first + l), &us[l]);
+            let v = ws[l].to_vector();
+            for k in 0..6 {
+                w[k][l] = v[k];
+            }
+        }
+        let (p, q) = lanes.stress_and_upper_stiffness(&w);
+        for l in 0..8 {
+            let (ps, qs) = energy.element(first + l).stress_and_stiffness(&ws[l], &us[l]);
+            for i in 0..6 {
+                prop_assert!((p[i][l] - ps[i]).abs() <= 1e-12 * ps.amax().max(1e-6), "lane {l} P[{i}]");
+                for k in i..6 {
+                    prop_assert!(
+                        (q[upper_index(i, k)][l] - qs[(i, k)]).abs() <= 1e-12 * qs.amax(),
+                        "lane {l} Q[{i}][{k}] {} vs {}", q[upper_index(i, k)][l], qs[(i, k)]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn only_the_uniform_exact_law_arm_goes_into_lanes() {
+    use muscle_energy::spatial::SpatialLanes;
+    assert!(SpatialEnergy::preset(Preset::Coomm).uniform_layout());
+    assert!(SpatialLanes::<8>::new(&SpatialEnergy::preset(Preset::Coomm)).is_some());
+    // The seed paper's linear laws are left to the scalar law.
+    assert!(SpatialLanes::<8>::new(&SpatialEnergy::preset(Preset::Cdc2021)).is_none());
+}

@@ -8,7 +8,8 @@ use nalgebra::{SymmetricEigen, Vector3};
 use proptest::prelude::*;
 use rod_kinematics::Arm;
 use rod_kinematics::spatial::SpatialArm;
-use statics_solver::spatial::{SpatialEquilibrium, solve_spatial};
+use statics_solver::element::NewtonOptions;
+use statics_solver::spatial::{SpatialEquilibrium, solve_spatial, solve_spatial_element};
 
 fn uniform(energy: &SpatialEnergy, active: &[(&str, f64)]) -> Activations {
     let mut u = vec![0.0; energy.group_count()];
@@ -262,5 +263,24 @@ fn indefinite_elements_are_exactly_where_the_stiffness_has_a_negative_eigenvalue
             .collect();
         assert_eq!(eq.indefinite_elements, negative);
         assert_eq!(!negative.is_empty(), expect_indefinite, "G = {shear_modulus}: {negative:?}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    /// The lockstep (SIMD lane) solve of the whole arm gives every element the strain,
+    /// residual record and definiteness of the one-element solver on its own.
+    #[test]
+    fn lockstep_solve_equals_each_element_solved_alone(p in profiles(7, 100)) {
+        let energy = SpatialEnergy::preset(Preset::Coomm);
+        let acts = Activations::from_profiles(&p).unwrap();
+        let eq = solve_spatial(&energy, &acts).unwrap();
+        for j in 0..100 {
+            let alone = solve_spatial_element(&energy.element(j), acts.element(j), &NewtonOptions::default()).unwrap();
+            let (a, b) = (eq.strains[j].to_vector(), alone.strain.to_vector());
+            prop_assert!((a - b).amax() <= 1e-12 * (1.0 + b.amax()), "element {j}: {a} vs {b}");
+            prop_assert_eq!(eq.indefinite_elements.contains(&j), !alone.positive_definite);
+        }
     }
 }

@@ -17,12 +17,16 @@
 
 pub mod chunk;
 pub mod curve;
+pub mod element_lanes;
 pub mod fibre;
 pub mod groups;
 pub mod stored_energy;
 
 pub use chunk::FibreChunk;
 pub use curve::SpatialCurve;
+pub use element_lanes::{
+    SpatialLanes, SpatialStiffnessLanes, SpatialStrainLanes, SpatialStressLanes, upper_index,
+};
 pub use fibre::{Fibre, FibreGeometry};
 pub use groups::{
     FibreLaw, GroupKind, LM_NAMES, MuscleGroup, Preset, TransverseLaw, UnknownPreset,

@@ -4,7 +4,7 @@
 
 use super::chunk::{FibreChunk, LaneSums};
 use super::fibre::{Fibre, FibreGeometry};
-use super::groups::{FibreLaw, GroupKind, MuscleGroup, Preset, helix_rate};
+use super::groups::{FibreLaw, GroupKind, MuscleGroup, Preset, TransverseLaw, helix_rate};
 use crate::activation::Activations;
 use nalgebra::{Matrix6, Vector3, Vector6};
 use rod_kinematics::ArmError;
@@ -53,6 +53,9 @@ pub struct SpatialEnergy {
     chunks: Vec<FibreChunk>,
     /// Element `j`'s chunks are `chunks[chunk_starts[j]..chunk_starts[j + 1]]`.
     chunk_starts: Vec<usize>,
+    /// Whether every element has the fibres of element 0 in the same order: the same
+    /// groups, kinds, laws and curves (the sections may differ).
+    uniform_layout: bool,
 }
 
 /// The stored energy of one element.
@@ -88,7 +91,27 @@ impl SpatialEnergy {
             starts.push(fibres.len());
             chunk_starts.push(chunks.len());
         }
-        Ok(Self { arm, groups, sections, elastic, fibres, starts, chunks, chunk_starts })
+        let layout = |j: usize| {
+            fibres[starts[j]..starts[j + 1]].iter().map(|f: &Fibre| {
+                let kind = match f.geometry {
+                    FibreGeometry::Offset { law, .. } => (false, law == FibreLaw::Exact),
+                    FibreGeometry::Transverse(law) => (true, law == TransverseLaw::Exact),
+                };
+                (f.group, kind, f.curve)
+            })
+        };
+        let uniform_layout = (1..sections.len()).all(|j| layout(j).eq(layout(0)));
+        Ok(Self {
+            arm,
+            groups,
+            sections,
+            elastic,
+            fibres,
+            starts,
+            chunks,
+            chunk_starts,
+            uniform_layout,
+        })
     }
 
     /// A preset's arm and muscles.
@@ -99,6 +122,13 @@ impl SpatialEnergy {
     /// A preset's muscles on `arm` (e.g. the preset's arm with one value overridden).
     pub fn preset_on(preset: Preset, arm: SpatialArm) -> Result<Self, ArmError> {
         Self::new(arm, preset.groups())
+    }
+
+    /// Whether every element has the same fibres (groups, kinds, stretch laws, curves) in
+    /// the same order as element 0, only its section differing: then elements can share
+    /// SIMD lanes ([`SpatialLanes`](super::SpatialLanes)).
+    pub fn uniform_layout(&self) -> bool {
+        self.uniform_layout
     }
 
     /// The arm's parameters.

@@ -1,6 +1,9 @@
 //! The whole spatial arm's equilibrium: every element solved, the shape integrated.
 
-use super::element::{Ldlt6, SpatialNotConverged, solve_spatial_element_from};
+use super::element::{
+    Ldlt6, SpatialElementSolution, SpatialNotConverged, solve_spatial_element_from,
+};
+use super::lockstep::solve_lockstep;
 use crate::element::NewtonOptions;
 use muscle_energy::Activations;
 use muscle_energy::spatial::SpatialEnergy;
@@ -143,11 +146,25 @@ pub fn solve_spatial_with(
         indefinite_elements: Vec::new(),
         iterations: 0,
     };
-    for j in 0..n {
-        let el = energy.element(j);
-        let start = eq.strains.last().copied().unwrap_or(SpatialStrain::REST);
-        let sol = solve_spatial_element_from(&el, activations.element(j), start, options)
-            .map_err(|e| not_converged(energy, j, &e))?;
+    let solutions = match solve_lockstep(energy, activations, options) {
+        Some(all) => all.map_err(|(j, e)| not_converged(energy, j, &e))?,
+        None => {
+            let mut all: Vec<SpatialElementSolution> = Vec::with_capacity(n);
+            for j in 0..n {
+                let start = all.last().map_or(SpatialStrain::REST, |s| s.strain);
+                let sol = solve_spatial_element_from(
+                    &energy.element(j),
+                    activations.element(j),
+                    start,
+                    options,
+                )
+                .map_err(|e| not_converged(energy, j, &e))?;
+                all.push(sol);
+            }
+            all
+        }
+    };
+    for (j, sol) in solutions.into_iter().enumerate() {
         if !sol.positive_definite {
             eq.indefinite_elements.push(j);
         }

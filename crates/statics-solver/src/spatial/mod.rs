@@ -10,6 +10,7 @@
 
 pub mod element;
 pub mod equilibrium;
+pub mod lockstep;
 
 pub use element::{Ldlt6, SpatialElementSolution, SpatialNotConverged, solve_spatial_element};
 pub use equilibrium::{

@@ -1,0 +1,258 @@
+//! The stored energy of `L` spatial elements side by side, one element per lane: `P` and
+//! the upper triangle of `Q` of [`SpatialElement::stress_and_upper_stiffness`] with
+//! every quantity an `[f64; L]`, so that the loops over lanes vectorise. A solver that
+//! treats many independent elements at once (the 3D statics' lockstep Newton solve)
+//! loads elements into lanes and evaluates them together.
+//!
+//! Lanes hold elements of one fibre layout: the same exact-law off-centre fibres, each
+//! slot with one force–length curve, and at most one exact-law transverse fibre (the
+//! `coomm` preset's arm; [`SpatialLanes::new`] says whether an energy has one).
+
+use super::fibre::{Fibre, FibreGeometry};
+use super::groups::{FibreLaw, TransverseLaw};
+use super::stored_energy::{SpatialElement, SpatialEnergy};
+use crate::force_length::ForceLength;
+
+/// `L` strains `[ν1, ν2, ν3, κ1, κ2, κ3]`, each an `[f64; L]` (κ in 1/m).
+pub type SpatialStrainLanes<const L: usize> = [[f64; L]; 6];
+
+/// `P = (n, m)` of `L` elements, each component an `[f64; L]` (N, N·m).
+pub type SpatialStressLanes<const L: usize> = [[f64; L]; 6];
+
+/// The upper triangle of `L` elements' `Q`, row by row (`(0,0), (0,1), …, (0,5), (1,1),
+/// …, (5,5)`), each entry an `[f64; L]`.
+pub type SpatialStiffnessLanes<const L: usize> = [[f64; L]; 21];
+
+/// Index of `(i, k)`, `i ≤ k`, in [`SpatialStiffnessLanes`].
+#[inline(always)]
+pub const fn upper_index(i: usize, k: usize) -> usize {
+    i * 6 - i * (i + 1) / 2 + k
+}
+
+/// One off-centre fibre slot in `L` elements.
+#[derive(Clone, Debug)]
+struct OffsetLanes<const L: usize> {
+    x: [[f64; L]; 3],
+    dx: [[f64; L]; 3],
+    inverse_rest: [f64; L],
+    /// `u c`, N.
+    drive: [f64; L],
+    curve: ForceLength,
+}
+
+/// `L` elements' stored energies with their activations, lane-major.
+#[derive(Clone, Debug)]
+pub struct SpatialLanes<const L: usize> {
+    elastic: [[f64; L]; 6],
+    offsets: Vec<OffsetLanes<L>>,
+    /// The transverse fibre's `u c` (N) and curve.
+    transverse: Option<([f64; L], ForceLength)>,
+}
+
+fn offset_fibres<'a>(el: &'a SpatialElement<'_>) -> impl Iterator<Item = &'a Fibre> {
+    el.fibres.iter().filter(|f| matches!(f.geometry, FibreGeometry::Offset { .. }))
+}
+
+fn transverse_fibre<'a>(el: &'a SpatialElement<'_>) -> Option<&'a Fibre> {
+    el.fibres.iter().find(|f| matches!(f.geometry, FibreGeometry::Transverse(_)))
+}
+
+impl<const L: usize> SpatialLanes<L> {
+    /// Lanes for the elements of `energy`, each lane an unloaded element (unit stiffness,
+    /// no drive) until [`load`](Self::load)ed; `None` unless every element has the fibre
+    /// layout of the first ([`SpatialEnergy::uniform_layout`]) and that layout is all of
+    /// the exact laws with at most one transverse fibre.
+    pub fn new(energy: &SpatialEnergy) -> Option<Self> {
+        let template = energy.element(0);
+        let exact = template.fibres.iter().all(|f| {
+            matches!(
+                f.geometry,
+                FibreGeometry::Offset { law: FibreLaw::Exact, .. }
+                    | FibreGeometry::Transverse(TransverseLaw::Exact)
+            )
+        });
+        let transverse_count = template
+            .fibres
+            .iter()
+            .filter(|f| matches!(f.geometry, FibreGeometry::Transverse(_)))
+            .count();
+        if !energy.uniform_layout() || !exact || transverse_count > 1 {
+            return None;
+        }
+        let offsets = offset_fibres(&template)
+            .map(|f| OffsetLanes {
+                x: [[0.0; L]; 3],
+                dx: [[0.0; L]; 3],
+                inverse_rest: [1.0; L],
+                drive: [0.0; L],
+                curve: f.curve.force_length,
+            })
+            .collect();
+        let transverse = transverse_fibre(&template).map(|f| ([0.0; L], f.curve.force_length));
+        Some(Self { elastic: [[1.0; L]; 6], offsets, transverse })
+    }
+
+    /// Puts element `el` (one of the energy's) with activations `u` (one per group) into
+    /// lane `lane`.
+    pub fn load(&mut self, lane: usize, el: &SpatialElement<'_>, u: &[f64]) {
+        let d = el.elastic.diagonal();
+        for k in 0..6 {
+            self.elastic[k][lane] = d[k];
+        }
+        for (slot, f) in self.offsets.iter_mut().zip(offset_fibres(el)) {
+            let FibreGeometry::Offset { x, dx, rest, .. } = f.geometry else {
+                unreachable!("offset_fibres yields offset fibres")
+            };
+            for k in 0..3 {
+                slot.x[k][lane] = x[k];
+                slot.dx[k][lane] = dx[k];
+            }
+            slot.inverse_rest[lane] = 1.0 / rest;
+            slot.drive[lane] = u[f.group] * f.capacity;
+        }
+        if let (Some((drive, _)), Some(f)) = (&mut self.transverse, transverse_fibre(el)) {
+            drive[lane] = u[f.group] * f.capacity;
+        }
+    }
+
+    /// `P` and the upper triangle of `Q` of every lane at its strain `w`.
+    #[inline]
+    pub fn stress_and_upper_stiffness(
+        &self,
+        w: &SpatialStrainLanes<L>,
+    ) -> (SpatialStressLanes<L>, SpatialStiffnessLanes<L>) {
+        let mut p = [[0.0; L]; 6];
+        let mut q = [[0.0; L]; 21];
+        let e = &self.elastic;
+        for l in 0..L {
+            p[0][l] = w[0][l] * e[0][l];
+            p[1][l] = w[1][l] * e[1][l];
+            p[2][l] = (w[2][l] - 1.0) * e[2][l];
+            for k in 3..6 {
+                p[k][l] = w[k][l] * e[k][l];
+            }
+            for k in 0..6 {
+                q[upper_index(k, k)][l] = e[k][l];
+            }
+        }
+        if let Some((drive, curve)) = &self.transverse {
+            transverse(w, drive, curve, &mut p, &mut q);
+        }
+        let mut moments = [[0.0; L]; 10];
+        for slot in &self.offsets {
+            offset(w, slot, &mut p, &mut q, &mut moments);
+        }
+        let m = &moments;
+        for l in 0..L {
+            let trace = m[4][l] + m[5][l] + m[6][l];
+            for i in 0..3 {
+                q[upper_index(i, i)][l] += m[0][l];
+                q[upper_index(i + 3, i + 3)][l] += trace - m[4 + i][l];
+            }
+            q[upper_index(3, 4)][l] -= m[7][l];
+            q[upper_index(3, 5)][l] -= m[8][l];
+            q[upper_index(4, 5)][l] -= m[9][l];
+            q[upper_index(0, 4)][l] += m[3][l];
+            q[upper_index(0, 5)][l] -= m[2][l];
+            q[upper_index(1, 3)][l] -= m[3][l];
+            q[upper_index(1, 5)][l] += m[1][l];
+            q[upper_index(2, 3)][l] += m[2][l];
+            q[upper_index(2, 4)][l] -= m[1][l];
+        }
+        (p, q)
+    }
+}
+
+/// TM: `n = −c f_l(z) t`, `z = |ν|^(−1/2)`, `K = ½ c z³ f_l' t tᵀ − c f_l/|ν| (I − t tᵀ)`.
+#[inline(always)]
+fn transverse<const L: usize>(
+    w: &SpatialStrainLanes<L>,
+    drive: &[f64; L],
+    curve: &ForceLength,
+    p: &mut SpatialStressLanes<L>,
+    q: &mut SpatialStiffnessLanes<L>,
+) {
+    let mut z = [0.0; L];
+    let mut inv_r = [0.0; L];
+    for l in 0..L {
+        let r = (w[0][l] * w[0][l] + w[1][l] * w[1][l] + w[2][l] * w[2][l]).sqrt();
+        inv_r[l] = 1.0 / r;
+        z[l] = 1.0 / r.sqrt();
+    }
+    let (force, slope) = curve.force_and_slope_lanes(&z);
+    for l in 0..L {
+        let c = drive[l];
+        let t = [w[0][l] * inv_r[l], w[1][l] * inv_r[l], w[2][l] * inv_r[l]];
+        let beta = -c * force[l] * inv_r[l];
+        let s = 0.5 * c * z[l] * z[l] * z[l] * slope[l] - beta;
+        for i in 0..3 {
+            p[i][l] -= c * force[l] * t[i];
+            q[upper_index(i, i)][l] += beta;
+            for k in i..3 {
+                q[upper_index(i, k)][l] += s * t[i] * t[k];
+            }
+        }
+    }
+}
+
+/// An off-centre fibre: `g = ν + κ × x + ∂s x`, `n = c f_l(|g|/z°) t`, `m = x × n`; the
+/// rank-one part `(α − β) v vᵀ` of `Q` into `q`, its `β` moments into `moments`
+/// (`[β, βx, βy, βz, βxx, βyy, βzz, βxy, βxz, βyz]`).
+#[inline(always)]
+fn offset<const L: usize>(
+    w: &SpatialStrainLanes<L>,
+    slot: &OffsetLanes<L>,
+    p: &mut SpatialStressLanes<L>,
+    q: &mut SpatialStiffnessLanes<L>,
+    moments: &mut [[f64; L]; 10],
+) {
+    let (x, dx) = (&slot.x, &slot.dx);
+    let mut g = [[0.0; L]; 3];
+    let mut z = [0.0; L];
+    let mut inv_r = [0.0; L];
+    for l in 0..L {
+        g[0][l] = w[0][l] + (w[4][l] * x[2][l] - w[5][l] * x[1][l]) + dx[0][l];
+        g[1][l] = w[1][l] + (w[5][l] * x[0][l] - w[3][l] * x[2][l]) + dx[1][l];
+        g[2][l] = w[2][l] + (w[3][l] * x[1][l] - w[4][l] * x[0][l]) + dx[2][l];
+        let r = (g[0][l] * g[0][l] + g[1][l] * g[1][l] + g[2][l] * g[2][l]).sqrt();
+        inv_r[l] = 1.0 / r;
+        z[l] = r * slot.inverse_rest[l];
+    }
+    let (force, slope) = slot.curve.force_and_slope_lanes(&z);
+    for l in 0..L {
+        let c = slot.drive[l];
+        let t = [g[0][l] * inv_r[l], g[1][l] * inv_r[l], g[2][l] * inv_r[l]];
+        let v = [
+            t[0],
+            t[1],
+            t[2],
+            x[1][l] * t[2] - x[2][l] * t[1],
+            x[2][l] * t[0] - x[0][l] * t[2],
+            x[0][l] * t[1] - x[1][l] * t[0],
+        ];
+        let tension = c * force[l];
+        let beta = tension * inv_r[l];
+        let rank = c * slope[l] * slot.inverse_rest[l] - beta;
+        let mut e = 0;
+        for i in 0..6 {
+            p[i][l] += tension * v[i];
+            let ri = rank * v[i];
+            for k in i..6 {
+                q[e][l] += ri * v[k];
+                e += 1;
+            }
+        }
+        let m = &mut *moments;
+        let xs = [x[0][l], x[1][l], x[2][l]];
+        m[0][l] += beta;
+        m[1][l] += beta * xs[0];
+        m[2][l] += beta * xs[1];
+        m[3][l] += beta * xs[2];
+        m[4][l] += beta * xs[0] * xs[0];
+        m[5][l] += beta * xs[1] * xs[1];
+        m[6][l] += beta * xs[2] * xs[2];
+        m[7][l] += beta * xs[0] * xs[1];
+        m[8][l] += beta * xs[0] * xs[2];
+        m[9][l] += beta * xs[1] * xs[2];
+    }
+}
