@@ -269,8 +269,8 @@ fn indefinite_elements_are_exactly_where_the_stiffness_has_a_negative_eigenvalue
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(16))]
 
-    /// The lockstep (SIMD lane) solve of the whole arm gives every element the strain,
-    /// residual record and definiteness of the one-element solver on its own.
+    /// The lockstep (SIMD lane) solve of the whole arm gives every element the strain and
+    /// definiteness of the one-element solver on its own (from rest).
     #[test]
     fn lockstep_solve_equals_each_element_solved_alone(p in profiles(7, 100)) {
         let energy = SpatialEnergy::preset(Preset::Coomm);
@@ -279,7 +279,9 @@ proptest! {
         for j in 0..100 {
             let alone = solve_spatial_element(&energy.element(j), acts.element(j), &NewtonOptions::default()).unwrap();
             let (a, b) = (eq.strains[j].to_vector(), alone.strain.to_vector());
-            prop_assert!((a - b).amax() <= 1e-12 * (1.0 + b.amax()), "element {j}: {a} vs {b}");
+            // Both are converged to the Newton tolerance from different starts (the
+            // lockstep solve starts from a solved neighbour): observed ≤ 1.6e-12 relative.
+            prop_assert!((a - b).amax() <= 5e-12 * (1.0 + b.amax()), "element {j}: {a} vs {b}");
             prop_assert_eq!(eq.indefinite_elements.contains(&j), !alone.positive_definite);
         }
     }

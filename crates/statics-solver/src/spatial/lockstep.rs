@@ -6,13 +6,11 @@
 //! [`LdltLanes`] (per lane the operations of
 //! [`Ldlt6::modified_upper`](super::Ldlt6::modified_upper)), and the per-lane
 //! decisions (converged, full step accepted) are masks. A lane whose element is done
-//! takes the next one. A lane that leaves the common path — an indefinite `Q`, or a full
+//! takes the next one, from the nearest solved element's strain. A lane that leaves the common path — an indefinite `Q`, or a full
 //! step that does not halve the residual — is finished by the scalar solver
 //! ([`solve_spatial_element_from`]) from the same iterate, with its line search.
 
-use super::element::{
-    SpatialElementSolution, SpatialNotConverged, scaled_residual, solve_spatial_element_from,
-};
+use super::element::{SpatialElementSolution, SpatialNotConverged, solve_spatial_element_from};
 use crate::element::NewtonOptions;
 use muscle_energy::Activations;
 use muscle_energy::spatial::{
@@ -116,6 +114,86 @@ struct Current<const L: usize> {
     res: [f64; L],
 }
 
+/// The lanes and what each is doing.
+struct Round<'a, const L: usize> {
+    energy: &'a SpatialEnergy,
+    activations: &'a Activations,
+    lanes: SpatialLanes<L>,
+    /// The element in each lane (`None`: idle, every element taken).
+    element: [Option<usize>; L],
+    /// Whether the lane's element is new (its start not yet evaluated).
+    fresh: [bool; L],
+    /// Newton steps taken by the lane's element.
+    iterations: [usize; L],
+    /// The strains to evaluate next.
+    trial: SpatialStrainLanes<L>,
+    /// The elastic diagonal, the pivot scale of the modified factorisation.
+    scale: [[f64; L]; 6],
+    /// `1/EA` and `1/(EA φ)`: the residual's scales.
+    inverse_force: [f64; L],
+    inverse_couple: [f64; L],
+    /// The next element to take.
+    next: usize,
+}
+
+impl<const L: usize> Round<'_, L> {
+    /// Gives lane `lane` the next element, started from the solution of the nearest
+    /// element toward the base that is solved (else from rest); idles the lane when every
+    /// element is taken.
+    fn refill(&mut self, lane: usize, solutions: &[Option<SpatialElementSolution>]) {
+        let j = self.next;
+        if j == self.energy.elements() {
+            self.element[lane] = None;
+            return;
+        }
+        let el = self.energy.element(j);
+        self.lanes.load(lane, &el, self.activations.element(j));
+        let start = solutions[..j]
+            .iter()
+            .rev()
+            .find_map(|s| s.as_ref())
+            .map_or(SpatialStrain::REST, |s| s.strain)
+            .to_vector();
+        let d = el.elastic.diagonal();
+        for k in 0..6 {
+            self.trial[k][lane] = start[k];
+            self.scale[k][lane] = d[k];
+        }
+        let ea = el.elastic.shear_stretch.z;
+        self.inverse_force[lane] = 1.0 / ea;
+        self.inverse_couple[lane] = 1.0 / (ea * el.section.radius);
+        self.element[lane] = Some(j);
+        self.fresh[lane] = true;
+        self.iterations[lane] = 0;
+        self.next += 1;
+    }
+
+    /// The scaled residual `max(|n_k|/EA, |m_k|/(EA φ))` of every lane.
+    #[inline]
+    fn residuals(&self, p: &SpatialStressLanes<L>) -> [f64; L] {
+        std::array::from_fn(|l| {
+            let force = p[0][l].abs().max(p[1][l].abs()).max(p[2][l].abs());
+            let couple = p[3][l].abs().max(p[4][l].abs()).max(p[5][l].abs());
+            (force * self.inverse_force[l]).max(couple * self.inverse_couple[l])
+        })
+    }
+
+    /// Finishes lane `l`'s element from its current iterate with the scalar solver.
+    fn scalar(
+        &self,
+        l: usize,
+        current: &Current<L>,
+        options: &NewtonOptions,
+    ) -> Result<SpatialElementSolution, (usize, SpatialNotConverged)> {
+        let j = self.element[l].expect("a busy lane");
+        let done = self.iterations[l];
+        let w = SpatialStrain::from_vector(&column(&current.w, l));
+        solve_spatial_element_from(&self.energy.element(j), self.activations.element(j), w, options)
+            .map(|s| SpatialElementSolution { iterations: s.iterations + done, ..s })
+            .map_err(|e| (j, SpatialNotConverged { iterations: e.iterations + done, ..e }))
+    }
+}
+
 /// Every element's equilibrium, in lockstep rounds of [`LANES`] elements; `None` if the
 /// elements' fibre layout does not fit [`SpatialLanes`] (a linear-law preset), for the
 /// scalar solver to do. An element whose solve fails ends it with its index.
@@ -126,90 +204,55 @@ pub fn solve_lockstep(
 ) -> Option<Result<Vec<SpatialElementSolution>, (usize, SpatialNotConverged)>> {
     const L: usize = LANES;
     let n = energy.elements();
-    let mut lanes = SpatialLanes::<L>::new(energy)?;
-    let rest = SpatialStrain::REST.to_vector();
+    let mut round = Round::<L> {
+        energy,
+        activations,
+        lanes: SpatialLanes::new(energy)?,
+        element: [None; L],
+        fresh: [false; L],
+        iterations: [0; L],
+        trial: [[0.0; L]; 6],
+        scale: [[1.0; L]; 6],
+        inverse_force: [1.0; L],
+        inverse_couple: [1.0; L],
+        next: 0,
+    };
     let mut solutions: Vec<Option<SpatialElementSolution>> = vec![None; n];
-    let mut element: [Option<usize>; L] = [None; L];
-    let mut fresh = [false; L];
-    let mut iterations = [0usize; L];
-    let mut trial: SpatialStrainLanes<L> = std::array::from_fn(|k| [rest[k]; L]);
-    let mut scale = [[1.0; L]; 6];
-    let mut current = Current { w: trial, p: [[0.0; L]; 6], q: [[0.0; L]; 21], res: [0.0; L] };
-    let mut next = 0;
-
-    let mut refill = |lane: usize,
-                      lanes: &mut SpatialLanes<L>,
-                      element: &mut [Option<usize>; L],
-                      trial: &mut SpatialStrainLanes<L>,
-                      scale: &mut [[f64; L]; 6],
-                      fresh: &mut [bool; L],
-                      iterations: &mut [usize; L]| {
-        if next < n {
-            let el = energy.element(next);
-            lanes.load(lane, &el, activations.element(next));
-            let d = el.elastic.diagonal();
-            for k in 0..6 {
-                trial[k][lane] = rest[k];
-                scale[k][lane] = d[k];
-            }
-            element[lane] = Some(next);
-            fresh[lane] = true;
-            iterations[lane] = 0;
-            next += 1;
-        } else {
-            element[lane] = None;
-        }
-    };
     for lane in 0..L {
-        refill(lane, &mut lanes, &mut element, &mut trial, &mut scale, &mut fresh, &mut iterations);
+        round.refill(lane, &solutions);
     }
-
-    // Finishes lane `l`'s element from its current iterate with the scalar solver.
-    let scalar = |j: usize, l: usize, current: &Current<L>, done: usize| {
-        let w = SpatialStrain::from_vector(&column(&current.w, l));
-        solve_spatial_element_from(&energy.element(j), activations.element(j), w, options)
-            .map(|s| SpatialElementSolution { iterations: s.iterations + done, ..s })
-            .map_err(|e| (j, SpatialNotConverged { iterations: e.iterations + done, ..e }))
-    };
-
-    while element.iter().any(Option::is_some) {
-        let (p, q) = lanes.stress_and_upper_stiffness(&trial);
+    let mut current =
+        Current { w: round.trial, p: [[0.0; L]; 6], q: [[0.0; L]; 21], res: [0.0; L] };
+    while round.element.iter().any(Option::is_some) {
+        let (p, q) = round.lanes.stress_and_upper_stiffness(&round.trial);
+        let res = round.residuals(&p);
         for l in 0..L {
-            let Some(j) = element[l] else { continue };
-            let res = scaled_residual(&energy.element(j), &column(&p, l));
+            let Some(j) = round.element[l] else { continue };
             // Steps are taken only where `Q` is positive definite (else the lane went to
             // the scalar solver): a full Newton step that halves the residual is taken.
-            if fresh[l] || res <= 0.5 * current.res[l] {
+            if round.fresh[l] || res[l] <= 0.5 * current.res[l] {
                 for k in 0..6 {
-                    current.w[k][l] = trial[k][l];
+                    current.w[k][l] = round.trial[k][l];
                     current.p[k][l] = p[k][l];
                 }
                 for e in 0..21 {
                     current.q[e][l] = q[e][l];
                 }
-                current.res[l] = res;
-                fresh[l] = false;
+                current.res[l] = res[l];
+                round.fresh[l] = false;
             } else {
-                solutions[j] = Some(match scalar(j, l, &current, iterations[l]) {
+                solutions[j] = Some(match round.scalar(l, &current, options) {
                     Ok(s) => s,
                     Err(e) => return Some(Err(e)),
                 });
-                refill(
-                    l,
-                    &mut lanes,
-                    &mut element,
-                    &mut trial,
-                    &mut scale,
-                    &mut fresh,
-                    &mut iterations,
-                );
+                round.refill(l, &solutions);
             }
         }
-        let (factor, positive_definite) = LdltLanes::modified(&current.q, &scale);
+        let (factor, positive_definite) = LdltLanes::modified(&current.q, &round.scale);
         let step = factor.solve(&current.p);
         for l in 0..L {
-            let Some(j) = element[l] else { continue };
-            if fresh[l] {
+            let Some(j) = round.element[l] else { continue };
+            if round.fresh[l] {
                 continue;
             }
             if current.res[l] <= options.tolerance {
@@ -217,37 +260,21 @@ pub fn solve_lockstep(
                     strain: SpatialStrain::from_vector(&column(&current.w, l)),
                     residual: column(&current.p, l),
                     stiffness: symmetric(&upper(&current.q, l)),
-                    iterations: iterations[l],
+                    iterations: round.iterations[l],
                     positive_definite: positive_definite[l],
                 });
-                refill(
-                    l,
-                    &mut lanes,
-                    &mut element,
-                    &mut trial,
-                    &mut scale,
-                    &mut fresh,
-                    &mut iterations,
-                );
-            } else if !positive_definite[l] || iterations[l] == options.max_iterations {
-                solutions[j] = Some(match scalar(j, l, &current, iterations[l]) {
+                round.refill(l, &solutions);
+            } else if !positive_definite[l] || round.iterations[l] == options.max_iterations {
+                solutions[j] = Some(match round.scalar(l, &current, options) {
                     Ok(s) => s,
                     Err(e) => return Some(Err(e)),
                 });
-                refill(
-                    l,
-                    &mut lanes,
-                    &mut element,
-                    &mut trial,
-                    &mut scale,
-                    &mut fresh,
-                    &mut iterations,
-                );
+                round.refill(l, &solutions);
             } else {
                 for k in 0..6 {
-                    trial[k][l] = current.w[k][l] - step[k][l];
+                    round.trial[k][l] = current.w[k][l] - step[k][l];
                 }
-                iterations[l] += 1;
+                round.iterations[l] += 1;
             }
         }
     }
