@@ -279,9 +279,8 @@ proptest! {
         for j in 0..100 {
             let alone = solve_spatial_element(&energy.element(j), acts.element(j), &NewtonOptions::default()).unwrap();
             let (a, b) = (eq.strains[j].to_vector(), alone.strain.to_vector());
-            // Both are converged to the Newton tolerance from different starts (the
-            // lockstep solve starts from a solved neighbour): observed ≤ 1.6e-12 relative.
-            prop_assert!((a - b).amax() <= 5e-12 * (1.0 + b.amax()), "element {j}: {a} vs {b}");
+            // Both from rest; the lanes sum the fibres in another order: observed ≤ 1.5e-14.
+            prop_assert!((a - b).amax() <= 1e-13 * (1.0 + b.amax()), "element {j}: {a} vs {b}");
             prop_assert_eq!(eq.indefinite_elements.contains(&j), !alone.positive_definite);
         }
     }

@@ -1,8 +1,6 @@
 //! The whole spatial arm's equilibrium: every element solved, the shape integrated.
 
-use super::element::{
-    Ldlt6, SpatialElementSolution, SpatialNotConverged, solve_spatial_element_from,
-};
+use super::element::{Ldlt6, SpatialElementSolution, SpatialNotConverged, solve_spatial_element};
 use super::lockstep::solve_lockstep;
 use crate::element::NewtonOptions;
 use muscle_energy::Activations;
@@ -151,14 +149,9 @@ pub fn solve_spatial_with(
         None => {
             let mut all: Vec<SpatialElementSolution> = Vec::with_capacity(n);
             for j in 0..n {
-                let start = all.last().map_or(SpatialStrain::REST, |s| s.strain);
-                let sol = solve_spatial_element_from(
-                    &energy.element(j),
-                    activations.element(j),
-                    start,
-                    options,
-                )
-                .map_err(|e| not_converged(energy, j, &e))?;
+                let sol =
+                    solve_spatial_element(&energy.element(j), activations.element(j), options)
+                        .map_err(|e| not_converged(energy, j, &e))?;
                 all.push(sol);
             }
             all

@@ -6,7 +6,7 @@
 //! [`LdltLanes`] (per lane the operations of
 //! [`Ldlt6::modified_upper`](super::Ldlt6::modified_upper)), and the per-lane
 //! decisions (converged, full step accepted) are masks. A lane whose element is done
-//! takes the next one, from the nearest solved element's strain. A lane that leaves the common path — an indefinite `Q`, or a full
+//! takes the next one. A lane that leaves the common path — an indefinite `Q`, or a full
 //! step that does not halve the residual — is finished by the scalar solver
 //! ([`solve_spatial_element_from`]) from the same iterate, with its line search.
 
@@ -19,6 +19,9 @@ use muscle_energy::spatial::{
 };
 use nalgebra::Vector6;
 use rod_kinematics::spatial::SpatialStrain;
+
+/// The rest strain `(ν, κ) = (e3, 0)`.
+const REST: [f64; 6] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
 
 /// Elements per lockstep round (eight f64 lanes fill an AVX-512 register).
 pub const LANES: usize = 8;
@@ -137,10 +140,10 @@ struct Round<'a, const L: usize> {
 }
 
 impl<const L: usize> Round<'_, L> {
-    /// Gives lane `lane` the next element, started from the solution of the nearest
-    /// element toward the base that is solved (else from rest); idles the lane when every
-    /// element is taken.
-    fn refill(&mut self, lane: usize, solutions: &[Option<SpatialElementSolution>]) {
+    /// Gives lane `lane` the next element, started from rest (so that each element's
+    /// solution depends on its own strain law and activations only, not on which lane
+    /// finished first); idles the lane when every element is taken.
+    fn refill(&mut self, lane: usize) {
         let j = self.next;
         if j == self.energy.elements() {
             self.element[lane] = None;
@@ -148,15 +151,9 @@ impl<const L: usize> Round<'_, L> {
         }
         let el = self.energy.element(j);
         self.lanes.load(lane, &el, self.activations.element(j));
-        let start = solutions[..j]
-            .iter()
-            .rev()
-            .find_map(|s| s.as_ref())
-            .map_or(SpatialStrain::REST, |s| s.strain)
-            .to_vector();
         let d = el.elastic.diagonal();
         for k in 0..6 {
-            self.trial[k][lane] = start[k];
+            self.trial[k][lane] = REST[k];
             self.scale[k][lane] = d[k];
         }
         let ea = el.elastic.shear_stretch.z;
@@ -219,7 +216,7 @@ pub fn solve_lockstep(
     };
     let mut solutions: Vec<Option<SpatialElementSolution>> = vec![None; n];
     for lane in 0..L {
-        round.refill(lane, &solutions);
+        round.refill(lane);
     }
     let mut current =
         Current { w: round.trial, p: [[0.0; L]; 6], q: [[0.0; L]; 21], res: [0.0; L] };
@@ -245,7 +242,7 @@ pub fn solve_lockstep(
                     Ok(s) => s,
                     Err(e) => return Some(Err(e)),
                 });
-                round.refill(l, &solutions);
+                round.refill(l);
             }
         }
         let (factor, positive_definite) = LdltLanes::modified(&current.q, &round.scale);
@@ -263,13 +260,13 @@ pub fn solve_lockstep(
                     iterations: round.iterations[l],
                     positive_definite: positive_definite[l],
                 });
-                round.refill(l, &solutions);
+                round.refill(l);
             } else if !positive_definite[l] || round.iterations[l] == options.max_iterations {
                 solutions[j] = Some(match round.scalar(l, &current, options) {
                     Ok(s) => s,
                     Err(e) => return Some(Err(e)),
                 });
-                round.refill(l, &solutions);
+                round.refill(l);
             } else {
                 for k in 0..6 {
                     round.trial[k][l] = current.w[k][l] - step[k][l];
