@@ -69,7 +69,7 @@ fn the_3d_scenario_writes_an_equilibrium_summary_and_a_figure() {
     let directors = rows(&json["tip_directors"]);
     for k in 0..3 {
         for c in 0..3 {
-            assert!((directors[k][c] - columns[k][c]).abs() < 1e-14, "d{} {directors:?}", k + 1);
+            assert!((directors[k][c] - columns[k][c]).abs() < 2e-15, "d{} {directors:?}", k + 1);
         }
     }
     let length: f64 = nodes
@@ -105,7 +105,9 @@ fn the_3d_scenario_writes_an_equilibrium_summary_and_a_figure() {
                 + p.fixed_rows::<3>(3).amax() / (ea * energy.element(j).section.radius)
         })
         .fold(0.0, f64::max);
-    assert!(worst < 1e-9, "scaled load left in the written poses: {worst:e}");
+    // Observed 1.4e-13: the solver's 1e-13 plus the round trip through the written
+    // decimals and the poses → strains map.
+    assert!(worst < 1e-12, "scaled load left in the written poses: {worst:e}");
     // The scenario bends the arm out of the plane and twists it.
     assert!(summary.tip[2] < -0.05 && summary.tip[1] > 0.01, "{:?}", summary.tip);
     assert!(summary.max_residual < 1e-10);

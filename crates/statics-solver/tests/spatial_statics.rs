@@ -82,12 +82,15 @@ proptest! {
             unreachable!()
         };
         for (a, b) in eq3.poses.iter().zip(&eq2.poses) {
-            prop_assert!((a.position.x - b.x).abs() <= 1e-10 && (a.position.y - b.y).abs() <= 1e-10, "{a:?} {b:?}");
-            prop_assert!(a.position.z.abs() <= 1e-16, "z = {}", a.position.z);
+            // Two solves converged to their tolerances: typically ≤ 8.3e-17 m apart in
+            // x, y (1.9e-17 m in z); the bound leaves room for the Newton tolerance.
+            prop_assert!((a.position.x - b.x).abs() <= 1e-12 && (a.position.y - b.y).abs() <= 1e-12, "{a:?} {b:?}");
+            prop_assert!(a.position.z.abs() <= 2e-16, "z = {}", a.position.z);
         }
         for (a, b) in eq3.strains.iter().zip(&eq2.strains) {
-            prop_assert!((a.nu.z - b.nu1).abs() <= 1e-10 && (a.nu.y - b.nu2).abs() <= 1e-10);
-            prop_assert!((-a.kappa.x - b.kappa).abs() <= 1e-8 && a.nu.x == 0.0 && a.kappa.y == 0.0 && a.kappa.z == 0.0);
+            // Typically ≤ 5.6e-16 in ν and 4.5e-13 1/m in κ.
+            prop_assert!((a.nu.z - b.nu1).abs() <= 1e-12 && (a.nu.y - b.nu2).abs() <= 1e-12);
+            prop_assert!((-a.kappa.x - b.kappa).abs() <= 1e-10 && a.nu.x == 0.0 && a.kappa.y == 0.0 && a.kappa.z == 0.0);
         }
     }
 
@@ -110,6 +113,8 @@ proptest! {
                 prop_assert!((d - pb.director(k + 1)).norm() <= 1e-12);
             }
         }
+        // Typically ≤ 3.5e-16 m, up to 8.1e-15 m where the two solves stop at different
+        // iterates within the Newton tolerance.
         prop_assert!(worst <= 1e-13, "largest position mismatch {worst} m");
     }
 
@@ -124,10 +129,12 @@ proptest! {
         let b = solve_spatial(&energy, &Activations::from_profiles(&mirrored).unwrap()).unwrap();
         for (wa, wb) in a.strains.iter().zip(&b.strains) {
             let m = wa.to_vector().component_mul(&nalgebra::Vector6::new(1.0, -1.0, 1.0, -1.0, 1.0, -1.0));
-            prop_assert!((m - wb.to_vector()).norm() <= 1e-9 * (1.0 + wa.kappa.norm()), "{wa:?} {wb:?}");
+            // Typically ≤ 1.1e-14 relative; the Newton tolerance allows ~1e-12.
+            prop_assert!((m - wb.to_vector()).norm() <= 1e-11 * (1.0 + wa.kappa.norm()), "{wa:?} {wb:?}");
         }
         for (pa, pb) in a.poses.iter().zip(&b.poses) {
             let r = pa.position.component_mul(&Vector3::new(1.0, -1.0, 1.0));
+            // Typically ≤ 1.7e-16 m.
             prop_assert!((r - pb.position).norm() <= 1e-13);
         }
     }
@@ -151,7 +158,8 @@ proptest! {
             };
             let fd = (at(h) - at(-h)) / (2.0 * h);
             let an = sens.get(j, g);
-            prop_assert!((fd - an).norm() <= 1e-6 * (1.0 + an.norm()), "g={g} fd={fd} an={an}");
+            // The difference quotient's own error: observed ≤ 3.9e-9 relative.
+            prop_assert!((fd - an).norm() <= 3e-8 * (1.0 + an.norm()), "g={g} fd={fd} an={an}");
         }
     }
 }
@@ -165,8 +173,9 @@ fn uniform_longitudinal_activation_gives_constant_strain_and_scaled_curvature() 
         let phi0 = energy.element(0).section.radius;
         for (j, w) in eq.strains.iter().enumerate() {
             let phi = energy.element(j).section.radius;
-            assert!((w.nu - first.nu).norm() <= 1e-12, "{lm} {j}: {w:?}");
-            assert!((w.kappa * phi - first.kappa * phi0).norm() <= 1e-12, "{lm} {j}");
+            // Observed ≤ 2.6e-18 and 8.3e-17.
+            assert!((w.nu - first.nu).norm() <= 1e-15, "{lm} {j}: {w:?}");
+            assert!((w.kappa * phi - first.kappa * phi0).norm() <= 1e-15, "{lm} {j}");
         }
         assert!(first.kappa.norm() > 1.0, "{lm} bends the arm");
     }
@@ -231,7 +240,8 @@ fn tip_converges_at_second_order_under_refinement() {
     let diffs: Vec<f64> = tips.windows(2).map(|t| (t[1] - t[0]).norm()).collect();
     for d in diffs.windows(2) {
         let ratio = d[0] / d[1];
-        assert!((3.8..4.2).contains(&ratio), "ratios of successive differences {diffs:?}");
+        // Observed 3.990, 3.997, 3.999.
+        assert!((3.95..4.05).contains(&ratio), "ratios of successive differences {diffs:?}");
     }
 }
 
@@ -279,8 +289,10 @@ proptest! {
         for j in 0..100 {
             let alone = solve_spatial_element(&energy.element(j), acts.element(j), &NewtonOptions::default()).unwrap();
             let (a, b) = (eq.strains[j].to_vector(), alone.strain.to_vector());
-            // Both from rest; the lanes sum the fibres in another order: observed ≤ 1.5e-14.
-            prop_assert!((a - b).amax() <= 1e-13 * (1.0 + b.amax()), "element {j}: {a} vs {b}");
+            // Both from rest; the lanes sum the fibres in another order: typically
+            // ≤ 1.5e-14 relative, up to 1.1e-12 where the two stop at different iterates
+            // within the Newton tolerance.
+            prop_assert!((a - b).amax() <= 5e-12 * (1.0 + b.amax()), "element {j}: {a} vs {b}");
             prop_assert_eq!(eq.indefinite_elements.contains(&j), !alone.positive_definite);
         }
     }
