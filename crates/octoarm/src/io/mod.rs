@@ -7,11 +7,13 @@
 mod npz;
 mod statics3d;
 mod task;
+mod track;
 mod workspace;
 
 pub use npz::{NpyArray, npy_bytes, write_npz};
 pub use statics3d::write_statics3d;
 pub use task::write_task;
+pub use track::write_track;
 pub use workspace::{
     merge_workspace, read_workspace_csv, workspace_csv, workspace_file, write_workspace,
 };
