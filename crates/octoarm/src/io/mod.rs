@@ -5,11 +5,13 @@
 //! write into each other's files (the temporary file is removed on error).
 
 mod npz;
+mod statics3d;
 mod task;
 mod track;
 mod workspace;
 
 pub use npz::{NpyArray, npy_bytes, write_npz};
+pub use statics3d::write_statics3d;
 pub use task::write_task;
 pub use track::write_track;
 pub use workspace::{
@@ -67,8 +69,15 @@ pub fn statics_file(
     scenario_path: &Path,
     out_dir: &Path,
 ) -> Result<(crate::run::StaticsSummary, PathBuf), Error> {
-    let scenario = crate::Scenario::load(scenario_path)?;
-    let summary = crate::run::statics(&scenario)?;
+    write_statics(&crate::Scenario::load(scenario_path)?, out_dir)
+}
+
+/// Solves the planar statics scenario `scenario` and writes `out_dir/summary.json`.
+pub fn write_statics(
+    scenario: &crate::Scenario,
+    out_dir: &Path,
+) -> Result<(crate::run::StaticsSummary, PathBuf), Error> {
+    let summary = crate::run::statics(scenario)?;
     let path = write_json(out_dir, "summary.json", &summary)?;
     Ok((summary, path))
 }

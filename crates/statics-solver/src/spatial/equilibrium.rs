@@ -1,6 +1,7 @@
 //! The whole spatial arm's equilibrium: every element solved, the shape integrated.
 
-use super::element::{Ldlt6, SpatialNotConverged, solve_spatial_element};
+use super::element::{Ldlt6, SpatialElementSolution, SpatialNotConverged, solve_spatial_element};
+use super::lockstep::solve_lockstep;
 use crate::element::NewtonOptions;
 use muscle_energy::Activations;
 use muscle_energy::spatial::SpatialEnergy;
@@ -143,10 +144,20 @@ pub fn solve_spatial_with(
         indefinite_elements: Vec::new(),
         iterations: 0,
     };
-    for j in 0..n {
-        let el = energy.element(j);
-        let sol = solve_spatial_element(&el, activations.element(j), options)
-            .map_err(|e| not_converged(energy, j, &e))?;
+    let solutions = match solve_lockstep(energy, activations, options) {
+        Some(all) => all.map_err(|(j, e)| not_converged(energy, j, &e))?,
+        None => {
+            let mut all: Vec<SpatialElementSolution> = Vec::with_capacity(n);
+            for j in 0..n {
+                let sol =
+                    solve_spatial_element(&energy.element(j), activations.element(j), options)
+                        .map_err(|e| not_converged(energy, j, &e))?;
+                all.push(sol);
+            }
+            all
+        }
+    };
+    for (j, sol) in solutions.into_iter().enumerate() {
         if !sol.positive_definite {
             eq.indefinite_elements.push(j);
         }
