@@ -11,8 +11,9 @@
 //!    sufficient decrease), then Newton on the variables it leaves free, searched along the
 //!    projection — always a descent step for the model, so the method cannot stall.
 //!
-//! Free blocks `H_FF + νI` are solved by conjugate gradients (relative residual 1e-6, an
-//! inexact Newton step) preconditioned with `(ℓ + ν)I + G_Fᵀ G_F` (Woodbury); a direction of
+//! Free blocks `H_FF + νI` are solved by conjugate gradients to the relative residual
+//! `η = clamp(r, 1e-6, 1e-2)` at KKT residual `r` (an inexact Newton step whose forcing
+//! term falls with the residual, so the convergence stays superlinear) preconditioned with `(ℓ + ν)I + G_Fᵀ G_F` (Woodbury); a direction of
 //! non-positive curvature means "indefinite" and raises `ν` past the curvature found. A
 //! step is accepted when `J` falls by at least 1e-4 of the model's predicted fall — if the
 //! trial itself does not, up to two second-order corrections (Newton steps from the trial
@@ -93,6 +94,7 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
     let mut residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
     'outer: while residual > tol && iterations < budget {
         let h = problem.hessian_operator(&eval);
+        let forcing = residual.clamp(CG_TOLERANCE, CG_LOOSEST);
         loop {
             if nu > MAX_DAMPING * l {
                 break 'outer;
@@ -100,7 +102,7 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
             // The most negative curvature `pᵀ(H_FF + νI)p / pᵀp` CG met, if any.
             let mut indefinite: Option<f64> = None;
             for kind in [StepKind::ActiveSet, StepKind::Cauchy] {
-                let (step, factor) = match propose(kind, &h, &eval, l, nu) {
+                let (step, factor) = match propose(kind, &h, &eval, l, nu, forcing) {
                     Ok(proposal) => proposal,
                     Err(Indefinite { curvature }) => {
                         // `min` keeps the number when CG's arithmetic broke down (NaN).
@@ -147,13 +149,15 @@ enum StepKind {
 }
 
 /// A step of kind `kind` for the damped model `gᵀs + ½ sᵀ(H + νI)s` at `eval`, with the
-/// factorisation of its free block; an error if that block is indefinite.
+/// factorisation of its free block (solved to the relative residual `forcing`); an error
+/// if that block is indefinite.
 fn propose<'h>(
     kind: StepKind,
     h: &'h HessianOperator,
     eval: &Evaluation,
     l: f64,
     nu: f64,
+    forcing: f64,
 ) -> Result<(Vec<f64>, Factor<'h>), Indefinite> {
     let x = eval.activations.as_slice();
     let g = &eval.gradient;
@@ -168,7 +172,7 @@ fn propose<'h>(
             let mut round = 1;
             let mut guess: Option<Vec<f64>> = None;
             loop {
-                let factor = Factor::new(h, &free, nu);
+                let factor = Factor::new(h, &free, nu, forcing);
                 // The model's gradient at the fixed moves `base` (none in the first round).
                 let mut rhs = if round == 1 { vec![0.0; n] } else { h.apply(&base) };
                 for i in 0..n {
@@ -211,7 +215,7 @@ fn propose<'h>(
             let at_cauchy: Vec<f64> = x.iter().zip(&cauchy).map(|(a, d)| a + d).collect();
             let free: Vec<usize> =
                 (0..n).filter(|&i| at_cauchy[i] > 0.0 && at_cauchy[i] < 1.0).collect();
-            let factor = Factor::new(h, &free, nu);
+            let factor = Factor::new(h, &free, nu, forcing);
             let mut model_gradient = h.apply(&cauchy);
             for i in 0..n {
                 model_gradient[i] += g[i] + nu * cauchy[i];
@@ -354,6 +358,8 @@ struct Factor<'a> {
     op: &'a HessianOperator,
     free: Vec<usize>,
     nu: f64,
+    /// The relative residual at which CG stops.
+    tolerance: f64,
     /// `G_F` (row-major, K × n_F) and the Cholesky factor of `(ℓ + ν) I + G_F G_Fᵀ`.
     rows: Vec<f64>,
     schur: Option<nalgebra::Cholesky<f64, nalgebra::Dyn>>,
@@ -366,8 +372,10 @@ struct Indefinite {
     curvature: f64,
 }
 
-/// Relative residual at which CG stops.
+/// The tightest relative residual at which CG stops (near the optimum).
 const CG_TOLERANCE: f64 = 1e-6;
+/// The loosest (far from it).
+const CG_LOOSEST: f64 = 1e-2;
 
 /// Work vectors of one CG solve.
 struct Scratch {
@@ -377,7 +385,7 @@ struct Scratch {
 }
 
 impl<'a> Factor<'a> {
-    fn new(op: &'a HessianOperator, free: &[usize], nu: f64) -> Self {
+    fn new(op: &'a HessianOperator, free: &[usize], nu: f64, tolerance: f64) -> Self {
         let (k, rows) = op.rows();
         let n = op.dimension();
         let nf = free.len();
@@ -391,7 +399,7 @@ impl<'a> Factor<'a> {
         });
         // Positive definite for finite rows; NaN rows surface in CG instead.
         let schur = if k > 0 { s.cholesky() } else { None };
-        Self { op, free: free.to_vec(), nu, rows: g, schur }
+        Self { op, free: free.to_vec(), nu, tolerance, rows: g, schur }
     }
 
     fn scratch(&self) -> Scratch {
@@ -472,7 +480,7 @@ impl<'a> Factor<'a> {
                 x[f] += step * p[f];
                 r[f] -= step * ap[f];
             }
-            if dot(&r, &r).sqrt() <= CG_TOLERANCE * b_norm {
+            if dot(&r, &r).sqrt() <= self.tolerance * b_norm {
                 break;
             }
             self.precondition(&r, &mut z, &mut w);
