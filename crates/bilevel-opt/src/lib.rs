@@ -48,7 +48,7 @@ pub use grasp_plan::{GraspPlan, PlanError, PlanOptions, Stage};
 pub use hessian::HessianOperator;
 pub use optimizer::{
     Method, OptimizeError, OptimizerOptions, Report, Solution, UnknownMethod, default_starts,
-    kkt_residual, optimize, optimize_from, optimize_from_starts,
+    kkt_residual, optimize, optimize_from, optimize_from_starts, optimize_near,
 };
 pub use problem::{Cost, Evaluation, Problem};
 pub use reach::Reach;

@@ -1,5 +1,6 @@
-//! Many reach targets in a row: each started from its neighbour's optimum, and retried
-//! past the mirror-symmetric saddle that `α = 0` can lead to.
+//! Many reach targets in a row: each started from its neighbour's optimum (a start near
+//! its own, [`optimize_near`]), and retried past the mirror-symmetric saddle that `α = 0`
+//! can lead to.
 //!
 //! Near the arm's axis the gradients of the top and bottom longitudinal muscles are
 //! mirror images, so from `α = 0` the optimiser can stay on the manifold `LM_t = LM_b`
@@ -7,7 +8,7 @@
 //! miss from the one-muscle starts `LM_t = 0.3` and `LM_b = 0.3` and keeps the lowest `J`.
 
 use crate::optimizer::{
-    OptimizeError, OptimizerOptions, Solution, default_starts, optimize_from_starts,
+    OptimizeError, OptimizerOptions, Solution, default_starts, optimize_from_starts, optimize_near,
 };
 use crate::problem::Problem;
 use crate::reach::Reach;
@@ -57,17 +58,48 @@ fn mirror_symmetric(activations: &Activations) -> bool {
     top.iter().zip(&bottom).all(|(t, b)| (t - b).abs() <= 1e-6)
 }
 
-/// Minimises the reach `problem` toward `target` (m) from `starts`; a miss by more than
-/// `reach_tolerance` (m) on the mirror-symmetric manifold is retried from the one-muscle
-/// starts, keeping the lowest `J`. Iterations are summed over every start tried.
+/// The best of [`optimize_near`] from `near` (if given) and of `starts`, the first on a
+/// tie; iterations, evaluations, starts and time summed.
+fn best_of(
+    problem: &Problem,
+    options: &OptimizerOptions,
+    near: Option<&Activations>,
+    starts: &[Activations],
+) -> Result<Solution, OptimizeError> {
+    let Some(near) = near else {
+        return optimize_from_starts(problem, options, starts);
+    };
+    let clock = std::time::Instant::now();
+    let mut best = optimize_near(problem, options, near)?;
+    if !starts.is_empty() {
+        let other = optimize_from_starts(problem, options, starts)?;
+        let spent = (
+            best.report.iterations + other.report.iterations,
+            best.report.evaluations + other.report.evaluations,
+            best.report.starts + other.report.starts,
+        );
+        if other.cost.total < best.cost.total {
+            best = other;
+        }
+        (best.report.iterations, best.report.evaluations, best.report.starts) = spent;
+    }
+    best.report.seconds = clock.elapsed().as_secs_f64();
+    Ok(best)
+}
+
+/// Minimises the reach `problem` toward `target` (m) from `near`, a start near the
+/// optimum (if given), and from `starts`; a miss by more than `reach_tolerance` (m) on
+/// the mirror-symmetric manifold is retried from the one-muscle starts, keeping the lowest
+/// `J`. Iterations are summed over every start tried.
 pub fn optimize_reach(
     problem: &Problem,
     target: [f64; 2],
     options: &OptimizerOptions,
+    near: Option<&Activations>,
     starts: &[Activations],
     reach_tolerance: f64,
 ) -> Result<Solution, OptimizeError> {
-    let mut best = optimize_from_starts(problem, options, starts)?;
+    let mut best = best_of(problem, options, near, starts)?;
     let tip = best.static_tip();
     let missed = (tip.x - target[0]).hypot(tip.y - target[1]) > reach_tolerance;
     if missed && mirror_symmetric(&best.activations) {
@@ -84,8 +116,8 @@ pub fn optimize_reach(
 }
 
 /// Solves the reach `targets` (m) in order with [`optimize_reach`], each from the
-/// previous target's optimum (the first, or every one without `warm_start`, from `α = 0`)
-/// and then from `options.extra_starts` more starts. A target inside the clamped base is
+/// previous target's optimum as a start near its own (the first, or every one without
+/// `warm_start`, from `α = 0`) and then from `options.extra_starts` more starts. A target inside the clamped base is
 /// not a target: its entry is `None`, and the next target starts from the last optimum.
 pub fn sweep_reach(
     energy: &StoredEnergy,
@@ -110,11 +142,11 @@ pub fn sweep_reach(
             }
             Err(source) => return Err(SweepError::Task { index, target, source }),
         };
-        let mut starts = default_starts(m, n, options.extra_starts);
-        if let (Some(prev), true) = (&previous, sweep.warm_start) {
-            starts[0] = prev.clone();
-        }
-        let best = optimize_reach(&problem, target, options, &starts, sweep.reach_tolerance)
+        let starts = default_starts(m, n, options.extra_starts);
+        let near = previous.as_ref().filter(|_| sweep.warm_start);
+        // A warm start replaces α = 0.
+        let cold = if near.is_some() { &starts[1..] } else { &starts[..] };
+        let best = optimize_reach(&problem, target, options, near, cold, sweep.reach_tolerance)
             .map_err(|source| SweepError::Optimize { index, target, source })?;
         previous = Some(best.activations.clone());
         out.push(Some(best));

@@ -1,7 +1,10 @@
 //! The default optimiser's answers: first-order optimality, local minimality, agreement
 //! with the paper's Algorithm 1, the paper's targets, and honest failures.
 
-use bilevel_opt::{Method, OptimizerOptions, Problem, Reach, TaskError, optimize, optimize_from};
+use bilevel_opt::{
+    Method, OptimizerOptions, Problem, Reach, TaskError, kkt_residual, optimize, optimize_from,
+    optimize_near,
+};
 use muscle_energy::Activations;
 use nalgebra::Vector2;
 use proptest::prelude::*;
@@ -194,5 +197,35 @@ fn from_zero_the_default_finds_the_best_of_several_random_starts() {
             assert!(sol.report.converged);
             assert!(sol.cost.total >= zero.cost.total * (1.0 - 1e-9));
         }
+    }
+}
+
+/// A start near the optimum (a neighbouring target's optimum, 6.7 mm away as in the
+/// default workspace map) enters the continuation at its last stage and still reaches
+/// the optimum a cold start from `α = 0` reaches: the same `J` to round-off, and the
+/// first-order residual re-derived from a fresh statics solve at the answer within the
+/// tolerance. Targets across the arm's reach, in front of it and curled back beside it.
+#[test]
+fn from_a_neighbouring_optimum_the_default_reaches_the_cold_start_optimum() {
+    let options = OptimizerOptions::default();
+    let step = 0.4 / 60.0;
+    for target in [[0.12, 0.14], [0.16, -0.06], [0.02, -0.02], [-0.05, 0.11], [0.06, 0.17]] {
+        let neighbour = [target[0] - step, target[1]];
+        let before = Problem::new(energy(100), Reach::paper(neighbour).unwrap()).unwrap();
+        let start = optimize(&before, &options).unwrap().activations;
+        let problem = Problem::new(energy(100), Reach::paper(target).unwrap()).unwrap();
+        let cold = optimize(&problem, &options).unwrap();
+        let near = optimize_near(&problem, &options, &start).unwrap();
+        let fresh = problem.evaluate(&near.activations).unwrap();
+        let l = problem.arm().element_length();
+        let residual = kkt_residual(fresh.activations.as_slice(), &fresh.gradient, l);
+        assert!(residual <= options.tolerance, "target {target:?}: KKT residual {residual:e}");
+        let rel = (fresh.cost.total / cold.cost.total - 1.0).abs();
+        assert!(
+            rel <= 1e-10,
+            "target {target:?}: J from the neighbour {:e}, from α = 0 {:e}",
+            fresh.cost.total,
+            cold.cost.total
+        );
     }
 }

@@ -284,6 +284,27 @@ pub fn optimize_from(
     options: &OptimizerOptions,
     start: &Activations,
 ) -> Result<Solution, OptimizeError> {
+    optimize_start(problem, options, start, false)
+}
+
+/// [`optimize_from`] for a start known to lie near the optimum, such as a neighbouring
+/// target's optimum in a sweep: the default method solves only the last of the task's
+/// [`crate::Task::relaxations`] before the task itself (the easier ones would first pull
+/// the activations away from the start, then back). Forward–backward is unaffected.
+pub fn optimize_near(
+    problem: &Problem,
+    options: &OptimizerOptions,
+    start: &Activations,
+) -> Result<Solution, OptimizeError> {
+    optimize_start(problem, options, start, true)
+}
+
+fn optimize_start(
+    problem: &Problem,
+    options: &OptimizerOptions,
+    start: &Activations,
+    near: bool,
+) -> Result<Solution, OptimizeError> {
     check(problem, options)?;
     if start.as_slice().len() != problem.variables() || start.muscles() != problem.muscles() {
         return Err(OptimizeError::StartShape {
@@ -293,7 +314,7 @@ pub fn optimize_from(
     }
     let clock = std::time::Instant::now();
     let mut sol = match options.method {
-        Method::ProjectedNewton => newton::run(problem, options, start)?,
+        Method::ProjectedNewton => newton::run(problem, options, start, near)?,
         Method::ForwardBackward => forward_backward::run(problem, options, start)?,
     };
     sol.report.seconds = clock.elapsed().as_secs_f64();

@@ -21,7 +21,9 @@
 //! Trials re-solve the statics only where the activations changed
 //! ([`Problem::evaluate_near`]). A trial whose statics fail is rejected like any other. The
 //! task's [`crate::Task::relaxations`] are solved first (continuation), each to a KKT
-//! residual of 1e-3, each stage with the full iteration budget.
+//! residual of 1e-3, each stage with the full iteration budget; from a start near the
+//! optimum (`near`) only the last of them, as the easier ones would first pull the
+//! activations away from the start and then back.
 
 use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
 use crate::hessian::{HessianOperator, dot};
@@ -45,6 +47,7 @@ pub(super) fn run(
     problem: &Problem,
     options: &OptimizerOptions,
     start: &Activations,
+    near: bool,
 ) -> Result<Solution, OptimizeError> {
     let l = problem.arm().element_length();
     let mut evaluations = 1;
@@ -52,7 +55,9 @@ pub(super) fn run(
     // Each stage starts where the last one stopped: the same activations, so the same
     // equilibrium and sensitivity; only the task's part of the evaluation is new.
     let mut reached: Option<Evaluation> = None;
-    for relaxed in problem.relaxations() {
+    let relaxations = problem.relaxations();
+    let skipped = if near { relaxations.len().saturating_sub(1) } else { 0 };
+    for relaxed in relaxations.into_iter().skip(skipped) {
         let tol = options.tolerance.max(STAGE_TOLERANCE);
         let eval = match reached.take() {
             Some(e) => relaxed.reevaluate(e),
