@@ -11,8 +11,9 @@
 //!    sufficient decrease), then Newton on the variables it leaves free, searched along the
 //!    projection — always a descent step for the model, so the method cannot stall.
 //!
-//! Free blocks `H_FF + νI` are solved by conjugate gradients (relative residual 1e-6, an
-//! inexact Newton step) preconditioned with `(ℓ + ν)I + G_Fᵀ G_F` (Woodbury); a direction of
+//! Free blocks `H_FF + νI` are solved by conjugate gradients to the relative residual
+//! `η = clamp(r, 1e-6, 1e-2)` at KKT residual `r` (an inexact Newton step whose forcing
+//! term falls with the residual, so the convergence stays superlinear) preconditioned with `(ℓ + ν)I + G_Fᵀ G_F` (Woodbury); a direction of
 //! non-positive curvature means "indefinite" and raises `ν` past the curvature found. A
 //! step is accepted when `J` falls by at least 1e-4 of the model's predicted fall — if the
 //! trial itself does not, up to two second-order corrections (Newton steps from the trial
@@ -20,7 +21,9 @@
 //! Trials re-solve the statics only where the activations changed
 //! ([`Problem::evaluate_near`]). A trial whose statics fail is rejected like any other. The
 //! task's [`crate::Task::relaxations`] are solved first (continuation), each to a KKT
-//! residual of 1e-3, each stage with the full iteration budget.
+//! residual of 1e-3, each stage with the full iteration budget; from a start near the
+//! optimum (`near`) only the last of them, as the easier ones would first pull the
+//! activations away from the start and then back.
 
 use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
 use crate::hessian::{HessianOperator, dot};
@@ -44,6 +47,7 @@ pub(super) fn run(
     problem: &Problem,
     options: &OptimizerOptions,
     start: &Activations,
+    near: bool,
 ) -> Result<Solution, OptimizeError> {
     let l = problem.arm().element_length();
     let mut evaluations = 1;
@@ -51,7 +55,9 @@ pub(super) fn run(
     // Each stage starts where the last one stopped: the same activations, so the same
     // equilibrium and sensitivity; only the task's part of the evaluation is new.
     let mut reached: Option<Evaluation> = None;
-    for relaxed in problem.relaxations() {
+    let relaxations = problem.relaxations();
+    let skipped = if near { relaxations.len().saturating_sub(1) } else { 0 };
+    for relaxed in relaxations.into_iter().skip(skipped) {
         let tol = options.tolerance.max(STAGE_TOLERANCE);
         let eval = match reached.take() {
             Some(e) => relaxed.reevaluate(e),
@@ -93,6 +99,7 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
     let mut residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
     'outer: while residual > tol && iterations < budget {
         let h = problem.hessian_operator(&eval);
+        let forcing = residual.clamp(CG_TOLERANCE, CG_LOOSEST);
         loop {
             if nu > MAX_DAMPING * l {
                 break 'outer;
@@ -100,7 +107,7 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
             // The most negative curvature `pᵀ(H_FF + νI)p / pᵀp` CG met, if any.
             let mut indefinite: Option<f64> = None;
             for kind in [StepKind::ActiveSet, StepKind::Cauchy] {
-                let (step, factor) = match propose(kind, &h, &eval, l, nu) {
+                let (step, factor) = match propose(kind, &h, &eval, l, nu, forcing) {
                     Ok(proposal) => proposal,
                     Err(Indefinite { curvature }) => {
                         // `min` keeps the number when CG's arithmetic broke down (NaN).
@@ -147,13 +154,15 @@ enum StepKind {
 }
 
 /// A step of kind `kind` for the damped model `gᵀs + ½ sᵀ(H + νI)s` at `eval`, with the
-/// factorisation of its free block; an error if that block is indefinite.
+/// factorisation of its free block (solved to the relative residual `forcing`); an error
+/// if that block is indefinite.
 fn propose<'h>(
     kind: StepKind,
     h: &'h HessianOperator,
     eval: &Evaluation,
     l: f64,
     nu: f64,
+    forcing: f64,
 ) -> Result<(Vec<f64>, Factor<'h>), Indefinite> {
     let x = eval.activations.as_slice();
     let g = &eval.gradient;
@@ -168,7 +177,7 @@ fn propose<'h>(
             let mut round = 1;
             let mut guess: Option<Vec<f64>> = None;
             loop {
-                let factor = Factor::new(h, &free, nu);
+                let factor = Factor::new(h, &free, nu, forcing);
                 // The model's gradient at the fixed moves `base` (none in the first round).
                 let mut rhs = if round == 1 { vec![0.0; n] } else { h.apply(&base) };
                 for i in 0..n {
@@ -211,7 +220,7 @@ fn propose<'h>(
             let at_cauchy: Vec<f64> = x.iter().zip(&cauchy).map(|(a, d)| a + d).collect();
             let free: Vec<usize> =
                 (0..n).filter(|&i| at_cauchy[i] > 0.0 && at_cauchy[i] < 1.0).collect();
-            let factor = Factor::new(h, &free, nu);
+            let factor = Factor::new(h, &free, nu, forcing);
             let mut model_gradient = h.apply(&cauchy);
             for i in 0..n {
                 model_gradient[i] += g[i] + nu * cauchy[i];
@@ -354,6 +363,8 @@ struct Factor<'a> {
     op: &'a HessianOperator,
     free: Vec<usize>,
     nu: f64,
+    /// The relative residual at which CG stops.
+    tolerance: f64,
     /// `G_F` (row-major, K × n_F) and the Cholesky factor of `(ℓ + ν) I + G_F G_Fᵀ`.
     rows: Vec<f64>,
     schur: Option<nalgebra::Cholesky<f64, nalgebra::Dyn>>,
@@ -366,8 +377,10 @@ struct Indefinite {
     curvature: f64,
 }
 
-/// Relative residual at which CG stops.
+/// The tightest relative residual at which CG stops (near the optimum).
 const CG_TOLERANCE: f64 = 1e-6;
+/// The loosest (far from it).
+const CG_LOOSEST: f64 = 1e-2;
 
 /// Work vectors of one CG solve.
 struct Scratch {
@@ -377,7 +390,7 @@ struct Scratch {
 }
 
 impl<'a> Factor<'a> {
-    fn new(op: &'a HessianOperator, free: &[usize], nu: f64) -> Self {
+    fn new(op: &'a HessianOperator, free: &[usize], nu: f64, tolerance: f64) -> Self {
         let (k, rows) = op.rows();
         let n = op.dimension();
         let nf = free.len();
@@ -391,7 +404,7 @@ impl<'a> Factor<'a> {
         });
         // Positive definite for finite rows; NaN rows surface in CG instead.
         let schur = if k > 0 { s.cholesky() } else { None };
-        Self { op, free: free.to_vec(), nu, rows: g, schur }
+        Self { op, free: free.to_vec(), nu, tolerance, rows: g, schur }
     }
 
     fn scratch(&self) -> Scratch {
@@ -472,7 +485,7 @@ impl<'a> Factor<'a> {
                 x[f] += step * p[f];
                 r[f] -= step * ap[f];
             }
-            if dot(&r, &r).sqrt() <= CG_TOLERANCE * b_norm {
+            if dot(&r, &r).sqrt() <= self.tolerance * b_norm {
                 break;
             }
             self.precondition(&r, &mut z, &mut w);
