@@ -189,11 +189,12 @@ fn print_report(o: &TaskReport, files: usize, out: &Path) {
     } else {
         print_target_table(s);
     }
+    print_plan(s);
     print_simulation(s);
     let t = &s.timing;
     println!(
-        "wall time: optimisation {:.3} s, simulation {:.3} s, outputs {:.3} s",
-        t.optimization_seconds, t.simulation_seconds, t.output_seconds
+        "wall time: optimisation {:.3} s, plan {:.3} s, simulation {:.3} s, outputs {:.3} s",
+        t.optimization_seconds, t.planning_seconds, t.simulation_seconds, t.output_seconds
     );
     println!("wrote {files} files to {}", out.display());
 }
@@ -245,6 +246,19 @@ fn print_target_table(s: &octoarm::run::Summary) {
     }
 }
 
+fn print_plan(s: &octoarm::run::Summary) {
+    let Some(plan) = &s.plan else { return };
+    let count = |kind| plan.stages.iter().filter(|st| st.kind == kind).count();
+    println!(
+        "plan: {} reach and {} wrap stages, settled by t = {:.2} s; static gap to the object along the plan ≥ {:.2e} m{}",
+        count("reach"),
+        count("wrap"),
+        plan.final_time,
+        plan.min_static_gap,
+        if plan.clears_statically { "" } else { " (the contact-free statics would enter it)" }
+    );
+}
+
 fn print_simulation(s: &octoarm::run::Summary) {
     if let Some(sim) = &s.simulation {
         let monotone = sim.energy_monotone.iter().filter(|&&m| m).count();
@@ -266,6 +280,11 @@ fn print_simulation(s: &octoarm::run::Summary) {
             println!(
                 "simulated grasp: final contact fraction {c:.3}, max penetration {p:.2e} m ({how})"
             );
+            if let Some(e) = sim.settled_shape_error {
+                println!(
+                    "simulated grasp: every node within {e:.2e} m of the static grasp at the end"
+                );
+            }
         }
     }
 }

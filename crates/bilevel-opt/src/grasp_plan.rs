@@ -131,6 +131,9 @@ pub struct GraspPlan {
     clears: bool,
     /// Smallest sampled gap of the reach before its final, touching, equilibrium, m.
     reach_margin: f64,
+    /// Arc length of the grasp's first node touching the object, m: where the reach
+    /// ends and the wrap begins.
+    first_contact: f64,
 }
 
 /// What the arm beyond the front holds while the front travels to the first contact: one
@@ -291,7 +294,24 @@ impl GraspPlan {
         let final_time = start - last_hold + options.settle_seconds;
         let lowest = stages.iter().map(|s| s.min_gap).fold(f64::INFINITY, f64::min);
         let clears = lowest >= target_gap.min(0.0) - options.tolerance;
-        Ok(Self { stages, final_time, clears, reach_margin })
+        Ok(Self { stages, final_time, clears, reach_margin, first_contact: touch_s })
+    }
+
+    /// The longest plan `options` allow, s: every reach stage a candidate can have, the
+    /// wrap stages and the settling hold (a bound on [`GraspPlan::final_time`] known
+    /// before the grasp is optimised).
+    pub fn longest_duration(options: &PlanOptions) -> f64 {
+        let reach_stages = REACH_STEPS.iter().max().copied().unwrap_or(1) + 2;
+        reach_stages as f64 * options.reach_ramp_seconds
+            + options.reach_hold_seconds
+            + options.stages as f64 * (options.ramp_seconds + options.hold_seconds)
+            + options.settle_seconds
+    }
+
+    /// Arc length of the grasp's first node touching the object, m: stages whose front
+    /// lies at or before it are the reach, the others the wrap.
+    pub fn first_contact(&self) -> f64 {
+        self.first_contact
     }
 
     /// The smallest gap to the object over every stage's sampled static family, m.

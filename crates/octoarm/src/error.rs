@@ -55,6 +55,9 @@ pub enum Error {
         /// Why.
         source: bilevel_opt::OptimizeError,
     },
+    /// The grasp's reach-then-wrap plan could not be built.
+    #[error("grasp plan: {0}")]
+    Plan(#[from] bilevel_opt::PlanError),
     /// A workspace map's row of targets failed.
     #[error("workspace row {row}: {source}")]
     Sweep {

@@ -135,10 +135,12 @@ impl ArmFigure {
             .label_style(style_for(text, 14))
             .light_line_style(WHITE.mix(0.0))
             .draw()?;
-        for snap in &self.snapshots {
+        // Faint early, darker later: the order of the motion can be read off.
+        let last = self.snapshots.len().saturating_sub(1).max(1) as f64;
+        for (k, snap) in self.snapshots.iter().enumerate() {
             chart.draw_series(LineSeries::new(
                 snap.iter().map(|p| (p[0], p[1])),
-                SNAPSHOT.mix(0.18).stroke_width(2),
+                SNAPSHOT.mix(0.1 + 0.4 * k as f64 / last).stroke_width(2),
             ))?;
         }
         if let Some((c, r)) = self.object {

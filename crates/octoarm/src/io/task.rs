@@ -79,6 +79,9 @@ fn write_outputs(dir: &Path, report: &TaskReport) -> Result<Vec<PathBuf>, Error>
     #[cfg(feature = "figures")]
     let mut arm_fig = ArmFigure {
         title: match summary.task {
+            "grasp" if summary.plan.is_some() => {
+                "Grasp: static arm and activations; motion, reach then wrap (darker: later)".into()
+            }
             "grasp" => {
                 "Grasp: static arm, activations (red LM_t, blue LM_b, green TM) and motion".into()
             }
@@ -164,9 +167,28 @@ fn write_outputs(dir: &Path, report: &TaskReport) -> Result<Vec<PathBuf>, Error>
         )?);
         #[cfg(feature = "figures")]
         {
-            let stride = (n_t / 24).max(1);
-            arm_fig.snapshots = (0..n_t)
-                .step_by(stride)
+            let picked: Vec<usize> = match &summary.plan {
+                // A planned grasp: the arm at the start, middle and end of every ramp, so
+                // the approach and each step of the wrap can be seen.
+                Some(plan) => {
+                    let times: Vec<f64> = plan
+                        .stages
+                        .iter()
+                        .flat_map(|st| [st.start, st.start + 0.5 * st.ramp, st.start + st.ramp])
+                        .chain(std::iter::once(plan.final_time))
+                        .collect();
+                    let mut picked: Vec<usize> = times
+                        .iter()
+                        .map(|&t| time.partition_point(|&x| x < t).min(n_t.saturating_sub(1)))
+                        .collect();
+                    picked.dedup();
+                    picked
+                }
+                None => (0..n_t).step_by((n_t / 24).max(1)).collect(),
+            };
+            arm_fig.snapshots = picked
+                .into_iter()
+                .filter(|&k| k < n_t)
                 .map(|k| rec.shape(k).iter().map(|p| [p.x, p.y]).collect())
                 .collect();
             let energy_fig = EnergyFigure {

@@ -2,13 +2,16 @@
 //!
 //! - [`statics`]: the equilibrium for given activations (Proposition 3).
 //! - [`reach`], [`grasp`] ([`task`] with options and progress): optimise each target
-//!   (eq. (14)), then simulate the energy-shaping control (Proposition 2).
+//!   (eq. (14)), then simulate the energy-shaping control (Proposition 2); a grasp with
+//!   the object in the simulation follows its reach-then-wrap plan ([`PlanSummary`]).
 //! - [`workspace_map`]: the optimal reach of every target of a grid.
 
+mod grasp;
 mod statics;
 mod task;
 mod workspace;
 
+pub use grasp::{PlanSummary, StageSummary};
 pub use statics::{Parameters, StaticsSummary, pose_array, statics};
 pub use task::{
     CostSummary, ObjectSummary, OptimizerSummary, RunParameters, SETTLED, SimulationSummary,

@@ -2,6 +2,7 @@
 //! them to the simulator as a schedule of constant pieces (the energy-shaping control of
 //! Proposition 2), simulate, and report what happened.
 
+use super::grasp::{self as planned_grasp, PlanSummary};
 use super::{Observer, RunOptions};
 use crate::Error;
 use crate::run::statics::{Parameters as ModelParameters, pose_array};
@@ -35,6 +36,10 @@ pub struct Summary {
     /// The object grasped (grasp only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub object: Option<ObjectSummary>,
+    /// The reach-then-wrap plan the simulation follows (grasp with the object in the
+    /// simulation only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub plan: Option<PlanSummary>,
     /// One per target (one for a grasp), in order.
     pub solutions: Vec<SolutionSummary>,
     /// The simulation (absent with `--statics-only`).
@@ -139,9 +144,11 @@ pub struct SimulationSummary {
     /// Per target: time after its switch from which the tip stays within 1 mm of its
     /// static tip, s (`null`: it never does before the next switch).
     pub settling_time: Vec<Option<f64>>,
-    /// Per constant interval: whether `H` did not increase.
+    /// Per piece of the schedule (per target; for a planned grasp: rest, then each
+    /// stage), over its constant interval: whether `H` did not increase.
     pub energy_monotone: Vec<bool>,
-    /// Per constant interval: largest rise of `H` between samples, relative to `|H|`.
+    /// Per piece of the schedule, over its constant interval: largest rise of `H`
+    /// between samples, relative to `|H|`.
     pub max_relative_energy_rise: Vec<f64>,
     /// Grasp only: contact fraction of the simulated arm at the end.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -150,6 +157,10 @@ pub struct SimulationSummary {
     /// recorded samples, m.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_penetration: Option<f64>,
+    /// Grasp only: largest distance of a node of the simulated arm at the end from the
+    /// static grasp, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub settled_shape_error: Option<f64>,
 }
 
 /// Wall time of each stage, s.
@@ -157,6 +168,8 @@ pub struct SimulationSummary {
 pub struct Timing {
     /// Optimisation of every target, s.
     pub optimization_seconds: f64,
+    /// Building the grasp's reach-then-wrap plan (its static checks included), s.
+    pub planning_seconds: f64,
     /// Simulation, s.
     pub simulation_seconds: f64,
     /// Writing outputs and figures, s.
@@ -392,9 +405,8 @@ pub fn task(
         obstacle: obstacle(scenario),
         ..Parameters::default()
     };
-    let record = record_options(scenario, &t);
     if !run.statics_only {
-        check_simulation(scenario, &energy, simulator_parameters, &record, run)?;
+        check_simulation(scenario, &energy, simulator_parameters, run)?;
     }
 
     let clock = Instant::now();
@@ -416,6 +428,15 @@ pub fn task(
     observer.end();
     let timing =
         Timing { optimization_seconds: clock.elapsed().as_secs_f64(), ..Timing::default() };
+    let done = solutions.len() == t.problems.len();
+    let clock = Instant::now();
+    let plan = match (planned_grasp::planned(scenario), solutions.first()) {
+        (Some((grasp, options)), Some(sol)) if done => {
+            Some(planned_grasp::plan(&energy, &grasp, sol, &options)?)
+        }
+        _ => None,
+    };
+    let timing = Timing { planning_seconds: clock.elapsed().as_secs_f64(), ..timing };
     let mut summary = Summary {
         task: t.kind,
         status,
@@ -423,6 +444,7 @@ pub fn task(
             center: [g.disc().center.x, g.disc().center.y],
             radius: g.disc().radius,
         }),
+        plan: plan.as_ref().map(|p| planned_grasp::plan_summary(p, &energy)),
         solutions: solutions
             .iter()
             .zip(&t.points)
@@ -435,10 +457,34 @@ pub fn task(
 
     let mut recording = None;
     let mut failure = None;
-    if !run.statics_only && solutions.len() == t.problems.len() {
+    if !run.statics_only && done {
         let clock = Instant::now();
-        let (sim_summary, rec, end) =
-            simulate(scenario, &energy, &solutions, &t, simulator_parameters, record, observer)?;
+        let motion = match &plan {
+            Some(p) => {
+                Motion { schedule: planned_grasp::schedule(p, &energy)?, final_time: p.final_time }
+            }
+            None => Motion {
+                schedule: Schedule::from_pieces(
+                    t.switch_times
+                        .iter()
+                        .zip(&solutions)
+                        .map(|(&at, s)| (at, 0.0, s.activations.clone()))
+                        .collect(),
+                )?,
+                final_time: scenario.simulation.final_time,
+            },
+        };
+        let record = record_options(scenario, &t, motion.final_time);
+        let (sim_summary, rec, end) = simulate(
+            scenario,
+            &energy,
+            &solutions,
+            &t,
+            motion,
+            simulator_parameters,
+            record,
+            observer,
+        )?;
         summary.timing.simulation_seconds = clock.elapsed().as_secs_f64();
         match end {
             SimulationEnd::Finished => {}
@@ -457,9 +503,15 @@ pub fn task(
     Ok(TaskReport { summary, solutions, targets: t.points, energy, recording, failure })
 }
 
-fn record_options(scenario: &Scenario, t: &Targets) -> RecordOptions {
+/// What the simulation follows: the activations over time, until `final_time` (s).
+struct Motion {
+    schedule: Schedule,
+    final_time: f64,
+}
+
+fn record_options(scenario: &Scenario, t: &Targets, final_time: f64) -> RecordOptions {
     let mut probe_times: Vec<f64> = t.switch_times.iter().skip(1).copied().collect();
-    probe_times.push(scenario.simulation.final_time);
+    probe_times.push(final_time);
     RecordOptions {
         sampling: Sampling::Rate(scenario.simulation.record_fps),
         shape: true,
@@ -468,13 +520,15 @@ fn record_options(scenario: &Scenario, t: &Targets) -> RecordOptions {
 }
 
 /// The memory a simulation of `scenario` records and its outputs copy, bytes.
+/// (For a grasp that follows a plan: of the longest plan its options allow.)
 pub fn recording_bytes(scenario: &Scenario) -> u64 {
     let s = &scenario.simulation;
     let record =
         RecordOptions { sampling: Sampling::Rate(s.record_fps), ..RecordOptions::default() };
     let nodes = scenario.arm.elements + 1;
-    record.estimated_bytes(s.final_time, s.dt, nodes)
-        + record.samples(s.final_time, s.dt) * nodes as u64 * OUTPUT_BYTES_PER_NODE
+    let final_time = planned_grasp::longest_simulated_time(scenario);
+    record.estimated_bytes(final_time, s.dt, nodes)
+        + record.samples(final_time, s.dt) * nodes as u64 * OUTPUT_BYTES_PER_NODE
 }
 
 /// Refuses an unstable time step and a recording above the limit before the
@@ -483,7 +537,6 @@ fn check_simulation(
     scenario: &Scenario,
     energy: &StoredEnergy,
     parameters: Parameters,
-    record: &RecordOptions,
     run: &RunOptions,
 ) -> Result<(), Error> {
     let rest = muscle_energy::Activations::zeros(energy.muscle_count(), energy.elements());
@@ -497,13 +550,16 @@ fn check_simulation(
     let bytes = recording_bytes(scenario);
     if bytes > run.max_recording_bytes {
         let s = &scenario.simulation;
+        let final_time = planned_grasp::longest_simulated_time(scenario);
+        let record =
+            RecordOptions { sampling: Sampling::Rate(s.record_fps), ..RecordOptions::default() };
         return Err(Error::RecordingTooLarge {
             file: scenario.source.clone(),
-            steps: (s.final_time / s.dt).round() as u64,
-            samples: record.samples(s.final_time, s.dt),
+            steps: (final_time / s.dt).round() as u64,
+            samples: record.samples(final_time, s.dt),
             nodes: scenario.arm.elements + 1,
             record_fps: s.record_fps,
-            final_time: s.final_time,
+            final_time,
             bytes,
             limit: run.max_recording_bytes,
         });
@@ -524,25 +580,21 @@ fn simulate(
     energy: &StoredEnergy,
     solutions: &[Solution],
     t: &Targets,
+    motion: Motion,
     parameters: Parameters,
     record: RecordOptions,
     observer: &mut dyn Observer,
 ) -> Result<(SimulationSummary, Recording, SimulationEnd), Error> {
-    let pieces = t
-        .switch_times
-        .iter()
-        .zip(solutions)
-        .map(|(&at, s)| (at, 0.0, s.activations.clone()))
-        .collect();
-    let schedule = Schedule::from_pieces(pieces)?;
-    let mut sim = Simulator::new(energy, schedule, parameters)?;
+    let pieces = motion.schedule.pieces().len();
+    let final_time = motion.final_time;
+    let mut sim = Simulator::new(energy, motion.schedule, parameters)?;
     let s = &scenario.simulation;
     let mut rec = Recording::new(record);
-    let total_steps = (s.final_time / s.dt).round() as u64;
+    let total_steps = (final_time / s.dt).round() as u64;
     observer.begin("simulating", total_steps);
     let progress_every = (total_steps / 200).max(1);
     let clock = Instant::now();
-    let end = match sim.run_until_with(s.final_time, &mut rec, progress_every, |p| {
+    let end = match sim.run_until_with(final_time, &mut rec, progress_every, |p| {
         observer.advance(p.step);
         if observer.stop_requested() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
     }) {
@@ -563,7 +615,7 @@ fn simulate(
         .map(|(p, q)| (p.tip.x - q.x).hypot(p.tip.y - q.y))
         .collect();
     let mut ends: Vec<f64> = t.switch_times.iter().skip(1).copied().collect();
-    ends.push(s.final_time);
+    ends.push(final_time);
     let settling_time = t
         .switch_times
         .iter()
@@ -574,9 +626,13 @@ fn simulate(
     let mono = rec.monotonicity();
     let piece = |k: usize| mono.iter().find(|m| m.piece == k);
     let energy_monotone =
-        (0..solutions.len()).map(|k| piece(k).is_none_or(|m| m.non_increasing())).collect();
+        (0..pieces).map(|k| piece(k).is_none_or(|m| m.non_increasing())).collect();
     let max_relative_energy_rise =
-        (0..solutions.len()).map(|k| piece(k).map_or(0.0, |m| m.relative_rise)).collect();
+        (0..pieces).map(|k| piece(k).map_or(0.0, |m| m.relative_rise)).collect();
+    let settled_shape_error = match (&t.grasp, solutions.first()) {
+        (Some(_), Some(sol)) => planned_grasp::settled_shape_error(&rec, sol),
+        _ => None,
+    };
     let (final_contact_fraction, max_penetration) = match &t.grasp {
         Some(g) => {
             let n_t = rec.samples.len();
@@ -592,7 +648,7 @@ fn simulate(
     let summary = SimulationSummary {
         steps: sim.steps(),
         dt: s.dt,
-        final_time: s.final_time,
+        final_time,
         time_reached: sim.time(),
         seconds,
         stable_dt_estimate: sim.stability().max_time_step,
@@ -604,6 +660,7 @@ fn simulate(
         max_relative_energy_rise,
         final_contact_fraction,
         max_penetration,
+        settled_shape_error,
     };
     Ok((summary, rec, end))
 }

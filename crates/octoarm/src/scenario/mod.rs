@@ -212,6 +212,7 @@ impl Scenario {
         optimizer_section.finish(&mut problems);
         let mut simulation_section = section("simulation", &mut problems);
         let simulation = read_simulation(&mut simulation_section, &mut problems);
+        let final_time_given = simulation_section.raw_present("final_time");
         simulation_section.finish(&mut problems);
         let mut task_section = root.section("task", &mut problems);
         let kind = task_section.choice(
@@ -242,6 +243,15 @@ impl Scenario {
         } else {
             activations_section.finish(&mut problems);
         }
+        if final_time_given
+            && matches!(task, Task::Grasp { contact_stiffness, .. } if contact_stiffness > 0.0)
+        {
+            problems.push(
+                "simulation.final_time",
+                simulation.final_time.to_string(),
+                PLANNED_GRASP,
+            );
+        }
         task_section.finish(&mut problems);
         root.finish(&mut problems);
         if problems.0.is_empty() {
@@ -263,6 +273,10 @@ impl Scenario {
 }
 
 const POSITIVE: &str = "a finite number > 0";
+
+/// Why a grasp with the object in the simulation takes neither switch times nor a final
+/// time.
+const PLANNED_GRASP: &str = "only with task.contact_stiffness = 0: a grasp with the object in the simulation follows its reach-then-wrap plan, which sets the switch times and the duration";
 
 /// The model's own check of a section once every field has the right type: the rules
 /// that tie fields together (and any the field checks above do not restate) live in the
@@ -456,6 +470,7 @@ fn read_grasp(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems
     if let Err(e) = grasp.validate(arm) {
         p.push(s.field("object_center"), format!("{object_center:?}"), e.to_string());
     }
+    let switch_times_given = s.raw_present("switch_times");
     let switch_times = read_switch_times(s, 1, 0.0, sim, p);
     let contact_stiffness = s.number(
         "contact_stiffness",
@@ -464,6 +479,9 @@ fn read_grasp(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems
         |x| x >= 0.0,
         p,
     );
+    if switch_times_given && contact_stiffness > 0.0 {
+        p.push(s.field("switch_times"), format!("{switch_times:?}"), PLANNED_GRASP);
+    }
     Task::Grasp { grasp, switch_times, contact_stiffness }
 }
 
