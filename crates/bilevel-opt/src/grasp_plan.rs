@@ -12,9 +12,12 @@
 //!   straight distal arm can sweep through the object on the way (when the grasp turns by
 //!   more than half a turn after a point, that point's tangent crosses the object), so
 //!   the reach is chosen among a few candidates whose sampled static family clears the
-//!   object, keeping furthest from it before touching: in one or several steps, with the arm beyond the front straight or curled
-//!   (one muscle, or it with the transverse one, uniformly; the whole arm curled first or
-//!   not), a curl being let go at `s_c`.
+//!   object, keeping furthest from it before touching: in one or several steps, with the
+//!   arm beyond the front straight or curled (one muscle, or it with the transverse one,
+//!   uniformly), the curl either ramped with the front's first step, or made first over
+//!   the whole arm at once, or rolled up from the tip (so that it sweeps only near the
+//!   tip at a time: an object just beside the resting arm is not swept), and let go at
+//!   `s_c`.
 //! - Wrap: each further stage moves the front along the grasp towards the tip. On the
 //!   contact arc the straight part is tangent to the object's surface (a tangent to the
 //!   circle of radius `φ_obj + φ(s_k)` about the object's centre does not enter the object,
@@ -148,6 +151,36 @@ const CURLS: [[f64; 3]; 7] = [
     [0.0, 1.0, 1.0],
 ];
 
+/// What the arm does before the front starts travelling.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum First {
+    /// Nothing: the curl (if any) ramps with the front's first step.
+    Nothing,
+    /// The whole arm curls at once.
+    WholeArm,
+    /// The curl rolls up from the tip to the base in [`ROLL_STEPS`] steps.
+    RolledFromTip,
+}
+
+/// Steps of a curl rolled up from the tip.
+const ROLL_STEPS: usize = 4;
+
+/// One stage's activations: the grasp's on elements `< front`, nothing on
+/// `front ≤ j < curl_from`, [`CURLS`]`[curl]` on `j ≥ max(front, curl_from)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Step {
+    front: usize,
+    curl_from: usize,
+    curl: usize,
+}
+
+impl Step {
+    /// The grasp's activations up to `front`, nothing beyond.
+    fn plain(front: usize) -> Self {
+        Self { front, curl_from: front, curl: 0 }
+    }
+}
+
 /// Steps in which the front travels from the base to the first contact: 1 (a single
 /// reach) or a few (a bend travelling from the base); each is tried with the curl beyond
 /// the front ramped together with the first step, then with the whole arm curled first.
@@ -187,25 +220,37 @@ impl GraspPlan {
             .find(|&i| object.surface_gap(&target[i], radii[i]) <= Self::TOUCH_GAP)
             .unwrap_or(elements);
         let rest = elements - touch;
-        let wrap = (1..=options.stages).map(|k| (touch + (k * rest).div_ceil(options.stages), 0));
+        let wrap =
+            (1..=options.stages).map(|k| Step::plain(touch + (k * rest).div_ceil(options.stages)));
         let mut best: Option<GraspPlan> = None;
-        for (steps, curl_first) in REACH_STEPS.iter().flat_map(|&s| [(s, false), (s, true)]) {
+        let firsts = [First::Nothing, First::WholeArm, First::RolledFromTip];
+        for (steps, first) in REACH_STEPS.iter().flat_map(|&s| firsts.map(|f| (s, f))) {
             for (curl, profile) in CURLS.iter().enumerate() {
                 if curl > 0 && muscles != profile.len() {
                     break;
                 }
-                if curl == 0 && curl_first {
+                if curl == 0 && first != First::Nothing {
                     continue;
                 }
-                // (front element, curl index beyond it) of each stage; curling the whole
-                // arm first keeps it short while it turns.
-                let mut fronts: Vec<(usize, usize)> = Vec::new();
-                if curl_first {
-                    fronts.push((0, curl));
-                }
-                fronts.extend((1..=steps).map(|k| ((k * touch).div_ceil(steps), curl)));
+                // Curling the whole arm first keeps it short while it turns; rolled up
+                // from the tip, the curl sweeps only near the tip at a time.
+                let mut fronts: Vec<Step> = match first {
+                    First::Nothing => Vec::new(),
+                    First::WholeArm => vec![Step { front: 0, curl_from: 0, curl }],
+                    First::RolledFromTip => (1..=ROLL_STEPS)
+                        .map(|k| Step {
+                            front: 0,
+                            curl_from: elements - (k * elements) / ROLL_STEPS,
+                            curl,
+                        })
+                        .collect(),
+                };
+                fronts.extend((1..=steps).map(|k| {
+                    let front = (k * touch).div_ceil(steps);
+                    Step { front, curl_from: front, curl }
+                }));
                 if curl > 0 {
-                    fronts.push((touch, 0));
+                    fronts.push(Step::plain(touch));
                 }
                 fronts.extend(wrap.clone());
                 fronts.dedup();
@@ -229,7 +274,7 @@ impl GraspPlan {
         object: &Disc,
         grasp: &Activations,
         options: &PlanOptions,
-        fronts: &[(usize, usize)],
+        fronts: &[Step],
         touch: usize,
         target_gap: f64,
     ) -> Result<Self, PlanError> {
@@ -239,15 +284,17 @@ impl GraspPlan {
         let mut stages = Vec::with_capacity(fronts.len());
         let (mut start, mut last_hold) = (0.0, 0.0);
         let mut reach_margin = f64::INFINITY;
-        for (k, &(front_element, curl)) in fronts.iter().enumerate() {
+        for (k, step) in fronts.iter().enumerate() {
+            let front_element = step.front;
             let reach = front_element <= touch;
-            let last_reach = reach && fronts.get(k + 1).is_none_or(|f| f.0 > touch);
+            let last_reach = reach && fronts.get(k + 1).is_none_or(|f| f.front > touch);
             let mut values = vec![0.0; muscles * elements];
             values[..front_element * muscles]
                 .copy_from_slice(&grasp.as_slice()[..front_element * muscles]);
-            if curl > 0 {
-                for chunk in values[front_element * muscles..].chunks_exact_mut(muscles) {
-                    chunk.copy_from_slice(&CURLS[curl]);
+            if step.curl > 0 {
+                let from = step.curl_from.max(front_element);
+                for chunk in values[from * muscles..].chunks_exact_mut(muscles) {
+                    chunk.copy_from_slice(&CURLS[step.curl]);
                 }
             }
             let next = Activations::from_element_major(muscles, values)
@@ -301,7 +348,8 @@ impl GraspPlan {
     /// wrap stages and the settling hold (a bound on [`GraspPlan::final_time`] known
     /// before the grasp is optimised).
     pub fn longest_duration(options: &PlanOptions) -> f64 {
-        let reach_stages = REACH_STEPS.iter().max().copied().unwrap_or(1) + 2;
+        // The curl rolled up, the front's steps, the curl let go.
+        let reach_stages = ROLL_STEPS + REACH_STEPS.iter().max().copied().unwrap_or(1) + 1;
         reach_stages as f64 * options.reach_ramp_seconds
             + options.reach_hold_seconds
             + options.stages as f64 * (options.ramp_seconds + options.hold_seconds)

@@ -105,6 +105,14 @@ fn the_other_placements_of_the_issue_are_wrapped_without_being_entered() {
     }
 }
 
+/// The object just above the resting arm's distal half, wrapped over its top: a straight
+/// or curled distal arm swinging up sweeps into it; the curl rolled up from the tip does
+/// not.
+#[test]
+fn a_sphere_just_above_the_resting_arm_is_wrapped_without_being_entered() {
+    check([0.14, 0.05], 0.02);
+}
+
 #[test]
 fn spheres_below_the_arm_near_its_base_and_of_1_to_3_cm_are_wrapped_without_being_entered() {
     for (center, radius) in [
@@ -113,6 +121,18 @@ fn spheres_below_the_arm_near_its_base_and_of_1_to_3_cm_are_wrapped_without_bein
         ([0.07, 0.06], 0.012),
         ([0.10, 0.03], 0.01),
         ([0.13, 0.09], 0.03),
+    ] {
+        check(center, radius);
+    }
+}
+
+#[test]
+fn large_spheres_below_the_arm_and_one_near_the_base_are_wrapped_without_being_entered() {
+    for (center, radius) in [
+        ([0.12, -0.10], 0.03),
+        ([0.09, -0.12], 0.02),
+        ([0.05, 0.05], 0.015),
+        ([0.04, -0.05], 0.012),
     ] {
         check(center, radius);
     }
