@@ -17,6 +17,7 @@
 //!   penalty alone the penetration is `μ_grasp / ξ` (1e-5 m for the default `ξ = 1e10`
 //!   1/m²); it is reported, never hidden ([`GraspDiagnostics::max_penetration`]).
 
+use crate::optimizer::OptimizerOptions;
 use crate::task::{CurvatureRow, Task, TaskError, finite, non_negative};
 use nalgebra::Vector3;
 pub use rod_kinematics::Disc;
@@ -123,6 +124,30 @@ impl Grasp {
 
     /// Default smoothing length `ε` of the pull, m.
     pub const DEFAULT_SMOOTHING: f64 = 1e-4;
+
+    /// KKT tolerance the grasp is solved to (dimensionless, a change of activation).
+    /// At the optimum the pull's gradient per unit length is about 3e3 (the pull and the
+    /// obstacle cancel it), so round-off in the statics and the adjoint leaves a residual
+    /// of 1e-8 to 5e-8 that no step lowers (the optimiser's default 1e-8 is out of reach
+    /// on most placements); 1e-6 is 20 to 100 times above that floor, and the static shape
+    /// it leaves is within 1e-11 m of the floor's. (Where the optimiser converges only
+    /// linearly to the end, as for a 1 cm sphere at (0.10, 0.03) m, the floor is higher:
+    /// it stalls at 9.6e-6, reported as not converged.)
+    pub const TOLERANCE: f64 = 1e-6;
+
+    /// Projected-Newton iterations allowed per continuation stage of a grasp: the
+    /// hardest placement tried (a 3 cm sphere at (0.13, 0.09) m) needs 214 in its last
+    /// stage.
+    pub const MAX_ITERATIONS: usize = 400;
+
+    /// The default optimiser with [`Grasp::TOLERANCE`] and [`Grasp::MAX_ITERATIONS`].
+    pub fn optimizer_options() -> OptimizerOptions {
+        OptimizerOptions {
+            tolerance: Self::TOLERANCE,
+            max_iterations: Self::MAX_ITERATIONS,
+            ..OptimizerOptions::default()
+        }
+    }
 
     /// The paper's grasp of a sphere of radius `object_radius` (m) at `object_center`
     /// (m): `μ_grasp = 1e5` 1/m on `[0.4 L0, L0]`, penalty `ξ = 1e10` 1/m², pull smoothed

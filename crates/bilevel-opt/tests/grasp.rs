@@ -1,6 +1,6 @@
 //! Grasp diagnostics on hand-made shapes, and the optimised grasp of the paper's sphere.
 
-use bilevel_opt::{Grasp, GraspDiagnostics, OptimizerOptions, Problem, optimize};
+use bilevel_opt::{Grasp, GraspDiagnostics, Problem, optimize};
 use rod_kinematics::{Arm, Pose};
 use test_support::energy;
 
@@ -53,7 +53,7 @@ fn the_straight_arm_has_no_contact_and_a_penetrating_node_is_measured() {
 fn the_optimised_grasp_touches_the_sphere_without_penetrating_it() {
     let grasp = paper_grasp();
     let problem = Problem::new(energy(100), grasp).unwrap();
-    let sol = optimize(&problem, &OptimizerOptions::default()).unwrap();
+    let sol = optimize(&problem, &Grasp::optimizer_options()).unwrap();
     // Measured cold on the statics of the returned activations, not the optimiser's.
     let eq = statics_solver::solve(problem.energy(), &sol.activations).unwrap();
     let d = grasp.diagnostics(problem.arm(), &eq.poses);

@@ -4,7 +4,7 @@
 //! least 0.9 of the static one) without entering the object on the way (at most 1 mm at
 //! any sample), and `H` must not rise while the activations are held.
 
-use bilevel_opt::{Grasp, GraspPlan, OptimizerOptions, PlanOptions, Problem, optimize};
+use bilevel_opt::{Grasp, GraspPlan, PlanOptions, Problem, optimize};
 use dynamics_sim::{Obstacle, Parameters, RecordOptions, Recording, Sampling, Schedule, Simulator};
 use muscle_energy::{MuscleParameters, StoredEnergy};
 use rod_kinematics::Arm;
@@ -30,7 +30,7 @@ fn simulate_plan(center: [f64; 2], radius: f64) -> Outcome {
     let energy = StoredEnergy::octopus(Arm::default(), &MuscleParameters::default()).unwrap();
     let grasp = Grasp::paper(center, radius).unwrap();
     let problem = Problem::new(energy.clone(), grasp).unwrap();
-    let sol = optimize(&problem, &OptimizerOptions::default()).unwrap();
+    let sol = optimize(&problem, &Grasp::optimizer_options()).unwrap();
     let plan =
         GraspPlan::new(&energy, grasp.disc(), &sol.activations, &PlanOptions::default()).unwrap();
     let (m, n) = (energy.muscle_count(), energy.elements());

@@ -208,7 +208,8 @@ impl Scenario {
         let damping = read_damping(&mut damping_section, &mut problems);
         damping_section.finish(&mut problems);
         let mut optimizer_section = section("optimizer", &mut problems);
-        let optimizer = read_optimizer(&mut optimizer_section, &mut problems);
+        let mut optimizer = read_optimizer(&mut optimizer_section, &mut problems);
+        let tolerance_given = optimizer_section.raw_present("tolerance");
         optimizer_section.finish(&mut problems);
         let mut simulation_section = section("simulation", &mut problems);
         let simulation = read_simulation(&mut simulation_section, &mut problems);
@@ -242,6 +243,15 @@ impl Scenario {
             );
         } else {
             activations_section.finish(&mut problems);
+        }
+        if kind == "grasp" && optimizer.0.method == Method::ProjectedNewton {
+            // The grasp's own defaults (bilevel_opt::Grasp::TOLERANCE, MAX_ITERATIONS).
+            if !tolerance_given {
+                optimizer.0.tolerance = Grasp::TOLERANCE;
+            }
+            if !optimizer.1 {
+                optimizer.0.max_iterations = Grasp::MAX_ITERATIONS;
+            }
         }
         if final_time_given
             && matches!(task, Task::Grasp { contact_stiffness, .. } if contact_stiffness > 0.0)
