@@ -49,6 +49,8 @@ pub struct PlanSummary {
     /// Smallest gap between the arm's surface and the object over the sampled static
     /// equilibria of every ramp, m (negative: penetration of the contact-free statics).
     pub min_static_gap: f64,
+    /// Wall time of building the plan (its static checks included), s.
+    pub seconds: f64,
 }
 
 /// One stage: from `start` the activations ramp, over `ramp` seconds, from the previous
@@ -88,8 +90,12 @@ pub(crate) fn schedule(plan: &GraspPlan, energy: &StoredEnergy) -> Result<Schedu
     Ok(Schedule::from_pieces(plan.pieces(energy.muscle_count(), energy.elements()))?)
 }
 
-/// `plan` as `summary.json` shows it.
-pub(crate) fn plan_summary(plan: &GraspPlan, energy: &StoredEnergy) -> PlanSummary {
+/// `plan`, built in `took`, as `summary.json` shows it.
+pub(crate) fn plan_summary(
+    plan: &GraspPlan,
+    energy: &StoredEnergy,
+    took: std::time::Duration,
+) -> PlanSummary {
     let touch = plan.first_contact();
     let stages = plan
         .stages
@@ -115,6 +121,7 @@ pub(crate) fn plan_summary(plan: &GraspPlan, energy: &StoredEnergy) -> PlanSumma
         final_time: plan.final_time,
         clears_statically: plan.clears(),
         min_static_gap: plan.min_gap(),
+        seconds: took.as_secs_f64(),
     }
 }
 

@@ -4,11 +4,13 @@
 //! - [`reach`], [`grasp`] ([`task`] with options and progress): optimise each target
 //!   (eq. (14)), then simulate the energy-shaping control (Proposition 2); a grasp with
 //!   the object in the simulation follows its reach-then-wrap plan ([`PlanSummary`]).
+//! - [`track`]: follow a moving target, re-planning the reach while the arm moves.
 //! - [`workspace_map`]: the optimal reach of every target of a grid.
 
 mod grasp;
 mod statics;
 mod task;
+mod track;
 mod workspace;
 
 pub use grasp::{PlanSummary, StageSummary};
@@ -17,6 +19,7 @@ pub use task::{
     CostSummary, ObjectSummary, OptimizerSummary, RunParameters, SETTLED, SimulationSummary,
     SolutionSummary, Summary, TaskReport, Timing, grasp, reach, recording_bytes, task,
 };
+pub use track::{TrackReport, TrackSimulation, TrackSummary, TrackingSummary, track};
 pub use workspace::{
     Point, Shard, WorkspaceMap, WorkspaceSummary, cell, centre_and_area, grid_from_json, rows_cols,
     summarise, workspace_map,

@@ -168,8 +168,6 @@ pub struct SimulationSummary {
 pub struct Timing {
     /// Optimisation of every target, s.
     pub optimization_seconds: f64,
-    /// Building the grasp's reach-then-wrap plan (its static checks included), s.
-    pub planning_seconds: f64,
     /// Simulation, s.
     pub simulation_seconds: f64,
     /// Writing outputs and figures, s.
@@ -322,7 +320,7 @@ fn parameters(scenario: &Scenario, t: &Targets) -> RunParameters {
             task.insert("grasp_from", json!(grasp.from_fraction));
             task.insert("contact_stiffness", json!(contact_stiffness(scenario)));
         }
-        Task::Statics { .. } | Task::Workspace { .. } => {}
+        Task::Statics { .. } | Task::Workspace { .. } | Task::Track { .. } => {}
     }
     RunParameters {
         model: ModelParameters { arm: scenario.arm.clone(), muscles: scenario.muscles },
@@ -436,7 +434,6 @@ pub fn task(
         }
         _ => None,
     };
-    let timing = Timing { planning_seconds: clock.elapsed().as_secs_f64(), ..timing };
     let mut summary = Summary {
         task: t.kind,
         status,
@@ -444,7 +441,7 @@ pub fn task(
             center: [g.disc().center.x, g.disc().center.y],
             radius: g.disc().radius,
         }),
-        plan: plan.as_ref().map(|p| planned_grasp::plan_summary(p, &energy)),
+        plan: plan.as_ref().map(|p| planned_grasp::plan_summary(p, &energy, clock.elapsed())),
         solutions: solutions
             .iter()
             .zip(&t.points)
