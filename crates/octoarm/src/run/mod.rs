@@ -3,16 +3,19 @@
 //! - [`statics`]: the equilibrium for given activations (Proposition 3);
 //!   [`statics3d`] the same for the spatial arm.
 //! - [`reach`], [`grasp`] ([`task`] with options and progress): optimise each target
-//!   (eq. (14)), then simulate the energy-shaping control (Proposition 2).
+//!   (eq. (14)), then simulate the energy-shaping control (Proposition 2); a grasp with
+//!   the object in the simulation follows its reach-then-wrap plan ([`PlanSummary`]).
 //! - [`track`]: follow a moving target, re-planning the reach while the arm moves.
 //! - [`workspace_map`]: the optimal reach of every target of a grid.
 
+mod grasp;
 mod statics;
 mod statics3d;
 mod task;
 mod track;
 mod workspace;
 
+pub use grasp::{PlanSummary, StageSummary};
 pub use statics::{Parameters, StaticsSummary, pose_array, statics};
 pub use statics3d::{
     GroupParameters, SpatialParameters, SpatialStaticsReport, SpatialStaticsSummary, statics3d,

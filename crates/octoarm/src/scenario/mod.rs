@@ -250,10 +250,12 @@ impl Scenario {
         let damping = read_damping(&mut damping_section, &mut problems);
         damping_section.finish(&mut problems);
         let mut optimizer_section = section("optimizer", &mut problems);
-        let optimizer = read_optimizer(&mut optimizer_section, &mut problems);
+        let mut optimizer = read_optimizer(&mut optimizer_section, &mut problems);
+        let tolerance_given = optimizer_section.raw_present("tolerance");
         optimizer_section.finish(&mut problems);
         let mut simulation_section = section("simulation", &mut problems);
         let simulation = read_simulation(&mut simulation_section, &mut problems);
+        let final_time_given = simulation_section.raw_present("final_time");
         simulation_section.finish(&mut problems);
         let mut task_section = root.section("task", &mut problems);
         let kind = task_section.choice(
@@ -284,6 +286,24 @@ impl Scenario {
             );
         } else {
             activations_section.finish(&mut problems);
+        }
+        if kind == "grasp" && optimizer.0.method == Method::ProjectedNewton {
+            // The grasp's own defaults (bilevel_opt::Grasp::TOLERANCE, MAX_ITERATIONS).
+            if !tolerance_given {
+                optimizer.0.tolerance = Grasp::TOLERANCE;
+            }
+            if !optimizer.1 {
+                optimizer.0.max_iterations = Grasp::MAX_ITERATIONS;
+            }
+        }
+        if final_time_given
+            && matches!(task, Task::Grasp { contact_stiffness, .. } if contact_stiffness > 0.0)
+        {
+            problems.push(
+                "simulation.final_time",
+                simulation.final_time.to_string(),
+                PLANNED_GRASP,
+            );
         }
         task_section.finish(&mut problems);
         root.finish(&mut problems);
@@ -367,6 +387,10 @@ fn refuse_spatial_arm_keys(s: &mut Section<'_>, p: &mut Problems) {
 }
 
 const POSITIVE: &str = "a finite number > 0";
+
+/// Why a grasp with the object in the simulation takes neither switch times nor a final
+/// time.
+const PLANNED_GRASP: &str = "only with task.contact_stiffness = 0: a grasp with the object in the simulation follows its reach-then-wrap plan, which sets the switch times and the duration";
 
 /// The model's own check of a section once every field has the right type: the rules
 /// that tie fields together (and any the field checks above do not restate) live in the
@@ -560,6 +584,7 @@ fn read_grasp(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems
     if let Err(e) = grasp.validate(arm) {
         p.push(s.field("object_center"), format!("{object_center:?}"), e.to_string());
     }
+    let switch_times_given = s.raw_present("switch_times");
     let switch_times = read_switch_times(s, 1, 0.0, sim, p);
     let contact_stiffness = s.number(
         "contact_stiffness",
@@ -568,6 +593,9 @@ fn read_grasp(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems
         |x| x >= 0.0,
         p,
     );
+    if switch_times_given && contact_stiffness > 0.0 {
+        p.push(s.field("switch_times"), format!("{switch_times:?}"), PLANNED_GRASP);
+    }
     Task::Grasp { grasp, switch_times, contact_stiffness }
 }
 
