@@ -12,7 +12,7 @@
 //!    projection — always a descent step for the model, so the method cannot stall.
 //!
 //! Free blocks `H_FF + νI` are solved by conjugate gradients to the relative residual
-//! `η = clamp(r, 1e-6, 1e-2)` at KKT residual `r` (an inexact Newton step whose forcing
+//! `η = clamp(r^{3/2}, 1e-6, 1e-2)` at KKT residual `r` (an inexact Newton step whose forcing
 //! term falls with the residual, so the convergence stays superlinear) preconditioned with `(ℓ + ν)I + G_Fᵀ G_F` (Woodbury); a direction of
 //! non-positive curvature means "indefinite" and raises `ν` past the curvature found. A
 //! step is accepted when `J` falls by at least 1e-4 of the model's predicted fall — if the
@@ -99,7 +99,7 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
     let mut residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
     'outer: while residual > tol && iterations < budget {
         let h = problem.hessian_operator(&eval);
-        let forcing = residual.clamp(CG_TOLERANCE, CG_LOOSEST);
+        let forcing = residual.powf(1.5).clamp(CG_TOLERANCE, CG_LOOSEST);
         loop {
             if nu > MAX_DAMPING * l {
                 break 'outer;
