@@ -106,6 +106,10 @@ fn numpy_reads_the_shapes(path: &Path, report: &octoarm::run::TaskReport) {
         .args(["-c", "import numpy"])
         .status()
         .is_ok_and(|s| s.success());
+    assert!(
+        has_numpy || std::env::var_os("CI").is_none(),
+        "CI: python3 must have numpy (.ci/run installs it)"
+    );
     if !has_numpy {
         eprintln!("python3 with numpy not found: shapes.npz checked by its headers only");
         return;

@@ -1,14 +1,16 @@
-//! Result files: `summary.json`, CSV, NumPy `.npz` and (with the `figures` feature) SVG
+//! Result files: `summary.json`, CSV, NumPy `.npz` (`shapes.npz`: [`write_shapes`]) and (with the `figures` feature) SVG
 //! and PNG figures. Each file is written to a temporary file of a unique name in the
 //! output folder and renamed over its final name when complete, so a failed or
 //! interrupted run never leaves a half-written file, and two runs into one folder never
 //! write into each other's files (the temporary file is removed on error).
 
 mod npz;
+mod shapes;
 mod task;
 mod workspace;
 
 pub use npz::{NpyArray, npy_bytes, write_npz};
+pub use shapes::write_shapes;
 pub use task::write_task;
 pub use workspace::{
     merge_workspace, read_workspace_csv, workspace_csv, workspace_file, write_workspace,

@@ -2,7 +2,7 @@
 //! the figures and `summary.json` (written last: its `timing.output_seconds` covers the
 //! others).
 
-use super::{NpyArray, write_json, write_npz, write_with};
+use super::{write_json, write_with};
 use crate::Error;
 use crate::run::{TaskReport, pose_array};
 use muscle_energy::MUSCLE_NAMES;
@@ -134,34 +134,8 @@ fn write_outputs(dir: &Path, report: &TaskReport) -> Result<Vec<PathBuf>, Error>
                 .collect()
         });
         files.push(write_csv(dir, "trajectory.csv", &header, rows)?);
-        // shapes.npz: PyElastica's layout for one rod (`position_collection`,
-        // `radius_collection`: per node), and the keys GazzolaLab's Blender converter
-        // reads (`position_history` (n_t, 3, N + 1), `radius_history` (n_t, N): per element).
-        let n_nodes = arm.elements + 1;
         let time = rec.times();
-        let pos = rec.position_collection();
-        let rad = rec.radius_collection();
-        let element_radii: Vec<f64> = (0..arm.elements).map(|j| arm.section(j).radius).collect();
-        let rad_elements: Vec<f64> = (0..n_t).flat_map(|_| element_radii.iter().copied()).collect();
-        files.push(write_npz(
-            dir,
-            "shapes.npz",
-            &[
-                NpyArray { name: "time", shape: vec![n_t], data: &time },
-                NpyArray {
-                    name: "position_collection",
-                    shape: vec![1, n_t, 3, n_nodes],
-                    data: &pos,
-                },
-                NpyArray { name: "radius_collection", shape: vec![1, n_t, n_nodes], data: &rad },
-                NpyArray { name: "position_history", shape: vec![n_t, 3, n_nodes], data: &pos },
-                NpyArray {
-                    name: "radius_history",
-                    shape: vec![n_t, arm.elements],
-                    data: &rad_elements,
-                },
-            ],
-        )?);
+        files.push(super::write_shapes(dir, "shapes.npz", arm, &time, &rec.position_collection())?);
         #[cfg(feature = "figures")]
         {
             let stride = (n_t / 24).max(1);
