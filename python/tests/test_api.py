@@ -35,6 +35,11 @@ def test_statics_layout_is_pyelasticas_dim_by_node(arm):
     # The curvature row is the discrete derivative of the node angles: κ_j = (θ_{j+1} − θ_j)/ℓ.
     ell = arm.length / n
     np.testing.assert_allclose(eq.strains[2], np.diff(eq.angle) / ell, rtol=1e-12, atol=1e-9)
+    # Stretch and shear rows: (ν1, ν2) = R(θ̄)ᵀ (r_{j+1} − r_j)/ℓ with θ̄ the mean of the two node angles.
+    mid = 0.5 * (eq.angle[1:] + eq.angle[:-1])
+    dx, dy = np.diff(eq.position, axis=1) / ell
+    np.testing.assert_allclose(eq.strains[0], np.cos(mid) * dx + np.sin(mid) * dy, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(eq.strains[1], -np.sin(mid) * dx + np.cos(mid) * dy, rtol=0, atol=1e-12)
     assert eq.max_residual < 1e-10
 
 

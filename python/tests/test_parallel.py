@@ -23,46 +23,89 @@ def chunks(items, k):
     return [items[i::k] for i in range(k)]
 
 
-def test_four_concurrent_optimize_reach_equal_the_sequential_and_take_less_wall_time():
+def test_four_concurrent_optimize_reach_equal_the_sequential_ones():
+    arm = octoarm.Arm()
+    parts = chunks(TARGETS, 4)
+    sequential = [reach_all(arm, p) for p in parts]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        threaded = list(pool.map(lambda p: reach_all(arm, p), parts))
+    for a, b in zip(sequential, threaded):
+        for s, t in zip(a, b):
+            np.testing.assert_array_equal(s.activations, t.activations)
+            assert s.cost == t.cost and s.iterations == t.iterations
+
+
+@pytest.mark.skipif(
+    (os.cpu_count() or 1) < 2 or os.getloadavg()[0] > 0.5 * (os.cpu_count() or 1),
+    reason="needs two idle cores (the load average says others are busy)",
+)
+def test_four_concurrent_optimize_reach_take_less_wall_time_than_sequential():
     arm = octoarm.Arm()
     parts = chunks(TARGETS, 4)
     reach_all(arm, TARGETS[:2])  # warm caches
-    best = None
-    for _ in range(5):  # the machine is shared: the best of five
+    ratios = []
+    for _ in range(3):
         clock = time.perf_counter()
-        sequential = [reach_all(arm, p) for p in parts]
+        for p in parts:
+            reach_all(arm, p)
         seq_s = time.perf_counter() - clock
         clock = time.perf_counter()
         with ThreadPoolExecutor(max_workers=4) as pool:
-            threaded = list(pool.map(lambda p: reach_all(arm, p), parts))
-        thr_s = time.perf_counter() - clock
-        for a, b in zip(sequential, threaded):
-            for s, t in zip(a, b):
-                np.testing.assert_array_equal(s.activations, t.activations)
-                assert s.cost == t.cost
-        best = min(best or thr_s / seq_s, thr_s / seq_s)
-        if best < 0.8:
-            break
-    if (os.cpu_count() or 1) >= 2:
-        assert best < 0.8, f"4 threads took {best:.2f}× the sequential wall time on {os.cpu_count()} cores"
+            list(pool.map(lambda p: reach_all(arm, p), parts))
+        ratios.append((time.perf_counter() - clock) / seq_s)
+    assert min(ratios) < 0.8, f"4 threads took {min(ratios):.2f}× the sequential wall time"
 
 
-def test_python_runs_while_a_rust_call_computes():
-    # A long simulation in one thread; the main thread's Python loop must keep going
-    # meanwhile, which it cannot while the GIL is held.
+SMALL_REACH = """
+[arm]
+elements = 20
+[task]
+kind = "reach"
+targets = [[0.12, 0.14]]
+[simulation]
+final_time = 3.0
+"""
+
+def reset(env):
+    env.reset()
+    return env
+
+
+LONG_CALLS = {
+    "simulate": lambda arm: octoarm.simulate(arm, np.full((3, arm.elements), 0.1), final_time=0.3, record_fps=10.0),
+    "optimize_reach": lambda arm: octoarm.optimize_reach(arm, (0.12, 0.14), method="forward-backward", max_iterations=3000),
+    "run_scenario": lambda arm: octoarm.run_scenario(SMALL_REACH),
+    "ArmEnvironment.step": lambda arm: reset(octoarm.ArmEnvironment(1.0, arm=arm)).step(0.0, np.full((3, arm.elements), 0.1), n_steps=100_000),
+}
+
+
+@pytest.mark.parametrize("name", sorted(LONG_CALLS))
+def test_python_runs_while_a_rust_call_computes(name):
+    # A long call in one thread; the main thread's Python loop must keep going meanwhile,
+    # which it cannot while the call holds the GIL. Load on the machine slows both alike.
     arm = octoarm.Arm()
-    a = np.full((3, arm.elements), 0.1)
     done = threading.Event()
-    worker = threading.Thread(
-        target=lambda: (octoarm.simulate(arm, a, final_time=0.3, record_fps=10.0), done.set())
-    )
+    failure = []
+
+    def work():
+        try:
+            LONG_CALLS[name](arm)
+        except BaseException as e:  # noqa: BLE001 - reported by the main thread
+            failure.append(e)
+        finally:
+            done.set()
+
+    worker = threading.Thread(target=work)
     ticks = 0
     worker.start()
+    clock = time.perf_counter()
     while not done.is_set():
         ticks += 1
         time.sleep(0.001)
+    wall = time.perf_counter() - clock
     worker.join()
-    assert ticks > 20, f"the main thread ran {ticks} times during the simulation"
+    assert not failure, failure
+    assert ticks > 10 and ticks > 0.1 * wall / 0.001, f"{ticks} ticks in {wall:.3f} s"
 
 
 def test_dask_sweep_equals_the_sequential_one():
