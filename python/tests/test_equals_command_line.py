@@ -109,3 +109,19 @@ def test_run_scenario_statics_only_equals_the_paper_reach(paper_reach):
     summary = octoarm.run_scenario(SCENARIOS / "reach.toml", statics_only=True)
     assert without_times(summary) == without_times(paper_reach)
     assert "simulation" not in summary
+
+
+def test_optimize_grasp_equals_xtask_grasp_statics_only(tmp_path, xtask):
+    scenario = tmp_path / "grasp.toml"
+    scenario.write_text(
+        "[arm]\nelements = 30\n[task]\nkind = \"grasp\"\nobject_center = [0.12, 0.12]\n"
+        "object_radius = 0.02\nmu_grasp = 1.0e5\ngrasp_from = 0.4\n"
+    )
+    xtask("grasp", "--statics-only", "--scenario", str(scenario), "--out", str(tmp_path / "out"), "--quiet")
+    expected = json.loads((tmp_path / "out" / "summary.json").read_text())["solutions"][0]
+    sol = octoarm.optimize_grasp(octoarm.Arm(elements=30), (0.12, 0.12), 0.02)
+    np.testing.assert_array_equal(sol.activations, activations(expected))
+    np.testing.assert_array_equal(sol.equilibrium.tip, expected["static_tip"])
+    assert sol.cost == expected["cost"]
+    for key in ("contact_fraction", "max_penetration", "wrap_angle"):
+        assert getattr(sol, key) == expected[key], key

@@ -60,6 +60,6 @@ pub fn solve_statics<'py>(
     let energy = arm.energy()?;
     let eq = py
         .detach(|| statics_solver::solve(&energy, &activations))
-        .map_err(|e| refused("activations", e))?;
+        .map_err(|e| refused("lm_top`, `lm_bottom`, `tm", e))?;
     equilibrium_dict(py, &eq)
 }
