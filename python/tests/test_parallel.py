@@ -36,8 +36,8 @@ def test_four_concurrent_optimize_reach_equal_the_sequential_ones():
 
 
 @pytest.mark.skipif(
-    (os.cpu_count() or 1) < 2 or os.getloadavg()[0] > 0.5 * (os.cpu_count() or 1),
-    reason="needs two idle cores (the load average says others are busy)",
+    (os.cpu_count() or 1) < 2 or os.getloadavg()[0] > 2 * (os.cpu_count() or 1),
+    reason="needs two cores not oversubscribed (the load average says others are busy)",
 )
 def test_four_concurrent_optimize_reach_take_less_wall_time_than_sequential():
     arm = octoarm.Arm()

@@ -83,8 +83,9 @@ pub fn profile(obj: &Bound<'_, PyAny>, name: &str, elements: usize) -> PyResult<
             Ok(vec![values[0]; elements])
         }
         [n] if *n == elements => {
-            for (j, &v) in values.iter().enumerate() {
-                number(&format!("{name}[{j}]"), v, ACTIVATION, |x| (0.0..=1.0).contains(&x))?;
+            // The index is formatted only for the first value out of range.
+            if let Some(j) = values.iter().position(|v| !(0.0..=1.0).contains(v)) {
+                return Err(invalid(&format!("{name}[{j}]"), values[j], ACTIVATION));
             }
             Ok(values)
         }
@@ -107,9 +108,9 @@ pub fn activations(obj: &Bound<'_, PyAny>, name: &str, elements: usize) -> PyRes
             format!("an array of shape (3, {elements}): rows lm_top, lm_bottom, tm"),
         ));
     }
-    for (i, &v) in values.iter().enumerate() {
+    if let Some(i) = values.iter().position(|v| !(0.0..=1.0).contains(v)) {
         let (m, j) = (i / elements, i % elements);
-        number(&format!("{name}[{m}, {j}]"), v, ACTIVATION, |x| (0.0..=1.0).contains(&x))?;
+        return Err(invalid(&format!("{name}[{m}, {j}]"), values[i], ACTIVATION));
     }
     let rows: Vec<&[f64]> = values.chunks(elements).collect();
     Activations::from_profiles(&rows).map_err(|e| refused(name, e))

@@ -16,21 +16,40 @@ const MAX_ELEMENTS: i64 = 100_000;
 /// taper), `youngs_modulus` and `shear_modulus` (Pa), `density` (kg/m³), and the muscles'
 /// `lm_max_stress` and `tm_max_stress` (Pa). Defaults are the paper's Tables I and II.
 #[pyclass(module = "octoarm._octoarm", name = "Arm", frozen, eq)]
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Arm {
     pub arm: rod_kinematics::Arm,
     pub muscles: MuscleParameters,
+    /// The stored energy of `arm` and `muscles`, built once (its sections and fibres).
+    stored: StoredEnergy,
+}
+
+impl PartialEq for Arm {
+    fn eq(&self, other: &Self) -> bool {
+        self.arm == other.arm && self.muscles == other.muscles
+    }
 }
 
 impl Arm {
+    fn of(arm: rod_kinematics::Arm, muscles: MuscleParameters) -> PyResult<Self> {
+        let stored = StoredEnergy::octopus(arm.clone(), &muscles).map_err(arm_error)?;
+        Ok(Self { arm, muscles, stored })
+    }
+
     /// The arm's stored energy `W` (eqs. (5)–(7)), the input of every layer above.
     pub fn energy(&self) -> PyResult<StoredEnergy> {
-        StoredEnergy::octopus(self.arm.clone(), &self.muscles).map_err(arm_error)
+        Ok(self.stored.clone())
+    }
+
+    /// The same stored energy, borrowed.
+    pub fn stored_energy(&self) -> &StoredEnergy {
+        &self.stored
     }
 
     /// The paper's arm.
     pub fn paper() -> Self {
-        Self { arm: rod_kinematics::Arm::default(), muscles: MuscleParameters::default() }
+        Self::of(rod_kinematics::Arm::default(), MuscleParameters::default())
+            .expect("the paper's arm is valid")
     }
 }
 
@@ -78,7 +97,7 @@ impl Arm {
             lm_max_stress: number("lm_max_stress", lm_max_stress, stress, |x| x >= 0.0)?,
             tm_max_stress: number("tm_max_stress", tm_max_stress, stress, |x| x >= 0.0)?,
         };
-        Ok(Self { arm, muscles })
+        Self::of(arm, muscles)
     }
 
     /// Number of elements N.

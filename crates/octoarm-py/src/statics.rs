@@ -57,9 +57,9 @@ pub fn solve_statics<'py>(
     };
     let profiles = [read(lm_top, "lm_top")?, read(lm_bottom, "lm_bottom")?, read(tm, "tm")?];
     let activations = Activations::from_profiles(&profiles).map_err(|e| refused("lm_top", e))?;
-    let energy = arm.energy()?;
+    let energy = &arm.stored_energy();
     let eq = py
-        .detach(|| statics_solver::solve(&energy, &activations))
+        .detach(|| statics_solver::solve(energy, &activations))
         .map_err(|e| refused("lm_top`, `lm_bottom`, `tm", e))?;
     equilibrium_dict(py, &eq)
 }
