@@ -40,7 +40,7 @@ fn error(e: Error) -> PyErr {
 }
 
 /// Runs the scenario `path_or_toml` (a file or TOML text) as `cargo xtask <kind>`
-/// (`statics`, `reach`, `grasp` or `workspace`, from `[task] kind`; `statics_only` as
+/// (`statics`, `reach`, `grasp`, `workspace` or `track`, from `[task] kind`; `statics_only` as
 /// `--statics-only`), writes its files into `out` when given, and returns `summary.json`
 /// as JSON text.
 #[pyfunction]
@@ -67,6 +67,13 @@ pub fn run_scenario(
                     io::write_workspace(out, &map, &scenario.arm)?;
                 }
                 Ok(json(&map.summary))
+            }
+            "track" => {
+                let mut report = run::track(&scenario, &RunOptions::default(), &mut Silent)?;
+                if let Some(out) = &out {
+                    io::write_track(out, &mut report)?;
+                }
+                Ok(json(&report.summary))
             }
             kind => {
                 let options = RunOptions { statics_only, ..RunOptions::default() };

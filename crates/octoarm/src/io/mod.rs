@@ -7,11 +7,13 @@
 mod npz;
 mod shapes;
 mod task;
+mod track;
 mod workspace;
 
 pub use npz::{NpyArray, npy_bytes, write_npz};
 pub use shapes::write_shapes;
 pub use task::write_task;
+pub use track::write_track;
 pub use workspace::{
     merge_workspace, read_workspace_csv, workspace_csv, workspace_file, write_workspace,
 };

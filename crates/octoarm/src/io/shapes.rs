@@ -20,7 +20,16 @@ pub fn write_shapes(
 ) -> Result<PathBuf, Error> {
     let n_t = time.len();
     let n_nodes = arm.elements + 1;
-    assert_eq!(positions.len(), n_t * 3 * n_nodes, "shapes: positions do not match the times");
+    if positions.len() != n_t * 3 * n_nodes {
+        return Err(Error::Output {
+            path: dir.join(name),
+            source: std::io::Error::other(format!(
+                "{} positions for {n_t} times of {n_nodes} nodes: expected {} in the (n_t, 3, N + 1) layout",
+                positions.len(),
+                n_t * 3 * n_nodes
+            )),
+        });
+    }
     let node_radii = arm.node_radii();
     let element_radii: Vec<f64> = (0..arm.elements).map(|j| arm.section(j).radius).collect();
     let rad_nodes: Vec<f64> = (0..n_t).flat_map(|_| node_radii.iter().copied()).collect();
