@@ -1,7 +1,7 @@
 //! The files of a tracking run: `tracking.csv`, `shapes.npz`, the figures and
 //! `summary.json` (written last).
 
-use super::task::{write_csv, write_shapes};
+use super::task::write_csv;
 use super::write_json;
 use crate::Error;
 use crate::run::TrackReport;
@@ -42,7 +42,8 @@ pub fn write_track(dir: &Path, report: &mut TrackReport) -> Result<Vec<PathBuf>,
             .collect()
     });
     files.push(write_csv(dir, "tracking.csv", &header, rows)?);
-    files.push(write_shapes(dir, report.energy.arm(), moving)?);
+    let (time, positions) = (moving.times(), moving.position_collection());
+    files.push(super::write_shapes(dir, "shapes.npz", report.energy.arm(), &time, &positions)?);
     #[cfg(feature = "figures")]
     {
         use crate::figures::{EnergyFigure, Figure, TrackingFigure};
