@@ -596,6 +596,24 @@ fn read_grasp(s: &mut Section<'_>, arm: &Arm, sim: &Simulation, p: &mut Problems
     if switch_times_given && contact_stiffness > 0.0 {
         p.push(s.field("switch_times"), format!("{switch_times:?}"), PLANNED_GRASP);
     }
+    // A physical object must not overlap the arm at rest (straight along +x), where the
+    // simulation starts: the penalty contact would start deep inside it.
+    let disc = grasp.disc();
+    let radii = arm.node_radii();
+    let overlap = (0..=arm.elements).find(|&i| {
+        let x = i as f64 * arm.element_length();
+        (disc.center.x - x).hypot(disc.center.y) < disc.radius + radii[i]
+    });
+    if let (Some(i), true) = (overlap, contact_stiffness > 0.0) {
+        p.push(
+            s.field("object_center"),
+            format!("{object_center:?} with object_radius {} m", disc.radius),
+            format!(
+                "an object clear of the arm at rest (straight along +x; this one overlaps node {i} at x = {:.4} m), or contact_stiffness = 0 for the paper's ghost object",
+                i as f64 * arm.element_length()
+            ),
+        );
+    }
     Task::Grasp { grasp, switch_times, contact_stiffness }
 }
 
@@ -776,6 +794,21 @@ mod tests {
         assert!(
             matches!(ok.task, Task::Reach { ref switch_times, .. } if switch_times == &vec![0.0, 3.0])
         );
+    }
+
+    #[test]
+    fn a_physical_object_overlapping_the_resting_arm_is_refused_a_ghost_one_is_not() {
+        let text = |k: f64| {
+            format!(
+                "[task]\nkind = \"grasp\"\nobject_center = [0.16, 0.0]\nobject_radius = 0.015\ncontact_stiffness = {k}\n"
+            )
+        };
+        let err = parse(&text(1e4)).unwrap_err();
+        let problem = err.problems().iter().find(|p| p.field == "task.object_center");
+        assert!(problem.is_some_and(|p| p.allowed.contains("clear of the arm at rest")), "{err}");
+        assert!(parse(&text(0.0)).is_ok());
+        // Just clear of the tip's side: accepted.
+        assert!(parse("[task]\nkind = \"grasp\"\nobject_center = [0.12, 0.12]\n").is_ok());
     }
 
     #[test]
