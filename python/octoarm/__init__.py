@@ -189,13 +189,16 @@ def optimize_grasp(
     mu_grasp: float = 1e5,
     grasp_from: float = 0.4,
     method: str = "projected-newton",
-    tolerance: float = 1e-8,
+    tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,
 ) -> Solution:
     """The optimal constant activations that wrap the distal arm
     (``s ≥ grasp_from · L0``) around the disc at ``center`` (x, y in m) of ``radius`` (m)
     (Sec. V-B.2): pull weight ``mu_grasp`` (1/m), the object as a penalty. The Solution
     carries ``contact_fraction``, ``max_penetration`` (m) and ``wrap_angle`` (rad).
+    ``tolerance`` and ``max_iterations`` default to the grasp's own for projected Newton
+    (KKT 1e-6, 400 iterations per continuation stage; as ``cargo xtask grasp``), else the
+    method's.
     """
     return _solution(
         _octoarm.optimize_grasp(

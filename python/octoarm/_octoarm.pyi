@@ -105,7 +105,7 @@ def optimize_grasp(
     mu_grasp: float = 1e5,
     grasp_from: float = 0.4,
     method: str = "projected-newton",
-    tolerance: float = 1e-8,
+    tolerance: Optional[float] = None,
     max_iterations: Optional[int] = None,
 ) -> Dict[str, Any]: ...
 def simulate(

@@ -106,7 +106,7 @@ pub fn optimize_reach<'py>(
 /// disc at `center` (m) of `radius` (m), pull weight `mu_grasp` (1/m); a dict of the
 /// `Solution` fields and `contact_fraction`, `max_penetration` (m), `wrap_angle` (rad).
 #[pyfunction]
-#[pyo3(signature = (arm, center, radius, mu_grasp=1e5, grasp_from=0.4, method="projected-newton", tolerance=1e-8, max_iterations=None))]
+#[pyo3(signature = (arm, center, radius, mu_grasp=1e5, grasp_from=0.4, method="projected-newton", tolerance=None, max_iterations=None))]
 pub fn optimize_grasp<'py>(
     py: Python<'py>,
     arm: &Bound<'py, Arm>,
@@ -115,7 +115,7 @@ pub fn optimize_grasp<'py>(
     mu_grasp: f64,
     grasp_from: f64,
     method: &str,
-    tolerance: f64,
+    tolerance: Option<f64>,
     max_iterations: Option<i64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let center = point(center, "center")?;
@@ -125,7 +125,20 @@ pub fn optimize_grasp<'py>(
         number("grasp_from", grasp_from, "a fraction of the arm length in [0, 1)", |x| {
             (0.0..1.0).contains(&x)
         })?;
-    let options = options(method, tolerance, max_iterations)?;
+    let mut options = options(
+        method,
+        tolerance.unwrap_or(OptimizerOptions::default().tolerance),
+        max_iterations,
+    )?;
+    // Projected Newton's grasp defaults, as in a scenario file (bilevel_opt::Grasp's docs).
+    if options.method == Method::ProjectedNewton {
+        if tolerance.is_none() {
+            options.tolerance = Grasp::TOLERANCE;
+        }
+        if max_iterations.is_none() {
+            options.max_iterations = Grasp::MAX_ITERATIONS;
+        }
+    }
     let grasp = Grasp {
         mu_grasp,
         from_fraction,
