@@ -45,3 +45,15 @@ fn replanning_at_20_hz_tracks_the_moving_target_and_holds_a_still_one() {
     let mean = errors.iter().sum::<f64>() / errors.len() as f64;
     assert!((mean - moving.mean_error).abs() <= 1e-15, "{mean} vs {}", moving.mean_error);
 }
+
+#[test]
+fn a_track_recording_above_the_limit_is_refused_before_any_work() {
+    let text = "[arm]\nelements = 20\n[task]\nkind = \"track\"\n[simulation]\ndt = 1e-4\nfinal_time = 8.0\n";
+    let scenario = Scenario::parse(text, "track-big.toml".as_ref()).unwrap();
+    let bytes = 2 * octoarm::run::recording_bytes(&scenario);
+    let tight = RunOptions { max_recording_bytes: bytes - 1, ..RunOptions::default() };
+    let err = track(&scenario, &tight, &mut Silent).unwrap_err();
+    assert!(matches!(err, octoarm::Error::RecordingTooLarge { .. }), "{err}");
+    let enough = RunOptions { max_recording_bytes: bytes, ..RunOptions::default() };
+    assert_eq!(track(&scenario, &enough, &mut Silent).unwrap().summary.status, "complete");
+}

@@ -563,7 +563,15 @@ fn check_simulation(
             source,
         }
     })?;
-    let bytes = recording_bytes(scenario);
+    check_recording(scenario, recording_bytes(scenario), run)
+}
+
+/// Refuses a run whose recordings and their output copies need `bytes` above the limit.
+pub(super) fn check_recording(
+    scenario: &Scenario,
+    bytes: u64,
+    run: &RunOptions,
+) -> Result<(), Error> {
     if bytes > run.max_recording_bytes {
         let s = &scenario.simulation;
         let final_time = planned_grasp::longest_simulated_time(scenario);

@@ -7,7 +7,7 @@
 //! does not rise. The same controller run on the target held still where the path starts
 //! gives the error that the motion does not add.
 
-use super::task::{damping_parameters, optimizer_parameters};
+use super::task::{check_recording, damping_parameters, optimizer_parameters};
 use super::{Observer, RunOptions, RunParameters, Timing};
 use crate::Error;
 use crate::run::statics::Parameters as ModelParameters;
@@ -307,10 +307,11 @@ fn parameters(scenario: &Scenario) -> RunParameters {
 }
 
 /// Runs the track scenario `scenario`: the moving target, then the same target held
-/// still, reporting progress to `observer`.
+/// still, reporting progress to `observer`; a recording above `run.max_recording_bytes`
+/// is refused before any work starts.
 pub fn track(
     scenario: &Scenario,
-    _run: &RunOptions,
+    run: &RunOptions,
     observer: &mut dyn Observer,
 ) -> Result<TrackReport, Error> {
     let Task::Track { path, replan_rate, .. } = scenario.task else {
@@ -320,6 +321,8 @@ pub fn track(
             found: scenario.task.kind(),
         });
     };
+    // Two runs are recorded: the moving target and the one held still.
+    check_recording(scenario, 2 * super::recording_bytes(scenario), run)?;
     let energy = StoredEnergy::octopus(scenario.arm.clone(), &scenario.muscles)?;
     let moving = run_on(path, scenario, &energy, observer, "tracking the moving target")?;
     let interrupted = matches!(moving.end, Ok(RunStatus::Stopped));
