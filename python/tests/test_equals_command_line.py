@@ -23,7 +23,7 @@ record_fps = 50.0
 """
 
 # What differs between two runs of one scenario: wall times.
-TIMES = {"seconds", "optimization_seconds", "simulation_seconds", "output_seconds"}
+TIMES = {"seconds", "optimization_seconds", "simulation_seconds", "output_seconds", "replan_seconds"}
 
 
 def without_times(value):
@@ -125,3 +125,35 @@ def test_optimize_grasp_equals_xtask_grasp_statics_only(tmp_path, xtask):
     assert sol.cost == expected["cost"]
     for key in ("contact_fraction", "max_penetration", "wrap_angle"):
         assert getattr(sol, key) == expected[key], key
+
+
+# A short track on a coarse arm: one and a half laps of 1 s, re-planned 10 times a second.
+SMALL_TRACK = """
+[arm]
+elements = 20
+[task]
+kind = "track"
+center = [0.10, 0.10]
+radius = 0.02
+period = 1.0
+replan_rate = 10.0
+lead = 0.2
+[simulation]
+dt = 1.0e-4
+final_time = 1.5
+record_fps = 50.0
+"""
+
+
+def test_run_scenario_on_a_track_equals_xtask_track_and_writes_the_same_files(tmp_path, xtask):
+    scenario = tmp_path / "track.toml"
+    scenario.write_text(SMALL_TRACK)
+    out = tmp_path / "cli"
+    xtask("track", "--scenario", str(scenario), "--out", str(out), "--quiet")
+    expected = json.loads((out / "summary.json").read_text())
+    mine = tmp_path / "py"
+    summary = octoarm.run_scenario(scenario, out=mine)
+    assert without_times(summary) == without_times(expected)
+    assert sorted(p.name for p in mine.iterdir()) == sorted(p.name for p in out.iterdir())
+    for name in (p.name for p in out.iterdir() if p.suffix == ".csv"):
+        assert (mine / name).read_text() == (out / name).read_text(), name
