@@ -59,4 +59,20 @@ pub enum SimError {
         /// What was found non-finite first.
         quantity: &'static str,
     },
+    /// The spatial arm's state became NaN or infinite.
+    #[error(
+        "the 3D simulation diverged at step {step} (t = {time:.9} s): non-finite {quantity} at node {node} (s = {s:.6} m)"
+    )]
+    NonFiniteNode {
+        /// Index of the step that produced it (0 = the first step).
+        step: u64,
+        /// Time at the end of that step, s.
+        time: f64,
+        /// First node touched (1 = next to the base, N = the tip).
+        node: usize,
+        /// Its rest arc length, m.
+        s: f64,
+        /// What was found non-finite first.
+        quantity: &'static str,
+    },
 }

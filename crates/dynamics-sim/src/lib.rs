@@ -59,6 +59,7 @@ mod forces;
 mod integrator;
 mod recorder;
 mod schedule;
+pub mod spatial;
 pub mod stability;
 mod state;
 mod trig;

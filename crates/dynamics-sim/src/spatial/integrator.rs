@@ -1,0 +1,537 @@
+//! The spatial simulator: a Lie-group position Verlet with the exact damped kick
+//! (docs/model.md, "Dynamics in 3D").
+//!
+//! One step of length `h` from `(r, q, v, ω)`:
+//! 1. half drift: `r ← r + h/2 v`, and the free rotation of each node's axisymmetric
+//!    inertia `J = (J₁, J₁, J₃)` over `h/2`, solved exactly:
+//!    `q ← q exp(t A) exp(t b e3)`, `(ω1, ω2) ← R(−t b)(ω1, ω2)`, `ω3` unchanged, with
+//!    `b = −(J₃/J₁ − 1) ω3`, `A = ω − b e3` (Euler's equations `J ω̇ = J ω × ω`);
+//! 2. kick with the loads `f = −∂V_h/∂r`, `τ = −∂V_h/∂θ` (and the drag) at the drifted
+//!    state and `u(t_n + h/2)`, exact for loads held over the step and damping rate `λ`:
+//!    `v ← e^(−λh) v + (1 − e^(−λh))/λ · f/m`, per component of `ω` with `J_k`;
+//! 3. the second half drift.
+//!
+//! Each part is the exact flow of a piece of `H = T + V_h` (the free rotation of `T`,
+//! the kick of `V_h`), so without damping and drag the composition is symplectic and
+//! `H` is conserved to O(`h²`).
+
+use super::environment::{Drag, SpatialDamping};
+use super::forces::SpatialForces;
+use super::recorder::{SpatialProbe, SpatialRecording, SpatialSample};
+use super::stability::{self, SpatialStability};
+use super::state::{SpatialMass, SpatialState};
+use crate::damping::Kick;
+use crate::error::SimError;
+use crate::recorder::{Energy, Sampling};
+use crate::schedule::{Schedule, Segment};
+use muscle_energy::Activations;
+use muscle_energy::spatial::SpatialEnergy;
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use rod_kinematics::spatial::rotation::exp_quaternion;
+
+/// Everything about a spatial run that is not the arm or the activations.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpatialParameters {
+    /// Time step `Δt`, s (COOMM: 1e-5).
+    pub time_step: f64,
+    /// Damping (default: mass-proportional, 6 s⁻¹ on every velocity).
+    pub damping: SpatialDamping,
+    /// Water drag (default: none).
+    pub drag: Option<Drag>,
+    /// Run even with `Δt` above the stability estimate (for experiments only).
+    pub allow_unstable_time_step: bool,
+}
+
+impl Default for SpatialParameters {
+    fn default() -> Self {
+        Self {
+            time_step: 1e-5,
+            damping: SpatialDamping::default(),
+            drag: None,
+            allow_unstable_time_step: false,
+        }
+    }
+}
+
+/// The damped Hamiltonian spatial arm under a schedule of activations.
+#[derive(Clone, Debug)]
+pub struct SpatialSimulator {
+    energy: SpatialEnergy,
+    schedule: Schedule,
+    parameters: SpatialParameters,
+    mass: SpatialMass,
+    state: SpatialState,
+    forces: SpatialForces,
+    /// Velocity decays over a step: translational, bending, twist.
+    decay: [f64; 3],
+    /// Per node: the kicks' gains, s/kg (translational) and s/(kg·m²).
+    gain_t: Vec<f64>,
+    gain_b: Vec<f64>,
+    gain_w: Vec<f64>,
+    /// Per node `J₃/J₁ − 1`.
+    precession: Vec<f64>,
+    /// Per element the drag's `φ_j/(φ_ref ℓ)`, and its lab-frame force, N.
+    drag_scale: Vec<f64>,
+    drag_force: Vec<Vector3<f64>>,
+    /// Element-major activations in use.
+    activations: Vec<f64>,
+    interval: Option<usize>,
+    last_interval: usize,
+    next_change: u64,
+    steps: u64,
+    stability: SpatialStability,
+    failure: Option<SimError>,
+}
+
+impl SpatialSimulator {
+    /// A simulator of the arm of `energy` at rest, driven by `schedule`.
+    ///
+    /// Refuses a time step above the stability estimate (unless
+    /// [`SpatialParameters::allow_unstable_time_step`]).
+    pub fn new(
+        energy: &SpatialEnergy,
+        schedule: Schedule,
+        parameters: SpatialParameters,
+    ) -> Result<Self, SimError> {
+        let arm = energy.arm().clone();
+        let h = parameters.time_step;
+        if !(h.is_finite() && h > 0.0) {
+            return Err(SimError::Parameter {
+                field: "time_step",
+                value: h.to_string(),
+                allowed: "a finite time > 0 s",
+            });
+        }
+        parameters.damping.validate()?;
+        if let Some(d) = &parameters.drag {
+            d.validate()?;
+        }
+        if schedule.muscles() != energy.group_count() || schedule.elements() != energy.elements() {
+            return Err(SimError::Shape {
+                what: "schedule activations (groups × elements)",
+                expected: energy.group_count() * energy.elements(),
+                got: schedule.muscles() * schedule.elements(),
+            });
+        }
+        let mass = SpatialMass::of(&arm);
+        let d = parameters.damping;
+        let gains = |rate: f64, m: &[f64]| -> Vec<f64> {
+            m.iter().map(|&m| if m > 0.0 { Kick::new(h, rate, m).gain } else { 0.0 }).collect()
+        };
+        let decay = [d.translational, d.bending, d.twist].map(|rate| Kick::new(h, rate, 1.0).decay);
+        let n = arm.elements;
+        let mut sim = Self {
+            gain_t: gains(d.translational, &mass.translational),
+            gain_b: gains(d.bending, &mass.bending),
+            gain_w: gains(d.twist, &mass.twist),
+            precession: (0..=n)
+                .map(|i| {
+                    if mass.bending[i] > 0.0 { mass.twist[i] / mass.bending[i] - 1.0 } else { 0.0 }
+                })
+                .collect(),
+            drag_scale: parameters.drag.map_or(Vec::new(), |drag| drag.element_scales(&arm)),
+            drag_force: vec![Vector3::zeros(); n],
+            decay,
+            energy: energy.clone(),
+            schedule,
+            parameters,
+            mass,
+            state: SpatialState::rest(&arm),
+            forces: SpatialForces::new(n, arm.element_length()),
+            activations: vec![0.0; energy.group_count() * n],
+            interval: None,
+            last_interval: 0,
+            next_change: 0,
+            steps: 0,
+            stability: SpatialStability {
+                passive_frequency: 0.0,
+                max_frequency: 0.0,
+                max_time_step: 0.0,
+            },
+            failure: None,
+        };
+        sim.follow_schedule();
+        sim.estimate_and_check()?;
+        Ok(sim)
+    }
+
+    /// The same simulator started from `state` (time 0, at the start of its schedule)
+    /// instead of rest; the stability bound is redone about it.
+    pub fn with_state(mut self, state: SpatialState) -> Result<Self, SimError> {
+        if state.elements() != self.energy.elements()
+            || state.element_length != self.energy.arm().element_length()
+        {
+            return Err(SimError::Shape {
+                what: "state nodes",
+                expected: self.energy.elements() + 1,
+                got: state.elements() + 1,
+            });
+        }
+        self.state = state;
+        self.steps = 0;
+        self.failure = None;
+        self.interval = None;
+        self.last_interval = 0;
+        self.follow_schedule();
+        self.estimate_and_check()?;
+        Ok(self)
+    }
+
+    fn estimate_and_check(&mut self) -> Result<(), SimError> {
+        self.stability = stability::estimate(&self.energy, &self.state);
+        let h = self.parameters.time_step;
+        if h > self.stability.max_time_step && !self.parameters.allow_unstable_time_step {
+            return Err(SimError::UnstableTimeStep {
+                time_step: h,
+                limit: self.stability.max_time_step,
+                max_frequency: self.stability.max_frequency,
+            });
+        }
+        Ok(())
+    }
+
+    /// Loads what the schedule holds for the coming step and when it next changes.
+    fn follow_schedule(&mut self) {
+        let (n, h) = (self.steps, self.parameters.time_step);
+        let segment = self.schedule.segment(n, h);
+        self.next_change = self.schedule.next_change(segment, n, h);
+        let interval = match segment {
+            Segment::Hold(k) if self.interval == Some(k) => return,
+            Segment::Hold(k) => Some(k),
+            Segment::Ramp { .. } => None,
+        };
+        self.schedule.values_into(segment, &mut self.activations);
+        self.interval = interval;
+        if let Some(k) = interval {
+            self.last_interval = k;
+        }
+    }
+
+    /// Holds `activations` from the next step on (the schedule's pieces not yet started
+    /// are dropped), as a new constant interval; setting those already held changes nothing.
+    pub fn set_activations(&mut self, activations: &Activations) -> Result<(), SimError> {
+        let values = activations.as_slice();
+        if activations.muscles() != self.energy.group_count()
+            || values.len() != self.activations.len()
+        {
+            return Err(SimError::Shape {
+                what: "activations (groups × elements)",
+                expected: self.activations.len(),
+                got: values.len(),
+            });
+        }
+        let k = self.schedule.segment(self.steps, self.parameters.time_step).piece();
+        self.schedule.truncate_after(k);
+        self.next_change = u64::MAX;
+        if self.interval.is_some() && self.activations == values {
+            return Ok(());
+        }
+        self.activations.copy_from_slice(values);
+        self.last_interval += 1;
+        self.interval = Some(self.last_interval);
+        Ok(())
+    }
+
+    /// The stability bound about the initial state.
+    pub fn stability(&self) -> SpatialStability {
+        self.stability
+    }
+
+    /// The run's parameters.
+    pub fn parameters(&self) -> &SpatialParameters {
+        &self.parameters
+    }
+
+    /// The stored energy simulated.
+    pub fn energy_model(&self) -> &SpatialEnergy {
+        &self.energy
+    }
+
+    /// The lumped masses and inertias.
+    pub fn mass(&self) -> &SpatialMass {
+        &self.mass
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.parameters.time_step
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &SpatialState {
+        &self.state
+    }
+
+    /// Element-major activations of the last step (or the first, before any).
+    pub fn activations(&self) -> &[f64] {
+        &self.activations
+    }
+
+    /// The force (N, lab frame) and torque (N·m, the node's material frame) on every free
+    /// node `1..=N` at the current state, `−∂V_h/∂(r, θ)` with the current activations
+    /// (no drag).
+    pub fn forces(&mut self) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+        let s = &self.state;
+        self.forces.evaluate(&self.energy, &self.activations, &s.displacement, &s.orientation);
+        (1..=s.elements()).map(|i| self.forces.node(i)).collect()
+    }
+
+    /// `H = T + V_h(α)` and its parts at the current state, with the current activations.
+    pub fn energy(&mut self) -> Energy {
+        let s = &self.state;
+        self.forces.strains_of(&s.displacement, &s.orientation);
+        let (potential, elastic_potential) = self.forces.potential(&self.energy, &self.activations);
+        let m = &self.mass;
+        let (mut translational_kinetic, mut rotational_kinetic) = (0.0, 0.0);
+        for i in 1..=s.elements() {
+            let w = &s.angular_velocity[i];
+            translational_kinetic += 0.5 * m.translational[i] * s.velocity[i].norm_squared();
+            rotational_kinetic +=
+                0.5 * (m.bending[i] * (w.x * w.x + w.y * w.y) + m.twist[i] * w.z * w.z);
+        }
+        Energy {
+            translational_kinetic,
+            rotational_kinetic,
+            potential,
+            elastic_potential,
+            contact_potential: 0.0,
+        }
+    }
+
+    /// Takes one step.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        if let Some(e) = &self.failure {
+            return Err(e.clone());
+        }
+        if self.steps == self.next_change {
+            self.follow_schedule();
+        }
+        let finite = self.advance();
+        self.steps += 1;
+        if !finite {
+            let err = self.diagnose();
+            self.failure = Some(err.clone());
+            return Err(err);
+        }
+        Ok(())
+    }
+
+    /// The step itself; whether the new state is finite.
+    fn advance(&mut self) -> bool {
+        let n = self.state.elements();
+        let half = 0.5 * self.parameters.time_step;
+        let s = &mut self.state;
+        for i in 1..=n {
+            s.displacement[i] += s.velocity[i] * half;
+            free_rotation(
+                &mut s.orientation[i],
+                &mut s.angular_velocity[i],
+                self.precession[i],
+                half,
+            );
+        }
+        self.forces.evaluate(&self.energy, &self.activations, &s.displacement, &s.orientation);
+        if let Some(drag) = &self.parameters.drag {
+            let l = self.forces.length;
+            for j in 0..n {
+                let mid = &self.forces.mids[j];
+                let v = mid.inverse_transform_vector(&((s.velocity[j] + s.velocity[j + 1]) * 0.5));
+                let length = l * self.forces.strains[j].nu.norm();
+                self.drag_force[j] =
+                    mid.transform_vector(&drag.material_force(&v, length, self.drag_scale[j]));
+            }
+        }
+        let [dt, db, dw] = self.decay;
+        let drag = self.parameters.drag.is_some();
+        let mut finite = true;
+        for i in 1..=n {
+            let (mut f, tau) = self.forces.node(i);
+            if drag {
+                f += self.drag_force[i - 1] * 0.5;
+                if i < n {
+                    f += self.drag_force[i] * 0.5;
+                }
+            }
+            let v = s.velocity[i] * dt + f * self.gain_t[i];
+            let w = &mut s.angular_velocity[i];
+            *w = Vector3::new(
+                db * w.x + self.gain_b[i] * tau.x,
+                db * w.y + self.gain_b[i] * tau.y,
+                dw * w.z + self.gain_w[i] * tau.z,
+            );
+            s.velocity[i] = v;
+            s.displacement[i] += v * half;
+            free_rotation(&mut s.orientation[i], w, self.precession[i], half);
+            finite &= s.displacement[i]
+                .iter()
+                .chain(s.orientation[i].coords.iter())
+                .all(|x| x.is_finite())
+                && v.iter().chain(w.iter()).all(|x| x.is_finite());
+        }
+        finite
+    }
+
+    fn diagnose(&self) -> SimError {
+        let s = &self.state;
+        let n = s.elements();
+        let bad = |v: &[f64]| !v.iter().all(|x| x.is_finite());
+        let (node, quantity) = (1..=n)
+            .find_map(|i| {
+                if bad(s.displacement[i].as_slice()) {
+                    Some((i, "position"))
+                } else if bad(s.orientation[i].coords.as_slice()) {
+                    Some((i, "orientation"))
+                } else if bad(s.velocity[i].as_slice()) {
+                    Some((i, "velocity"))
+                } else if bad(s.angular_velocity[i].as_slice()) {
+                    Some((i, "angular velocity"))
+                } else {
+                    None
+                }
+            })
+            .unwrap_or((n, "state"));
+        SimError::NonFiniteNode {
+            step: self.steps - 1,
+            time: self.time(),
+            node,
+            s: node as f64 * s.element_length,
+            quantity,
+        }
+    }
+
+    /// Runs to `end_time` (s), recording into `recording`. Can be called again to go on.
+    pub fn run_until(
+        &mut self,
+        end_time: f64,
+        recording: &mut SpatialRecording,
+    ) -> Result<(), SimError> {
+        if let Some(e) = &self.failure {
+            return Err(e.clone());
+        }
+        if !end_time.is_finite() || end_time < 0.0 {
+            return Err(SimError::Parameter {
+                field: "end_time",
+                value: end_time.to_string(),
+                allowed: "a finite time ≥ 0 s",
+            });
+        }
+        self.prepare(recording)?;
+        let h = self.parameters.time_step;
+        let every = recording.every.unwrap_or(u64::MAX);
+        let end_step = (end_time / h).round() as u64;
+        self.record_due(recording, every);
+        while self.steps < end_step {
+            while recording.pending.last().is_some_and(|p| p.1 < self.steps) {
+                recording.pending.pop();
+            }
+            let next_sample = (self.steps / every + 1).saturating_mul(every);
+            let next_probe = recording.pending.last().map_or(u64::MAX, |p| p.1);
+            let stop = end_step.min(next_sample).min(next_probe);
+            while self.steps < stop {
+                self.step()?;
+            }
+            self.record_due(recording, every);
+        }
+        Ok(())
+    }
+
+    fn prepare(&self, recording: &mut SpatialRecording) -> Result<(), SimError> {
+        if recording.every.is_some() {
+            return Ok(());
+        }
+        let h = self.parameters.time_step;
+        let every = match recording.options.sampling {
+            Sampling::EverySteps(k) if k >= 1 => k,
+            Sampling::Rate(hz) if hz.is_finite() && hz > 0.0 => {
+                ((1.0 / (hz * h)).round() as u64).max(1)
+            }
+            other => {
+                return Err(SimError::Parameter {
+                    field: "record.sampling",
+                    value: format!("{other:?}"),
+                    allowed: "every k ≥ 1 steps, or a finite rate > 0 Hz",
+                });
+            }
+        };
+        let mut pending = Vec::new();
+        for &t in &recording.options.probe_times {
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(SimError::Parameter {
+                    field: "record.probe_times",
+                    value: t.to_string(),
+                    allowed: "finite times ≥ 0 s",
+                });
+            }
+            pending.push((t, (t / h).round() as u64));
+        }
+        pending.sort_by_key(|p| p.1);
+        pending.retain(|p| p.1 >= self.steps);
+        pending.reverse();
+        recording.pending = pending;
+        recording.every = Some(every);
+        let arm = self.energy.arm();
+        let l = arm.element_length();
+        recording.radii = (0..=arm.elements).map(|i| arm.radius_at(i as f64 * l)).collect();
+        Ok(())
+    }
+
+    fn record_due(&mut self, recording: &mut SpatialRecording, every: u64) {
+        let step = self.steps;
+        let sample_due =
+            step.is_multiple_of(every) && recording.samples.last().is_none_or(|s| s.step != step);
+        let probe_due = recording.pending.last().is_some_and(|p| p.1 == step);
+        if !sample_due && !probe_due {
+            return;
+        }
+        let energy = self.energy();
+        let tip = self.state.tip();
+        if sample_due {
+            recording.samples.push(SpatialSample {
+                step,
+                time: self.time(),
+                piece: self.interval,
+                energy,
+                tip,
+            });
+            if recording.options.shape {
+                recording.shapes.extend(self.state.poses());
+            }
+        }
+        while let Some(&(t, _)) = recording.pending.last().filter(|p| p.1 == step) {
+            recording.pending.pop();
+            recording.probes.push(SpatialProbe {
+                requested_time: t,
+                step,
+                time: self.time(),
+                energy,
+                poses: self.state.poses(),
+            });
+        }
+    }
+}
+
+/// The exact free rotation over `t` (s) of a body with inertia `(J₁, J₁, J₃)`,
+/// `precession = J₃/J₁ − 1`, from orientation `q` and material angular velocity `w`
+/// (module docs, step 1).
+#[inline]
+pub(crate) fn free_rotation(
+    q: &mut UnitQuaternion<f64>,
+    w: &mut Vector3<f64>,
+    precession: f64,
+    t: f64,
+) {
+    let b = -precession * w.z;
+    let a = Vector3::new(w.x, w.y, w.z - b);
+    let (sin, cos) = (0.5 * t * b).sin_cos();
+    let spin = UnitQuaternion::new_unchecked(Quaternion::new(cos, 0.0, 0.0, sin));
+    let mut next = *q * exp_quaternion(&(a * t)) * spin;
+    next.renormalize_fast();
+    *q = next;
+    let (c, s) = (cos * cos - sin * sin, -2.0 * cos * sin);
+    *w = Vector3::new(c * w.x - s * w.y, s * w.x + c * w.y, w.z);
+}
