@@ -535,3 +535,32 @@ pub(crate) fn free_rotation(
     let (c, s) = (cos * cos - sin * sin, -2.0 * cos * sin);
     *w = Vector3::new(c * w.x - s * w.y, s * w.x + c * w.y, w.z);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The free rotation is the exact flow of Euler's equations for `J = (1, 1, 2)`: it
+    /// conserves the lab-frame angular momentum `q (J ω)` and the kinetic energy, and two
+    /// half steps are one whole step.
+    #[test]
+    fn free_rotation_conserves_angular_momentum_and_is_a_flow() {
+        let j = Vector3::new(1.0, 1.0, 2.0);
+        let q0 = UnitQuaternion::from_euler_angles(0.3, -1.1, 2.0);
+        let w0 = Vector3::new(3.0, -1.5, 2.5);
+        let momentum = |q: &UnitQuaternion<f64>, w: &Vector3<f64>| q * w.component_mul(&j);
+        let (mut q, mut w) = (q0, w0);
+        for _ in 0..1000 {
+            free_rotation(&mut q, &mut w, 1.0, 1e-3);
+        }
+        // Observed 1.5e-13 after 1000 steps (round-off).
+        assert!((momentum(&q, &w) - momentum(&q0, &w0)).norm() < 1e-12);
+        assert!((w.component_mul(&j).dot(&w) - w0.component_mul(&j).dot(&w0)).abs() < 1e-13);
+        let (mut qa, mut wa) = (q0, w0);
+        free_rotation(&mut qa, &mut wa, 1.0, 0.5);
+        free_rotation(&mut qa, &mut wa, 1.0, 0.5);
+        let (mut qb, mut wb) = (q0, w0);
+        free_rotation(&mut qb, &mut wb, 1.0, 1.0);
+        assert!(qa.angle_to(&qb) < 1e-14 && (wa - wb).norm() < 1e-14);
+    }
+}
