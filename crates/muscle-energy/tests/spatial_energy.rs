@@ -170,12 +170,14 @@ proptest! {
             }
         }
         let (p, q) = lanes.stress_and_upper_stiffness(&w);
+        let p_alone = lanes.stress(&w);
         for l in 0..8 {
             let (ps, qs) = energy.element(first + l).stress_and_stiffness(&ws[l], &us[l]);
             for i in 0..6 {
                 // Observed ≤ 1.5e-15 (P) and 5e-16 (Q) of the largest entry: the lanes sum the
                 // fibres in another order.
                 prop_assert!((p[i][l] - ps[i]).abs() <= 1e-14 * ps.amax().max(1e-6), "lane {l} P[{i}]");
+                prop_assert!((p_alone[i][l] - ps[i]).abs() <= 1e-14 * ps.amax().max(1e-6), "lane {l} P[{i}] alone");
                 for k in i..6 {
                     prop_assert!(
                         (q[upper_index(i, k)][l] - qs[(i, k)]).abs() <= 5e-15 * qs.amax(),

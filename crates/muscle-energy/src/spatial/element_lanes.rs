@@ -161,6 +161,62 @@ impl<const L: usize> SpatialLanes<L> {
         }
         (p, q)
     }
+    /// `P` alone of every lane at its strain `w` (the loads of the dynamics need no `Q`).
+    #[inline]
+    pub fn stress(&self, w: &SpatialStrainLanes<L>) -> SpatialStressLanes<L> {
+        let mut p = [[0.0; L]; 6];
+        let e = &self.elastic;
+        for l in 0..L {
+            p[0][l] = w[0][l] * e[0][l];
+            p[1][l] = w[1][l] * e[1][l];
+            p[2][l] = (w[2][l] - 1.0) * e[2][l];
+            for k in 3..6 {
+                p[k][l] = w[k][l] * e[k][l];
+            }
+        }
+        if let Some((drive, curve)) = &self.transverse {
+            let mut z = [0.0; L];
+            let mut inv_r = [0.0; L];
+            for l in 0..L {
+                let r = (w[0][l] * w[0][l] + w[1][l] * w[1][l] + w[2][l] * w[2][l]).sqrt();
+                inv_r[l] = 1.0 / r;
+                z[l] = 1.0 / r.sqrt();
+            }
+            let (force, _) = curve.force_and_slope_lanes(&z);
+            for l in 0..L {
+                let tension = drive[l] * force[l] * inv_r[l];
+                for i in 0..3 {
+                    p[i][l] -= tension * w[i][l];
+                }
+            }
+        }
+        for slot in &self.offsets {
+            let (x, dx) = (&slot.x, &slot.dx);
+            let mut g = [[0.0; L]; 3];
+            let mut z = [0.0; L];
+            let mut inv_r = [0.0; L];
+            for l in 0..L {
+                g[0][l] = w[0][l] + (w[4][l] * x[2][l] - w[5][l] * x[1][l]) + dx[0][l];
+                g[1][l] = w[1][l] + (w[5][l] * x[0][l] - w[3][l] * x[2][l]) + dx[1][l];
+                g[2][l] = w[2][l] + (w[3][l] * x[1][l] - w[4][l] * x[0][l]) + dx[2][l];
+                let r = (g[0][l] * g[0][l] + g[1][l] * g[1][l] + g[2][l] * g[2][l]).sqrt();
+                inv_r[l] = 1.0 / r;
+                z[l] = r * slot.inverse_rest[l];
+            }
+            let (force, _) = slot.curve.force_and_slope_lanes(&z);
+            for l in 0..L {
+                let scale = slot.drive[l] * force[l] * inv_r[l];
+                let n = [g[0][l] * scale, g[1][l] * scale, g[2][l] * scale];
+                p[0][l] += n[0];
+                p[1][l] += n[1];
+                p[2][l] += n[2];
+                p[3][l] += x[1][l] * n[2] - x[2][l] * n[1];
+                p[4][l] += x[2][l] * n[0] - x[0][l] * n[2];
+                p[5][l] += x[0][l] * n[1] - x[1][l] * n[0];
+            }
+        }
+        p
+    }
 }
 
 /// TM: `n = −c f_l(z) t`, `z = |ν|^(−1/2)`, `K = ½ c z³ f_l' t tᵀ − c f_l/|ν| (I − t tᵀ)`.
