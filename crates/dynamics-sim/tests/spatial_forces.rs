@@ -22,9 +22,12 @@ fn potential(energy: &SpatialEnergy, u: &Activations, poses: &[SpatialPose]) -> 
     simulator(energy, u, poses).energy().potential
 }
 
-fn strains() -> impl Strategy<Value = Vec<SpatialStrain>> {
+/// Random strains; `|κ_k| < kappa` (1/m). At `kappa = 6` every element turns by less
+/// than 0.4 rad and the loads come from the SIMD blocks' series; at 40 most do not and
+/// come from the exact scalar code.
+fn strains(kappa: f64) -> impl Strategy<Value = Vec<SpatialStrain>> {
     prop::collection::vec(
-        (prop::array::uniform3(-0.15..0.15f64), prop::array::uniform3(-40.0..40.0f64)),
+        (prop::array::uniform3(-0.15..0.15f64), prop::array::uniform3(-kappa..kappa)),
         ELEMENTS,
     )
     .prop_map(|v| {
@@ -40,14 +43,14 @@ fn strains() -> impl Strategy<Value = Vec<SpatialStrain>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig::with_cases(64))]
 
     /// `−∂V_h/∂r_i` and `−∂V_h/∂θ_i` (material rotations `q_i ← q_i exp(δθ)`) by central
     /// differences of the potential, for random bent, twisted, sheared arms and random
     /// activations of all seven groups.
     #[test]
     fn loads_are_the_negative_gradient_of_the_discrete_energy(
-        w in strains(),
+        w in prop_oneof![strains(6.0), strains(40.0)],
         u in prop::collection::vec(0.0..1.0f64, 7 * ELEMENTS),
         preset in prop::sample::select(vec![Preset::Coomm, Preset::Cdc2021]),
     ) {

@@ -17,6 +17,7 @@
 //! so node `i` feels the force `F_i − F_{i−1}` and the torque `−(H_{i−1} + G_i)`, with
 //! the terms of the non-existent element `N` zero.
 
+use super::lanes::ElementBlocks;
 use muscle_energy::spatial::{SpatialElement, SpatialEnergy};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 use rod_kinematics::spatial::SpatialStrain;
@@ -89,11 +90,16 @@ pub(crate) struct SpatialForces {
     pub(crate) tail: Vec<Vector3<f64>>,
     /// `H_j` (N), N·m.
     pub(crate) head: Vec<Vector3<f64>>,
+    /// The elements in SIMD blocks, when the energy's fibres fit lanes.
+    blocks: Option<ElementBlocks>,
 }
 
 impl SpatialForces {
-    pub(crate) fn new(elements: usize, element_length: f64) -> Self {
+    pub(crate) fn new(energy: &SpatialEnergy) -> Self {
+        let elements = energy.elements();
+        let element_length = energy.arm().element_length();
         Self {
+            blocks: ElementBlocks::new(energy),
             length: element_length,
             inv_length: 1.0 / element_length,
             strains: vec![SpatialStrain::REST; elements],
@@ -113,8 +119,16 @@ impl SpatialForces {
         }
     }
 
+    /// Hands the element-major activations `u` to the SIMD blocks: call whenever the
+    /// activations given to [`SpatialForces::evaluate`] change.
+    pub(crate) fn load(&mut self, energy: &SpatialEnergy, u: &[f64]) {
+        if let Some(b) = &mut self.blocks {
+            b.load(energy, u);
+        }
+    }
+
     /// Every element's strain, stress and nodal loads at `d`, `q` with element-major
-    /// activations `u` (one per group and element).
+    /// activations `u` (one per group and element; the last ones [`SpatialForces::load`]ed).
     pub(crate) fn evaluate(
         &mut self,
         energy: &SpatialEnergy,
@@ -122,6 +136,22 @@ impl SpatialForces {
         d: &[Vector3<f64>],
         q: &[UnitQuaternion<f64>],
     ) {
+        if let Some(blocks) = &self.blocks {
+            let n = self.head.len();
+            blocks.evaluate(
+                energy,
+                u,
+                self.length,
+                d,
+                q,
+                &mut self.strains,
+                &mut self.mids,
+                &mut self.force[..n],
+                &mut self.tail[..n],
+                &mut self.head,
+            );
+            return;
+        }
         let g = energy.group_count();
         let l = self.length;
         for j in 0..self.head.len() {

@@ -137,7 +137,7 @@ impl SpatialSimulator {
             parameters,
             mass,
             state: SpatialState::rest(&arm),
-            forces: SpatialForces::new(n, arm.element_length()),
+            forces: SpatialForces::new(energy),
             activations: vec![0.0; energy.group_count() * n],
             interval: None,
             last_interval: 0,
@@ -201,6 +201,7 @@ impl SpatialSimulator {
             Segment::Ramp { .. } => None,
         };
         self.schedule.values_into(segment, &mut self.activations);
+        self.forces.load(&self.energy, &self.activations);
         self.interval = interval;
         if let Some(k) = interval {
             self.last_interval = k;
@@ -227,6 +228,7 @@ impl SpatialSimulator {
             return Ok(());
         }
         self.activations.copy_from_slice(values);
+        self.forces.load(&self.energy, &self.activations);
         self.last_interval += 1;
         self.interval = Some(self.last_interval);
         Ok(())

@@ -22,6 +22,7 @@ mod batch;
 mod environment;
 mod forces;
 mod integrator;
+mod lanes;
 mod recorder;
 pub mod stability;
 mod state;
