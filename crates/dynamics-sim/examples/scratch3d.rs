@@ -1,31 +1,15 @@
+use dynamics_sim::Schedule;
+use dynamics_sim::spatial::*;
+use muscle_energy::Activations;
 use muscle_energy::spatial::{Preset, SpatialEnergy};
-use nalgebra::Vector3;
-use rod_kinematics::spatial::SpatialStrain;
-use std::time::Instant;
 fn main() {
     let energy = SpatialEnergy::preset(Preset::Coomm);
-    let u = vec![0.3; 7];
-    let w: Vec<SpatialStrain> = (0..100)
-        .map(|j| {
-            SpatialStrain::new(
-                Vector3::new(0.01, -0.02, 0.95 + 0.001 * j as f64),
-                Vector3::new(5.0, -3.0, 10.0),
-            )
-        })
-        .collect();
-    let t = Instant::now();
-    let mut acc = 0.0;
-    for _ in 0..10000 {
-        for j in 0..100 {
-            acc += energy.element(j).stress(&w[j], &u)[2];
-        }
+    let u = Activations::uniform(&[0.3, 0.2, 0.4, 0.1, 0.05, 0.3, 0.1], 100).unwrap();
+    let mut sim =
+        SpatialSimulator::new(&energy, Schedule::constant(u), SpatialParameters::default())
+            .unwrap();
+    for _ in 0..200000 {
+        sim.step().unwrap();
     }
-    println!("stress per step {:?} {acc}", t.elapsed() / 10000);
-    let t = Instant::now();
-    for _ in 0..10000 {
-        for j in 0..100 {
-            acc += energy.element(j).stress_and_upper_stiffness(&w[j], &u).0[2];
-        }
-    }
-    println!("stress+Q per step {:?} {acc}", t.elapsed() / 10000);
+    println!("{:?}", sim.state().tip().position);
 }

@@ -27,7 +27,6 @@ use crate::schedule::{Schedule, Segment};
 use muscle_energy::Activations;
 use muscle_energy::spatial::SpatialEnergy;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use rod_kinematics::spatial::rotation::exp_quaternion;
 
 /// Everything about a spatial run that is not the arm or the activations.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -528,14 +527,38 @@ pub(crate) fn free_rotation(
     t: f64,
 ) {
     let b = -precession * w.z;
-    let a = Vector3::new(w.x, w.y, w.z - b);
-    let (sin, cos) = (0.5 * t * b).sin_cos();
-    let spin = UnitQuaternion::new_unchecked(Quaternion::new(cos, 0.0, 0.0, sin));
-    let mut next = *q * exp_quaternion(&(a * t)) * spin;
+    let a = Vector3::new(w.x, w.y, w.z - b) * t;
+    let (cos, sin) = half_angle_cos_sinc(a.norm_squared());
+    let turn = UnitQuaternion::new_unchecked(Quaternion::new(cos, sin * a.x, sin * a.y, sin * a.z));
+    let angle = t * b;
+    let (spin_cos, spin_sinc) = half_angle_cos_sinc(angle * angle);
+    let spin_sin = spin_sinc * angle;
+    let spin = UnitQuaternion::new_unchecked(Quaternion::new(spin_cos, 0.0, 0.0, spin_sin));
+    let mut next = *q * turn * spin;
     next.renormalize_fast();
     *q = next;
-    let (c, s) = (cos * cos - sin * sin, -2.0 * cos * sin);
+    let (c, s) = (spin_cos * spin_cos - spin_sin * spin_sin, -2.0 * spin_cos * spin_sin);
     *w = Vector3::new(c * w.x - s * w.y, s * w.x + c * w.y, w.z);
+}
+
+/// `cos(θ/2)` and `sin(θ/2)/θ` from `θ²`: by their series below `θ = 0.1` rad (to `θ¹⁰`,
+/// the next term below 1e-22; a step turns a node by far less), by `sin_cos` above.
+#[inline(always)]
+fn half_angle_cos_sinc(theta2: f64) -> (f64, f64) {
+    if theta2 < 1e-2 {
+        let y = 0.25 * theta2;
+        let cos = 1.0
+            - y / 2.0 * (1.0 - y / 12.0 * (1.0 - y / 30.0 * (1.0 - y / 56.0 * (1.0 - y / 90.0))));
+        let sinc = 0.5
+            * (1.0
+                - y / 6.0
+                    * (1.0 - y / 20.0 * (1.0 - y / 42.0 * (1.0 - y / 72.0 * (1.0 - y / 110.0)))));
+        (cos, sinc)
+    } else {
+        let theta = theta2.sqrt();
+        let (sin, cos) = (0.5 * theta).sin_cos();
+        (cos, sin / theta)
+    }
 }
 
 #[cfg(test)]
@@ -567,5 +590,14 @@ mod tests {
             qa.angle_to(&qb) < 1e-14 && (wa - wb).norm() < 1e-14,
             "observed 4.5e-16 rad, 1.4e-15 rad/s"
         );
+    }
+
+    #[test]
+    fn half_angle_series_match_the_trigonometric_functions() {
+        for theta in [1e-9f64, 1e-4, 0.03, 0.0999, 0.1001, 2.0] {
+            let (c, s) = half_angle_cos_sinc(theta * theta);
+            assert!((c - (0.5 * theta).cos()).abs() < 2e-16, "{theta}");
+            assert!((s * theta - (0.5 * theta).sin()).abs() < 2e-16, "{theta}");
+        }
     }
 }
