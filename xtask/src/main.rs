@@ -63,6 +63,9 @@ enum Command {
     Reach(TaskArgs),
     /// Grasp a sphere: optimise, then simulate (default scenarios/grasp.toml → out/grasp).
     Grasp(TaskArgs),
+    /// Simulate a 3D arm under given activations and switches (default
+    /// scenarios/simulate-3d.toml → out/simulate).
+    Simulate(TaskArgs),
     /// Follow a target moving on a circle, re-planning the reach while the arm moves
     /// (default scenarios/track.toml → out/track).
     Track(Common),
@@ -324,10 +327,23 @@ fn exit_code(
 
 /// Runs a reach or grasp.
 fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
-    let path = args.common.scenario.unwrap_or_else(|| default_scenario(kind));
+    let name = if kind == "simulate" { "simulate-3d" } else { kind };
+    let path = args.common.scenario.unwrap_or_else(|| default_scenario(name));
     let out = args.common.out.unwrap_or_else(|| default_out(kind));
     let quiet = args.common.quiet;
-    let mut scenario = Scenario::load(&path)?;
+    let mut scenario = match StaticsScenario::load(&path)? {
+        StaticsScenario::Planar(_) if kind == "simulate" => {
+            return Err(Error::Simulation(octoarm::dynamics_sim::SimError::Parameter {
+                field: "arm.dimension",
+                value: "2".into(),
+                allowed: "3 for cargo xtask simulate (a planar scenario runs with cargo xtask reach or grasp)",
+            }));
+        }
+        StaticsScenario::Planar(scenario) => scenario,
+        StaticsScenario::Spatial(scenario) => {
+            return run_spatial(kind, &scenario, &path, out, quiet, args.max_recording_gib);
+        }
+    };
     if let Some(method) = args.method {
         scenario.set_method(method);
     }
@@ -400,6 +416,57 @@ fn run_track(args: Common) -> Result<ExitCode, Error> {
     exit_code(report.failure, &bars, out)
 }
 
+/// `cargo xtask reach|grasp|simulate` of a 3D scenario: its `kind = "simulate"` task
+/// (given activations and switches), written as `summary.json` and `shapes.npz`.
+fn run_spatial(
+    command: &str,
+    scenario: &octoarm::scenario::SpatialScenario,
+    path: &Path,
+    out: PathBuf,
+    quiet: bool,
+    max_recording_gib: f64,
+) -> Result<ExitCode, Error> {
+    if scenario.simulation.is_none() {
+        return Err(Error::Simulation(octoarm::dynamics_sim::SimError::Parameter {
+            field: "task.kind",
+            value: "\"statics\"".into(),
+            allowed: "\"simulate\" for cargo xtask reach, grasp or simulate of a 3D arm (a 3D statics scenario runs with cargo xtask statics)",
+        }));
+    }
+    let mut bars = interruptible_bars(quiet);
+    let options = RunOptions {
+        statics_only: false,
+        max_recording_bytes: (max_recording_gib.max(0.0) * (1u64 << 30) as f64) as u64,
+    };
+    let report = octoarm::run::simulate3d(scenario, &options, &mut bars)?;
+    let files = io::write_simulation3d_files(&report, scenario.arm.clone(), &out)?;
+    if !quiet {
+        let s = &report.summary;
+        println!("{command} (3D, preset {}, simulate): {}", scenario.preset.name(), path.display());
+        println!(
+            "simulation: {} steps of {:.0e} s to t = {:.3} s in {:.2} s ({:.2} µs a step); stable Δt ≤ {:.3e} s",
+            s.steps,
+            s.dt,
+            s.time_reached,
+            s.seconds,
+            1e6 * s.seconds / s.steps.max(1) as f64,
+            s.stable_dt_estimate
+        );
+        for (k, t) in s.switch_times.iter().enumerate() {
+            let tip = s.tip_before_switch.get(k);
+            let err = s.settled_tip_error.get(k).copied().flatten();
+            println!(
+                "  interval {k} from t = {t:.3} s: tip at its end {}, {} from its statics; H non-increasing: {}",
+                tip.map_or("-".into(), |p| format!("({:.5}, {:.5}, {:.5}) m", p[0], p[1], p[2])),
+                err.map_or("-".into(), |e| format!("{e:.2e} m")),
+                s.energy_monotone[k]
+            );
+        }
+        println!("wrote {} files to {}", files.len(), out.display());
+    }
+    exit_code(report.failure, &bars, out)
+}
+
 /// `cargo xtask statics`: the planar or the spatial arm, as `[arm] dimension` says.
 fn statics(common: Common) -> Result<ExitCode, Error> {
     let path = common.scenario.unwrap_or_else(|| default_scenario("statics"));
@@ -459,6 +526,7 @@ fn main() -> ExitCode {
         Command::Statics(common) => statics(common),
         Command::Reach(args) => run_task("reach", args),
         Command::Grasp(args) => run_task("grasp", args),
+        Command::Simulate(args) => run_task("simulate", args),
         Command::Track(args) => run_track(args),
         Command::BenchCompare(args) => compare::run_cli(args).map(|()| ExitCode::SUCCESS),
         Command::Workspace { common, shard } => {

@@ -6,6 +6,7 @@
 
 mod npz;
 mod shapes;
+mod simulate3d;
 mod statics3d;
 mod task;
 mod track;
@@ -13,6 +14,7 @@ mod workspace;
 
 pub use npz::{NpyArray, npy_bytes, write_npz};
 pub use shapes::write_shapes;
+pub use simulate3d::{write_simulate3d, write_simulation3d_files, write_spatial_shapes};
 pub use statics3d::write_statics3d;
 pub use task::write_task;
 pub use track::write_track;

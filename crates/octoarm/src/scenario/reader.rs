@@ -289,6 +289,34 @@ impl<'a> Section<'a> {
         xs
     }
 
+    /// The array of tables `name` (`[[name]]` in TOML), each a section with the path
+    /// `name[i]`; empty when absent.
+    pub fn tables(&mut self, name: &str, problems: &mut Problems) -> Vec<Section<'a>> {
+        let path = self.child(name);
+        match self.raw(name) {
+            None => Vec::new(),
+            Some(Value::Array(a)) => a
+                .iter()
+                .enumerate()
+                .filter_map(|(i, v)| match v {
+                    Value::Table(t) => Some(Section {
+                        path: format!("{path}[{i}]"),
+                        table: Some(t),
+                        used: BTreeSet::new(),
+                    }),
+                    other => {
+                        problems.push(format!("{path}[{i}]"), show(other), "a table ([[…]])");
+                        None
+                    }
+                })
+                .collect(),
+            Some(v) => {
+                problems.push(path, show(v), "an array of tables ([[…]])");
+                Vec::new()
+            }
+        }
+    }
+
     /// Reports every key present but never asked for.
     pub fn finish(self, problems: &mut Problems) {
         if let Some(t) = self.table {

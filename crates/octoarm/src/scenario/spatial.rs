@@ -1,12 +1,21 @@
-//! Spatial statics scenarios: `[arm] dimension = 3`, a `preset` (`"coomm"`, the default,
-//! or `"cdc2021"`) whose arm any `[arm]` key overrides one value of, and `[activations]`
-//! keyed by the preset's muscle groups (`tm`, `lm1`…`lm4`, `om_right`, `om_left`), each a
-//! number or an array of N, in [0, 1]. The 3D arm has statics only: `[task] kind` is
-//! `"statics"`, and the planar sections (`[muscles]`, `[damping]`, `[optimizer]`,
-//! `[simulation]`) are refused.
+//! Spatial scenarios: `[arm] dimension = 3`, a `preset` (`"coomm"`, the default, or
+//! `"cdc2021"`) whose arm any `[arm]` key overrides one value of, and `[activations]` keyed
+//! by the preset's muscle groups (`tm`, `lm1`…`lm4`, `om_right`, `om_left`), each a number
+//! or an array of N, in [0, 1].
+//!
+//! - `[task] kind = "statics"` (the default): the equilibrium for `[activations]`.
+//! - `[task] kind = "simulate"`: the damped arm from rest under `[activations]` from
+//!   `t = 0`, then each `[[switch]]` (`at`, s; `ramp`, s; activation keys, unnamed groups
+//!   0) in turn; `[simulation]` (`dt`, `final_time`, `record_fps`,
+//!   `allow_unstable_time_step`), `[damping]` (`model` = `"mass-proportional"` with `rate`,
+//!   1/s, or `"coomm"`) and `[environment] drag` (`"none"` or `"coomm"`).
+//!
+//! The planar `[muscles]` and `[optimizer]` are refused, and the simulation's sections
+//! outside `kind = "simulate"`.
 
-use super::ScenarioError;
 use super::reader::{Problems, Section, show};
+use super::{ScenarioError, Simulation, read_simulation};
+use dynamics_sim::spatial::{Drag, SpatialDamping};
 use muscle_energy::spatial::{Preset, SpatialEnergy};
 use muscle_energy::{Activations, MUSCLE_NAMES};
 use rod_kinematics::ArmError;
@@ -17,7 +26,34 @@ use std::path::{Path, PathBuf};
 pub const ACTIVATION_KEYS: [&str; 7] = ["tm", "lm1", "lm2", "lm3", "lm4", "om_right", "om_left"];
 
 /// Sections a planar scenario has and a spatial one refuses.
-const PLANAR_SECTIONS: [&str; 4] = ["muscles", "damping", "optimizer", "simulation"];
+const PLANAR_SECTIONS: [&str; 2] = ["muscles", "optimizer"];
+
+/// Sections only a `kind = "simulate"` spatial scenario has.
+const SIMULATION_SECTIONS: [&str; 4] = ["damping", "simulation", "environment", "switch"];
+
+/// A change of the activations during a 3D simulation (`[[switch]]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialSwitch {
+    /// `at`: when the change begins, s.
+    pub at: f64,
+    /// `ramp`: duration of the linear ramp to the new activations, s (0: a jump).
+    pub ramp: f64,
+    /// The activations held after it, one profile per group of the preset.
+    pub activations: Activations,
+}
+
+/// `[task] kind = "simulate"`: the damped arm under given activations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialSimulation {
+    /// `[simulation]`: time step, duration, recording rate.
+    pub simulation: Simulation,
+    /// `[damping]`.
+    pub damping: SpatialDamping,
+    /// `[environment] drag`.
+    pub drag: Option<Drag>,
+    /// `[[switch]]`, in time order.
+    pub switches: Vec<SpatialSwitch>,
+}
 
 /// A spatial statics scenario, checked and with the preset's defaults filled in.
 #[derive(Clone, Debug, PartialEq)]
@@ -28,8 +64,11 @@ pub struct SpatialScenario {
     pub preset: Preset,
     /// `[arm]`: the preset's arm with the keys given overriding its values.
     pub arm: SpatialArm,
-    /// `[activations]`: one profile per group of the preset, in its order, N values each.
+    /// `[activations]`: one profile per group of the preset, in its order, N values each
+    /// (with `kind = "simulate"`: those held from `t = 0`).
     pub activations: Activations,
+    /// `[task] kind = "simulate"`: what to simulate (`None`: statics).
+    pub simulation: Option<SpatialSimulation>,
 }
 
 impl SpatialScenario {
@@ -55,34 +94,36 @@ pub(super) fn from_table(
     let arm = read_arm(&mut arm_section, preset, p);
     arm_section.finish(p);
 
+    let mut task = root.section("task", p);
+    let kind = task.choice("kind", "statics", &["statics", "simulate"], p);
+    task.finish(p);
+
     for name in PLANAR_SECTIONS {
         if root.raw(name).is_some() {
             p.push(
                 name,
                 "(a table)",
-                "only with [arm] dimension = 2 (the 3D arm has statics only, and its preset \
-                 fixes the muscles)",
+                "only with [arm] dimension = 2 (the 3D arm's preset fixes the muscles)",
             );
         }
     }
-
-    let mut task = root.section("task", p);
-    if let Some(kind) = task.raw("kind").filter(|k| k.as_str() != Some("statics")) {
-        p.push(
-            task.field("kind"),
-            show(kind),
-            "\"statics\" with [arm] dimension = 3 (the 3D arm has statics only)",
-        );
+    if kind != "simulate" {
+        for name in SIMULATION_SECTIONS {
+            if root.raw(name).is_some() {
+                p.push(name, "(a table)", "only with [task] kind = \"simulate\"");
+            }
+        }
     }
-    task.finish(p);
 
     let mut section = root.section("activations", p);
     let activations = read_activations(&mut section, preset, arm.elements, p);
     section.finish(p);
+    let simulation =
+        (kind == "simulate").then(|| read_spatial_simulation(&mut root, preset, &arm, p));
     root.finish(p);
 
     if problems.0.is_empty() {
-        Ok(SpatialScenario { source: path.to_path_buf(), preset, arm, activations })
+        Ok(SpatialScenario { source: path.to_path_buf(), preset, arm, activations, simulation })
     } else {
         Err(ScenarioError::Invalid { file: path.to_path_buf(), problems: problems.0 })
     }
@@ -126,6 +167,68 @@ fn read_arm(s: &mut Section<'_>, preset: Preset, p: &mut Problems) -> SpatialArm
         p.push(s.field(e.field), e.value, e.allowed);
     }
     arm
+}
+
+fn read_spatial_simulation(
+    root: &mut Section<'_>,
+    preset: Preset,
+    arm: &SpatialArm,
+    p: &mut Problems,
+) -> SpatialSimulation {
+    let mut s = root.section("simulation", p);
+    let simulation = read_simulation(&mut s, p);
+    s.finish(p);
+
+    let mut s = root.section("damping", p);
+    let model = s.choice("model", "mass-proportional", &["mass-proportional", "coomm"], p);
+    let rate_given = s.raw_present("rate");
+    let default_rate = SpatialDamping::default().translational;
+    let rate = s.number("rate", default_rate, "a finite number ≥ 0 (1/s)", |x| x >= 0.0, p);
+    let damping = if model == "coomm" {
+        if rate_given {
+            p.push(s.field("rate"), rate.to_string(), "only with model = \"mass-proportional\" (COOMM's rates follow from its coefficients)");
+        }
+        SpatialDamping::coomm(arm)
+    } else {
+        SpatialDamping::mass_proportional(rate)
+    };
+    s.finish(p);
+
+    let mut s = root.section("environment", p);
+    let drag = (s.choice("drag", "none", &["none", "coomm"], p) == "coomm").then_some(Drag::COOMM);
+    s.finish(p);
+
+    let mut switches: Vec<SpatialSwitch> = Vec::new();
+    for mut s in root.tables("switch", p) {
+        let at_field = s.field("at");
+        let at = match s.raw("at") {
+            None => {
+                p.push(
+                    &at_field,
+                    "(missing)",
+                    "the time the switch begins, a finite number > 0 (s)",
+                );
+                0.0
+            }
+            Some(_) => s.number("at", 0.0, "a finite number > 0 (s)", |x| x > 0.0, p),
+        };
+        let ramp = s.number("ramp", 0.0, "a finite number ≥ 0 (s)", |x| x >= 0.0, p);
+        let earliest = switches.last().map_or(0.0, |w| w.at + w.ramp);
+        if at < earliest || at >= simulation.final_time {
+            p.push(
+                &at_field,
+                at.to_string(),
+                format!(
+                    "a time after the previous switch's ramp ends ({earliest} s) and before simulation.final_time = {} s",
+                    simulation.final_time
+                ),
+            );
+        }
+        let activations = read_activations(&mut s, preset, arm.elements, p);
+        s.finish(p);
+        switches.push(SpatialSwitch { at, ramp, activations });
+    }
+    SpatialSimulation { simulation, damping, drag, switches }
 }
 
 fn read_activations(

@@ -3,6 +3,7 @@
 
 use super::rotation::{exp_quaternion, log_quaternion};
 use super::types::{SpatialPose, SpatialStrain};
+use nalgebra::UnitQuaternion;
 
 /// The nodal poses (N + 1, base first) of an arm with element strains `strains` and
 /// element length `element_length` (m), base clamped at [`SpatialPose::BASE`]:
@@ -46,6 +47,19 @@ pub fn strains_from_poses(element_length: f64, poses: &[SpatialPose]) -> Vec<Spa
             let mid = a.orientation * exp_quaternion(&(phi * 0.5));
             let nu = mid.inverse() * ((b.position - a.position) / l);
             SpatialStrain::new(nu, phi / l)
+        })
+        .collect()
+}
+
+/// The element midpoint frames `q̄_j = q_j exp(φ_j/2)` (N) of the nodal poses `poses`
+/// (N + 1): the frames the strains are measured in, and the element directors PyElastica
+/// stores.
+pub fn midpoint_frames(poses: &[SpatialPose]) -> Vec<UnitQuaternion<f64>> {
+    poses
+        .windows(2)
+        .map(|pair| {
+            let phi = log_quaternion(&(pair[0].orientation.inverse() * pair[1].orientation));
+            pair[0].orientation * exp_quaternion(&(phi * 0.5))
         })
         .collect()
 }

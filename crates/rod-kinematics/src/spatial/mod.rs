@@ -24,6 +24,6 @@ pub mod sensitivity;
 pub mod types;
 
 pub use geometry::{SpatialArm, SpatialSection};
-pub use kinematics::{integrate, integrate_into, strains_from_poses};
+pub use kinematics::{integrate, integrate_into, midpoint_frames, strains_from_poses};
 pub use sensitivity::{node_jacobian, tip_jacobian};
 pub use types::{SpatialPose, SpatialStrain};
