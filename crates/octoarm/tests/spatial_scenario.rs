@@ -141,7 +141,7 @@ fn every_bad_3d_input_is_reported_at_once_with_file_field_value_and_allowed() {
     assert!(p.value == "1.5" && p.allowed.contains("[0, 1]"), "{p}");
     let p = problem("activations.tm[2]");
     assert!(p.value == "-0.1" && p.allowed.contains("[0, 1]"), "{p}");
-    assert!(problem("damping").allowed.contains("dimension = 2"));
+    assert!(problem("damping").allowed.contains("kind = \"simulate\""));
 
     let err = StaticsScenario::parse(
         "[arm]\ndimension = 3\npreset = \"pyelastica\"\n",
