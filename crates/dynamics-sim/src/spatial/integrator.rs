@@ -546,14 +546,13 @@ pub(crate) fn free_rotation(
 #[inline(always)]
 fn half_angle_cos_sinc(theta2: f64) -> (f64, f64) {
     if theta2 < 1e-2 {
+        const COS: [f64; 6] =
+            [1.0, -1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0];
+        const SINC: [f64; 6] =
+            [0.5, -0.5 / 6.0, 0.5 / 120.0, -0.5 / 5040.0, 0.5 / 362880.0, -0.5 / 39916800.0];
         let y = 0.25 * theta2;
-        let cos = 1.0
-            - y / 2.0 * (1.0 - y / 12.0 * (1.0 - y / 30.0 * (1.0 - y / 56.0 * (1.0 - y / 90.0))));
-        let sinc = 0.5
-            * (1.0
-                - y / 6.0
-                    * (1.0 - y / 20.0 * (1.0 - y / 42.0 * (1.0 - y / 72.0 * (1.0 - y / 110.0)))));
-        (cos, sinc)
+        let horner = |c: &[f64; 6]| c.iter().rev().fold(0.0, |acc, &k| acc * y + k);
+        (horner(&COS), horner(&SINC))
     } else {
         let theta = theta2.sqrt();
         let (sin, cos) = (0.5 * theta).sin_cos();
