@@ -541,11 +541,17 @@ pub(crate) fn free_rotation(
     *w = Vector3::new(c * w.x - s * w.y, s * w.x + c * w.y, w.z);
 }
 
-/// `cos(θ/2)` and `sin(θ/2)/θ` from `θ²`: by their series below `θ = 0.1` rad (to `θ¹⁰`,
-/// the next term below 1e-22; a step turns a node by far less), by `sin_cos` above.
+/// `cos(θ/2)` and `sin(θ/2)/θ` from `θ²`: by their series below `θ = 1e-3` rad (to `θ⁴`,
+/// the next term below 1e-20: a step of 1e-5 s turns a node by that much at 100 rad/s)
+/// and below 0.1 rad (to `θ¹⁰`, the next term below 1e-22), by `sin_cos` above.
 #[inline(always)]
 fn half_angle_cos_sinc(theta2: f64) -> (f64, f64) {
-    if theta2 < 1e-2 {
+    if theta2 < 1e-6 {
+        let y = 0.25 * theta2;
+        let cos = 1.0 + y * (-0.5 + y * (1.0 / 24.0));
+        let sinc = 0.5 + y * (-0.5 / 6.0 + y * (0.5 / 120.0));
+        (cos, sinc)
+    } else if theta2 < 1e-2 {
         const COS: [f64; 6] =
             [1.0, -1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0];
         const SINC: [f64; 6] =
@@ -593,7 +599,7 @@ mod tests {
 
     #[test]
     fn half_angle_series_match_the_trigonometric_functions() {
-        for theta in [1e-9f64, 1e-4, 0.03, 0.0999, 0.1001, 2.0] {
+        for theta in [1e-9f64, 1e-4, 0.00099, 0.00101, 0.03, 0.0999, 0.1001, 2.0] {
             let (c, s) = half_angle_cos_sinc(theta * theta);
             assert!((c - (0.5 * theta).cos()).abs() < 2e-16, "{theta}");
             assert!((s * theta - (0.5 * theta).sin()).abs() < 2e-16, "{theta}");

@@ -204,15 +204,21 @@ impl<const L: usize> SpatialLanes<L> {
                 z[l] = r * slot.inverse_rest[l];
             }
             let (force, _) = slot.curve.force_and_slope_lanes(&z);
+            let mut n = [[0.0; L]; 3];
+            for k in 0..3 {
+                for l in 0..L {
+                    n[k][l] = g[k][l] * (slot.drive[l] * force[l] * inv_r[l]);
+                    p[k][l] += n[k][l];
+                }
+            }
             for l in 0..L {
-                let scale = slot.drive[l] * force[l] * inv_r[l];
-                let n = [g[0][l] * scale, g[1][l] * scale, g[2][l] * scale];
-                p[0][l] += n[0];
-                p[1][l] += n[1];
-                p[2][l] += n[2];
-                p[3][l] += x[1][l] * n[2] - x[2][l] * n[1];
-                p[4][l] += x[2][l] * n[0] - x[0][l] * n[2];
-                p[5][l] += x[0][l] * n[1] - x[1][l] * n[0];
+                p[3][l] += x[1][l] * n[2][l] - x[2][l] * n[1][l];
+            }
+            for l in 0..L {
+                p[4][l] += x[2][l] * n[0][l] - x[0][l] * n[2][l];
+            }
+            for l in 0..L {
+                p[5][l] += x[0][l] * n[1][l] - x[1][l] * n[0][l];
             }
         }
         p
