@@ -43,9 +43,10 @@ fn a_3d_simulation_writes_its_summary_and_pyelastica_shapes() {
     let sim = scenario.simulation.as_ref().unwrap();
     assert_eq!(sim.switches.len(), 1);
     assert!(
-        sim.drag.is_some()
-            && (sim.damping.bending - 0.2 / (1050.0 * std::f64::consts::PI * 0.012f64.powi(4)))
-                .abs()
+        sim.dynamics.drag.is_some()
+            && (sim.dynamics.damping.bending
+                - 0.2 / (1050.0 * std::f64::consts::PI * 0.012f64.powi(4)))
+            .abs()
                 < 1e-9
     );
     let out = common::fresh_dir("simulate3d");

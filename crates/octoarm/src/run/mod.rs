@@ -18,7 +18,9 @@ mod track;
 mod workspace;
 
 pub use grasp::{PlanSummary, StageSummary};
-pub use simulate3d::{SpatialSimulationReport, SpatialSimulationSummary, simulate3d};
+pub use simulate3d::{
+    SpatialSimulationReport, SpatialSimulationSummary, simulate_spatial, simulate3d,
+};
 pub use statics::{Parameters, StaticsSummary, pose_array, statics};
 pub use statics3d::{
     GroupParameters, SpatialParameters, SpatialStaticsReport, SpatialStaticsSummary, statics3d,

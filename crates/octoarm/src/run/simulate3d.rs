@@ -5,14 +5,15 @@
 use super::statics3d::{GroupParameters, SpatialParameters as ModelParameters};
 use super::{Observer, RunOptions};
 use crate::Error;
-use crate::scenario::{SpatialScenario, SpatialSimulation};
+use crate::scenario::{SpatialDynamics, SpatialScenario, SpatialSimulation};
 use dynamics_sim::spatial::{
     SpatialDamping, SpatialParameters, SpatialRecording, SpatialSimulator,
 };
 use dynamics_sim::{RecordOptions, Sampling, Schedule, SimError};
-use muscle_energy::spatial::SpatialEnergy;
+use muscle_energy::spatial::{Preset, SpatialEnergy};
 use serde::Serialize;
 use statics_solver::spatial::solve_spatial;
+use std::path::Path;
 use std::time::Instant;
 
 /// Bytes a recorded sample costs per node: its pose (7 numbers) and the output copies of
@@ -104,18 +105,44 @@ pub fn simulate3d(
         }));
     };
     let energy = scenario.energy()?;
-    let sim_params = &spec.simulation;
+    let schedule = schedule(scenario, spec)?;
+    simulate_spatial(
+        &energy,
+        scenario.preset,
+        schedule,
+        &spec.dynamics,
+        &scenario.source,
+        options,
+        observer,
+    )
+}
+
+/// The damped spatial arm of `energy` (the muscles of `preset`) from rest under
+/// `schedule`, simulated as `dynamics` says; `source` (the scenario file) is named in a
+/// refusal. Each constant interval of the schedule is compared with the 3D statics of its
+/// activations.
+pub fn simulate_spatial(
+    energy: &SpatialEnergy,
+    preset: Preset,
+    schedule: Schedule,
+    dynamics: &SpatialDynamics,
+    source: &Path,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Result<SpatialSimulationReport, Error> {
+    let sim_params = &dynamics.simulation;
+    let switch_times: Vec<f64> = schedule.pieces().iter().map(|p| p.start).collect();
     let record = RecordOptions {
         sampling: Sampling::Rate(sim_params.record_fps),
         shape: true,
-        probe_times: spec.switches.iter().map(|s| s.at).chain([sim_params.final_time]).collect(),
+        probe_times: switch_times[1..].iter().copied().chain([sim_params.final_time]).collect(),
     };
     let nodes = energy.elements() + 1;
     let samples = record.samples(sim_params.final_time, sim_params.dt);
     let bytes = samples * nodes as u64 * BYTES_PER_NODE;
     if bytes > options.max_recording_bytes {
         return Err(Error::RecordingTooLarge {
-            file: scenario.source.clone(),
+            file: source.to_path_buf(),
             steps: (sim_params.final_time / sim_params.dt).round() as u64,
             samples,
             nodes,
@@ -127,15 +154,17 @@ pub fn simulate3d(
     }
     let parameters = SpatialParameters {
         time_step: sim_params.dt,
-        damping: spec.damping,
-        drag: spec.drag,
+        damping: dynamics.damping,
+        drag: dynamics.drag,
         allow_unstable_time_step: sim_params.allow_unstable_time_step,
     };
-    let schedule = schedule(scenario, spec)?;
-    let switch_times: Vec<f64> = schedule.pieces().iter().map(|p| p.start).collect();
     let mut sim =
-        SpatialSimulator::new(&energy, schedule.clone(), parameters).map_err(|source| {
-            Error::UnstableTimeStep { file: scenario.source.clone(), dt: sim_params.dt, source }
+        SpatialSimulator::new(energy, schedule.clone(), parameters).map_err(|source_error| {
+            Error::UnstableTimeStep {
+                file: source.to_path_buf(),
+                dt: sim_params.dt,
+                source: source_error,
+            }
         })?;
     let mut recording = SpatialRecording::new(record);
     let end_step = (sim_params.final_time / sim_params.dt).round() as u64;
@@ -162,13 +191,12 @@ pub fn simulate3d(
     let tip_before_switch: Vec<[f64; 3]> = recording
         .probes
         .iter()
-        .filter(|p| p.requested_time > 0.0)
         .map(|p| p.poses.last().expect("N + 1 poses").position.into())
         .collect();
     let static_tip: Vec<Option<[f64; 3]>> = schedule
         .pieces()
         .iter()
-        .map(|p| solve_spatial(&energy, &p.activations).ok().map(|eq| eq.tip().position.into()))
+        .map(|p| solve_spatial(energy, &p.activations).ok().map(|eq| eq.tip().position.into()))
         .collect();
     let settled_tip_error = static_tip
         .iter()
@@ -187,7 +215,7 @@ pub fn simulate3d(
         .collect();
     let tip = sim.state().tip();
     let stability = sim.stability();
-    let SpatialDamping { translational, bending, twist } = spec.damping;
+    let SpatialDamping { translational, bending, twist } = dynamics.damping;
     let summary = SpatialSimulationSummary {
         status,
         steps: sim.steps(),
@@ -206,14 +234,14 @@ pub fn simulate3d(
         final_tip: tip.position.into(),
         final_tip_quaternion: tip.quaternion_wxyz(),
         damping_rates: [translational, bending, twist],
-        drag: spec.drag.is_some(),
+        drag: dynamics.drag.is_some(),
         parameters: ModelParameters {
             dimension: 3,
-            preset: scenario.preset.name(),
-            arm: scenario.arm.clone(),
+            preset: preset.name(),
+            arm: energy.arm().clone(),
             groups: energy.groups().iter().map(GroupParameters::of).collect(),
         },
         failure: failure.as_ref().map(|e: &SimError| e.to_string()),
     };
-    Ok(SpatialSimulationReport { summary, recording, energy, failure })
+    Ok(SpatialSimulationReport { summary, recording, energy: energy.clone(), failure })
 }

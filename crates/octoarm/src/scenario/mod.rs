@@ -7,7 +7,7 @@ pub mod spatial;
 
 pub use reader::FieldError;
 use reader::{Problems, Section};
-pub use spatial::{SpatialScenario, SpatialSimulation, SpatialSwitch};
+pub use spatial::{SpatialDynamics, SpatialScenario, SpatialSimulation, SpatialSwitch};
 
 use bilevel_opt::{Grasp, Method, OptimizerOptions, Reach, Task as _};
 use dynamics_sim::{Damping, Obstacle, RecordOptions, Sampling};

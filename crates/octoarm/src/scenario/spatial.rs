@@ -42,15 +42,22 @@ pub struct SpatialSwitch {
     pub activations: Activations,
 }
 
-/// `[task] kind = "simulate"`: the damped arm under given activations.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SpatialSimulation {
+/// How a 3D arm is simulated: `[simulation]`, `[damping]` and `[environment]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpatialDynamics {
     /// `[simulation]`: time step, duration, recording rate.
     pub simulation: Simulation,
     /// `[damping]`.
     pub damping: SpatialDamping,
     /// `[environment] drag`.
     pub drag: Option<Drag>,
+}
+
+/// `[task] kind = "simulate"`: the damped arm under given activations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialSimulation {
+    /// How it is simulated.
+    pub dynamics: SpatialDynamics,
     /// `[[switch]]`, in time order.
     pub switches: Vec<SpatialSwitch>,
 }
@@ -169,12 +176,13 @@ fn read_arm(s: &mut Section<'_>, preset: Preset, p: &mut Problems) -> SpatialArm
     arm
 }
 
-fn read_spatial_simulation(
+/// `[simulation]`, `[damping]` (`model` = `"mass-proportional"` with `rate`, or `"coomm"`)
+/// and `[environment] drag` (`"none"` or `"coomm"`) of a 3D scenario that simulates its arm.
+pub(super) fn read_spatial_dynamics(
     root: &mut Section<'_>,
-    preset: Preset,
     arm: &SpatialArm,
     p: &mut Problems,
-) -> SpatialSimulation {
+) -> SpatialDynamics {
     let mut s = root.section("simulation", p);
     let simulation = read_simulation(&mut s, p);
     s.finish(p);
@@ -197,7 +205,17 @@ fn read_spatial_simulation(
     let mut s = root.section("environment", p);
     let drag = (s.choice("drag", "none", &["none", "coomm"], p) == "coomm").then_some(Drag::COOMM);
     s.finish(p);
+    SpatialDynamics { simulation, damping, drag }
+}
 
+fn read_spatial_simulation(
+    root: &mut Section<'_>,
+    preset: Preset,
+    arm: &SpatialArm,
+    p: &mut Problems,
+) -> SpatialSimulation {
+    let dynamics = read_spatial_dynamics(root, arm, p);
+    let simulation = &dynamics.simulation;
     let mut switches: Vec<SpatialSwitch> = Vec::new();
     for mut s in root.tables("switch", p) {
         let at_field = s.field("at");
@@ -228,7 +246,7 @@ fn read_spatial_simulation(
         s.finish(p);
         switches.push(SpatialSwitch { at, ramp, activations });
     }
-    SpatialSimulation { simulation, damping, drag, switches }
+    SpatialSimulation { dynamics, switches }
 }
 
 fn read_activations(
