@@ -1,5 +1,6 @@
-//! Result files: `summary.json`, CSV, NumPy `.npz` (`shapes.npz`: [`write_shapes`]) and (with the `figures` feature) SVG
-//! and PNG figures. Each file is written to a temporary file of a unique name in the
+//! Result files: `summary.json`, CSV, NumPy `.npz` (`shapes.npz`: [`write_shapes`]),
+//! `viewer.html` ([`viewer`]) and (with the `figures` feature) SVG and PNG figures and
+//! `motion.gif`. Each file is written to a temporary file of a unique name in the
 //! output folder and renamed over its final name when complete, so a failed or
 //! interrupted run never leaves a half-written file, and two runs into one folder never
 //! write into each other's files (the temporary file is removed on error).
@@ -9,6 +10,7 @@ mod shapes;
 mod statics3d;
 mod task;
 mod track;
+pub mod viewer;
 mod workspace;
 
 pub use npz::{NpyArray, npy_bytes, write_npz};
@@ -16,6 +18,7 @@ pub use shapes::write_shapes;
 pub use statics3d::write_statics3d;
 pub use task::write_task;
 pub use track::write_track;
+pub use viewer::write_viewer;
 pub use workspace::{
     merge_workspace, read_workspace_csv, workspace_csv, workspace_file, write_workspace,
 };

@@ -1,5 +1,5 @@
 //! The files of a reach or grasp: `activations.csv`, `trajectory.csv`, `shapes.npz`,
-//! the figures and `summary.json` (written last: its `timing.output_seconds` covers the
+//! `viewer.html`, the figures and `summary.json` (written last: its `timing.output_seconds` covers the
 //! others).
 
 use super::{write_json, write_with};
@@ -14,6 +14,7 @@ use std::time::Instant;
 pub fn write_task(dir: &Path, report: &mut TaskReport) -> Result<Vec<PathBuf>, Error> {
     let clock = Instant::now();
     let mut files = write_outputs(dir, report)?;
+    files.push(super::write_viewer(dir, report)?);
     report.summary.timing.output_seconds = clock.elapsed().as_secs_f64();
     files.push(write_json(dir, "summary.json", &report.summary)?);
     Ok(files)
