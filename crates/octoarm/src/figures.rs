@@ -1,10 +1,11 @@
 //! Figures, SVG and PNG: the arm with its targets and activations (the paper's Fig. 4a
 //! and 4c), activation profiles (Fig. 4b and 4d) and the energy `H(t)`; [`spatial`]: the
-//! 3D arm in three views.
+//! 3D arm in three views; [`motion`]: `motion.gif`, the simulated motion animated.
 //!
 //! Text is laid out and rasterised with ab_glyph from the DejaVu Sans font embedded in
 //! the library (`assets/DejaVuSans.ttf`), so figures look the same on every machine.
 
+pub mod motion;
 pub mod spatial;
 
 use crate::Error;

@@ -138,3 +138,53 @@ fn statics_only_viewer_shows_each_static_arm_at_its_switch_time() {
     }
     assert_eq!(frames[1]["t_s"].as_f64().unwrap(), 1.5);
 }
+
+#[test]
+fn motion_gif_plays_the_viewer_frames_in_real_time_and_the_arm_moves() {
+    let scenario = Scenario::parse(REACH, Path::new("gif-reach.toml")).unwrap();
+    let out = common::fresh_dir("viewer-gif");
+    let (report, files) = common::run_and_write("reach", &scenario, &out).unwrap();
+    assert!(files.contains(&out.join("motion.gif")));
+    let scene_times: Vec<f64> = {
+        let html = std::fs::read_to_string(out.join("viewer.html")).unwrap();
+        let scene = inlined_scene(&html);
+        scene["frames"].as_array().unwrap().iter().map(|f| f["t_s"].as_f64().unwrap()).collect()
+    };
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::Indexed);
+    let mut decoder =
+        options.read_info(std::fs::File::open(out.join("motion.gif")).unwrap()).unwrap();
+    let (w, h) = (decoder.width() as usize, decoder.height() as usize);
+    assert_eq!((w as u32, h as u32), octoarm::figures::motion::SIZE);
+    let mut canvas = vec![0u8; w * h];
+    let mut composed: Vec<Vec<u8>> = Vec::new();
+    let mut delays = Vec::new();
+    while let Some(frame) = decoder.read_next_frame().unwrap() {
+        delays.push(f64::from(frame.delay) / 100.0);
+        for y in 0..frame.height as usize {
+            for x in 0..frame.width as usize {
+                let v = frame.buffer[y * frame.width as usize + x];
+                if Some(v) != frame.transparent {
+                    canvas[(y + frame.top as usize) * w + x + frame.left as usize] = v;
+                }
+            }
+        }
+        composed.push(canvas.clone());
+    }
+    // 12.5 frames per simulated second over 3 s, the last held for a second.
+    let span = scene_times.last().unwrap() - scene_times[0];
+    let rate = octoarm::figures::motion::FRAME_RATE;
+    assert_eq!(delays.len(), (span * rate).round() as usize + 1);
+    let played: f64 = delays.iter().sum();
+    assert!((played - (span + 1.0)).abs() <= 0.01 * delays.len() as f64, "{played} s");
+    // Every frame for 1 / rate, but the one before the last (the recording's end) for less.
+    let n = delays.len();
+    assert!(delays[..n - 2].iter().all(|&d| (d - 1.0 / rate).abs() < 0.011), "{delays:?}");
+    assert!(delays[n - 2] <= 1.0 / rate + 0.005);
+    // The arm moves: the picture changes between the first frame and each target's end.
+    let differ = |a: &[u8], b: &[u8]| a.iter().zip(b).filter(|(x, y)| x != y).count();
+    let half = composed.len() / 2;
+    assert!(differ(&composed[0], &composed[half]) > 500);
+    assert!(differ(&composed[half], composed.last().unwrap()) > 500);
+    drop(report);
+}

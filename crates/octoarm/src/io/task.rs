@@ -1,5 +1,5 @@
 //! The files of a reach or grasp: `activations.csv`, `trajectory.csv`, `shapes.npz`,
-//! `viewer.html`, the figures and `summary.json` (written last: its `timing.output_seconds` covers the
+//! `viewer.html`, the figures, `motion.gif` and `summary.json` (written last: its `timing.output_seconds` covers the
 //! others).
 
 use super::{write_json, write_with};
@@ -14,7 +14,12 @@ use std::time::Instant;
 pub fn write_task(dir: &Path, report: &mut TaskReport) -> Result<Vec<PathBuf>, Error> {
     let clock = Instant::now();
     let mut files = write_outputs(dir, report)?;
-    files.push(super::write_viewer(dir, report)?);
+    let scene = super::viewer::scene(report);
+    files.push(super::viewer::write_scene(dir, &scene)?);
+    #[cfg(feature = "figures")]
+    if report.recording.is_some() {
+        files.push(crate::figures::motion::write_motion_gif(dir, &scene)?);
+    }
     report.summary.timing.output_seconds = clock.elapsed().as_secs_f64();
     files.push(write_json(dir, "summary.json", &report.summary)?);
     Ok(files)

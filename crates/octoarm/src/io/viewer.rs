@@ -377,7 +377,12 @@ pub fn viewer_html(scene: &Scene) -> String {
 
 /// Writes `dir/viewer.html` of `report`.
 pub fn write_viewer(dir: &Path, report: &TaskReport) -> Result<PathBuf, Error> {
-    write_atomic(dir, "viewer.html", viewer_html(&scene(report)).as_bytes())
+    write_scene(dir, &scene(report))
+}
+
+/// Writes `dir/viewer.html` of `scene`.
+pub fn write_scene(dir: &Path, scene: &Scene) -> Result<PathBuf, Error> {
+    write_atomic(dir, "viewer.html", viewer_html(scene).as_bytes())
 }
 
 #[cfg(test)]
