@@ -77,6 +77,22 @@ enum Command {
         #[arg(long, default_value = "0/1")]
         shard: Shard,
     },
+    /// The live viewer: a local page where a click or drag sets the target and the arm
+    /// re-plans and moves (default scenarios/reach.toml; docs/viewer.md).
+    Serve {
+        /// Port to listen on (0: any free port).
+        #[arg(long, default_value_t = 8080)]
+        port: u16,
+        /// Address to bind (127.0.0.1: this machine only).
+        #[arg(long, default_value = "127.0.0.1")]
+        bind: String,
+        /// Scenario file (a reach or grasp; its arm, muscles, damping, optimiser and Δt).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// A workspace map to draw under the arm (default out/workspace/workspace.csv, if it exists).
+        #[arg(long)]
+        map: Option<PathBuf>,
+    },
     /// Join the shards written by `workspace --shard I/N` into one map.
     WorkspaceMerge {
         /// The shards' output folders.
@@ -453,6 +469,43 @@ fn print_statics_footer(arm_length: f64, max_residual: f64, indefinite: &[usize]
     }
 }
 
+/// `cargo xtask serve`: starts the server and serves until interrupted.
+fn serve(
+    port: u16,
+    bind: String,
+    scenario: Option<PathBuf>,
+    map: Option<PathBuf>,
+) -> Result<ExitCode, Error> {
+    let path = scenario.unwrap_or_else(|| default_scenario("reach"));
+    let scenario = Scenario::load(&path)?;
+    let default_map = default_out("workspace").join("workspace.csv");
+    let map = match map {
+        Some(p) => Some(octoarm_serve::read_map(&p)?),
+        None if default_map.is_file() => Some(octoarm_serve::read_map(&default_map)?),
+        None => None,
+    };
+    let config = octoarm_serve::Config {
+        presets: octoarm_serve::presets(&scenario),
+        scenario,
+        limits: octoarm_serve::Limits::default(),
+        map,
+    };
+    let server = match octoarm_serve::Server::start(&format!("{bind}:{port}"), config) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::FAILURE);
+        }
+    };
+    println!(
+        "octoarm live viewer: http://{} (scenario {}; Ctrl-C stops)",
+        server.addr(),
+        path.display()
+    );
+    server.wait();
+    Ok(ExitCode::SUCCESS)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -471,6 +524,7 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             })
         }
+        Command::Serve { port, bind, scenario, map } => serve(port, bind, scenario, map),
         Command::WorkspaceMerge { dirs, out, quiet } => {
             let out = out.unwrap_or_else(|| default_out("workspace"));
             io::merge_workspace(&dirs, &out).map(|(s, files)| {

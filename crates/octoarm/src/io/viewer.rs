@@ -186,8 +186,8 @@ impl ArmView {
             length_m: arm.length,
             elements: arm.elements,
             muscles: MUSCLE_NAMES.to_vec(),
-            nodes_s_m: nodes.iter().map(|&i| i as f64 * ell).collect(),
-            radii_m: nodes.iter().map(|&i| radii[i]).collect(),
+            nodes_s_m: nodes.iter().map(|&i| decimals(i as f64 * ell, 9)).collect(),
+            radii_m: nodes.iter().map(|&i| decimals(radii[i], 9)).collect(),
         }
     }
 }

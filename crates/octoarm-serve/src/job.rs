@@ -1,0 +1,257 @@
+//! One plan: optimise the activations for the aim (eq. (14), by bilevel-opt through the
+//! facade), then simulate the arm under them from the state it was left in (eq. (3),
+//! Proposition 2), streaming a frame every 1/[`FRAME_RATE`] simulated seconds, paced to
+//! the wall clock at the requested speed, until the duration is over, the client goes
+//! away, or a newer plan of the same client cancels it.
+
+use crate::request::{Aim, PlanRequest};
+use octoarm::bilevel_opt::{Grasp, OptimizerOptions, Problem, Reach, Solution, optimize};
+use octoarm::dynamics_sim::{
+    Damping, Parameters, RecordOptions, Recording, Sampling, Schedule, Simulator, State,
+};
+use octoarm::io::viewer::{ArmView, FRAME_RATE, Frame, drawn_nodes};
+use octoarm::muscle_energy::{MuscleParameters, StoredEnergy};
+use octoarm::rod_kinematics::Arm;
+use serde_json::json;
+use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// A tip within this distance (m) of the target counts as reached.
+pub const REACHED: f64 = 1e-3;
+
+/// The arm a client left: its `N`, state and the activations it holds.
+#[derive(Clone, Debug)]
+pub struct ArmState {
+    /// Elements `N`.
+    pub elements: usize,
+    /// Where the arm is and how it moves.
+    pub state: State,
+}
+
+/// What every plan shares: the scenario's arm, muscles, optimiser and time step.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// The arm (its `elements` is replaced by each request's `N`).
+    pub arm: Arm,
+    /// The muscles.
+    pub muscles: MuscleParameters,
+    /// The reach optimiser's settings.
+    pub optimizer: OptimizerOptions,
+    /// `μ_tip` of a reach, 1/m.
+    pub mu_tip: f64,
+    /// Time step, s.
+    pub dt: f64,
+}
+
+/// How a job ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum End {
+    /// The duration was streamed.
+    Finished,
+    /// A newer plan of the same client, or the server stopping.
+    Cancelled,
+    /// The client stopped reading.
+    Disconnected,
+    /// The optimiser or the simulator refused or failed.
+    Failed,
+}
+
+impl End {
+    fn name(self) -> &'static str {
+        match self {
+            End::Finished => "finished",
+            End::Cancelled => "cancelled",
+            End::Disconnected => "disconnected",
+            End::Failed => "failed",
+        }
+    }
+}
+
+fn event(out: &mut dyn Write, name: &str, data: &serde_json::Value) -> std::io::Result<()> {
+    write!(out, "event: {name}\ndata: {data}\n\n")?;
+    out.flush()
+}
+
+/// The optimum for `aim` on `energy`.
+fn solve(model: &Model, energy: &StoredEnergy, aim: Aim) -> Result<Solution, String> {
+    match aim {
+        Aim::Reach { target_m } => {
+            let reach = Reach::new(target_m, model.mu_tip).map_err(|e| format!("target_m: {e}"))?;
+            let problem =
+                Problem::new(energy.clone(), reach).map_err(|e| format!("target_m: {e}"))?;
+            optimize(&problem, &model.optimizer).map_err(|e| format!("optimiser: {e}"))
+        }
+        Aim::Grasp { center_m, radius_m } => {
+            let grasp = Grasp::paper(center_m, radius_m).map_err(|e| format!("object: {e}"))?;
+            let problem =
+                Problem::new(energy.clone(), grasp).map_err(|e| format!("object: {e}"))?;
+            optimize(&problem, &Grasp::optimizer_options()).map_err(|e| format!("optimiser: {e}"))
+        }
+    }
+}
+
+/// Runs `request` from `arm` (its state is updated to where the arm is left), writing
+/// Server-Sent Events to `out`. `cancel` is checked between frames and while waiting.
+pub fn run(
+    model: &Model,
+    request: &PlanRequest,
+    arm_state: &mut Option<ArmState>,
+    out: &mut dyn Write,
+    cancel: &AtomicBool,
+) -> End {
+    match stream(model, request, arm_state, out, cancel) {
+        Ok(end) => end,
+        Err(Failure::Io) => End::Disconnected,
+        Err(Failure::Refused(message)) => {
+            let _ = event(out, "end", &json!({ "reason": "failed", "message": message }));
+            End::Failed
+        }
+    }
+}
+
+enum Failure {
+    Io,
+    Refused(String),
+}
+
+impl From<std::io::Error> for Failure {
+    fn from(_: std::io::Error) -> Self {
+        Failure::Io
+    }
+}
+
+fn stream(
+    model: &Model,
+    request: &PlanRequest,
+    arm_state: &mut Option<ArmState>,
+    out: &mut dyn Write,
+    cancel: &AtomicBool,
+) -> Result<End, Failure> {
+    let arm = Arm { elements: request.elements, ..model.arm.clone() };
+    let energy = StoredEnergy::octopus(arm.clone(), &model.muscles)
+        .map_err(|e| Failure::Refused(format!("elements: {e}")))?;
+    let solution = solve(model, &energy, request.aim).map_err(Failure::Refused)?;
+    let tip = solution.static_tip();
+    let (task, aim_point) = match request.aim {
+        Aim::Reach { target_m } => ("reach", target_m),
+        Aim::Grasp { .. } => ("grasp", [tip.x, tip.y]),
+    };
+    let tip_error = (tip.x - aim_point[0]).hypot(tip.y - aim_point[1]);
+    let nodes = drawn_nodes(arm.elements + 1);
+    let report = &solution.report;
+    let mut plan = json!({
+        "task": task,
+        "activations": (0..solution.activations.muscles())
+            .map(|m| solution.activations.profile(m))
+            .collect::<Vec<_>>(),
+        "cost_m": solution.cost.total,
+        "activation_cost_m": solution.cost.activation,
+        "task_cost_m": solution.cost.task,
+        "static_tip_m": [tip.x, tip.y, tip.theta],
+        "optimizer": {
+            "method": report.method.name(),
+            "seconds": report.seconds,
+            "iterations": report.iterations,
+            "converged": report.converged,
+            "kkt_residual": report.kkt_residual,
+        },
+    });
+    match request.aim {
+        Aim::Reach { target_m } => {
+            plan["target_m"] = json!(target_m);
+            plan["tip_error_m"] = json!(tip_error);
+            plan["reachable"] = json!(tip_error <= REACHED);
+        }
+        Aim::Grasp { center_m, radius_m } => {
+            plan["object"] = json!({ "center_m": center_m, "radius_m": radius_m });
+            plan["tip_error_m"] = json!(0.0);
+            plan["reachable"] = json!(true);
+        }
+    }
+    event(
+        out,
+        "plan",
+        &json!({ "solution": plan, "arm": ArmView::of(&arm, &nodes), "frame_rate_hz": FRAME_RATE }),
+    )?;
+
+    let parameters = Parameters {
+        time_step: model.dt,
+        damping: Damping::MassProportional { rate: request.damping_rate_per_s },
+        ..Parameters::default()
+    };
+    let mut sim =
+        Simulator::new(&energy, Schedule::constant(solution.activations.clone()), parameters)
+            .map_err(|e| Failure::Refused(format!("simulator: {e}")))?;
+    let start = match arm_state.take() {
+        Some(s) if s.elements == arm.elements && !request.reset => s.state,
+        _ => State::rest(&arm),
+    };
+    sim = sim.with_state(start.clone()).map_err(|e| Failure::Refused(format!("simulator: {e}")))?;
+    *arm_state = Some(ArmState { elements: arm.elements, state: start });
+    // No samples are kept: the frames are read from the simulator's state.
+    let mut rec = Recording::new(RecordOptions {
+        sampling: Sampling::EverySteps(u64::MAX),
+        shape: false,
+        probe_times: Vec::new(),
+    });
+    let frames = (request.duration_s * FRAME_RATE).round().max(1.0) as u64;
+    let clock = Instant::now();
+    let mut first_sent: Option<Instant> = None;
+    let mut end = End::Finished;
+    for k in 1..=frames {
+        if cancel.load(Ordering::Relaxed) {
+            end = End::Cancelled;
+            break;
+        }
+        let t = k as f64 / FRAME_RATE;
+        if let Err(e) = sim.run_until(t, &mut rec) {
+            *arm_state = None;
+            return Err(Failure::Refused(format!("simulation: {e}")));
+        }
+        rec.samples.clear();
+        let poses = sim.state().poses();
+        let energy_j = sim.energy().total();
+        let now_tip = sim.state().tip();
+        // Pace: frame k is due (t_k − t_1) / speed after the first was sent.
+        if let Some(first) = first_sent {
+            let due = first + Duration::from_secs_f64((t - 1.0 / FRAME_RATE) / request.speed);
+            while Instant::now() < due {
+                if cancel.load(Ordering::Relaxed) {
+                    end = End::Cancelled;
+                    break;
+                }
+                std::thread::sleep((due - Instant::now()).min(Duration::from_millis(2)));
+            }
+            if end == End::Cancelled {
+                break;
+            }
+        }
+        let frame = Frame::of(t, &poses, &nodes);
+        event(
+            out,
+            "frame",
+            &json!({
+                "frame": frame,
+                "energy_J": energy_j,
+                "tip_error_m": (now_tip.x - aim_point[0]).hypot(now_tip.y - aim_point[1]),
+            }),
+        )
+        .inspect_err(|_| {
+            *arm_state = Some(ArmState { elements: arm.elements, state: sim.state().clone() })
+        })?;
+        first_sent.get_or_insert_with(Instant::now);
+        *arm_state = Some(ArmState { elements: arm.elements, state: sim.state().clone() });
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    let _ = event(
+        out,
+        "end",
+        &json!({
+            "reason": end.name(),
+            "simulated_s": sim.time(),
+            "wall_seconds": wall,
+        }),
+    );
+    Ok(end)
+}
