@@ -20,13 +20,18 @@ use std::time::{Duration, Instant};
 /// A tip within this distance (m) of the target counts as reached.
 pub const REACHED: f64 = 1e-3;
 
-/// The arm a client left: its `N`, state and the activations it holds.
+/// The arm a client left: the simulator, at the last frame shown, holding the last
+/// plan's activations. The next plan of the same `N` and damping goes on with it
+/// (switching the activations costs `O(M·N)`; a new simulator would redo its stability
+/// bound, ≈ 20 ms for `N = 100`).
 #[derive(Clone, Debug)]
 pub struct ArmState {
     /// Elements `N`.
     pub elements: usize,
-    /// Where the arm is and how it moves.
-    pub state: State,
+    /// Damping rate, 1/s.
+    pub damping_rate_per_s: f64,
+    /// The simulator.
+    pub simulator: Simulator,
 }
 
 /// What every plan shares: the scenario's arm, muscles, optimiser and time step.
@@ -180,15 +185,21 @@ fn stream(
         damping: Damping::MassProportional { rate: request.damping_rate_per_s },
         ..Parameters::default()
     };
-    let mut sim =
-        Simulator::new(&energy, Schedule::constant(solution.activations.clone()), parameters)
-            .map_err(|e| Failure::Refused(format!("simulator: {e}")))?;
-    let start = match arm_state.take() {
-        Some(s) if s.elements == arm.elements && !request.reset => s.state,
-        _ => State::rest(&arm),
+    let refused = |e: octoarm::dynamics_sim::SimError| Failure::Refused(format!("simulator: {e}"));
+    let fresh =
+        || Simulator::new(&energy, Schedule::constant(solution.activations.clone()), parameters);
+    let mut sim = match arm_state.take() {
+        Some(mut s) if s.elements == arm.elements && !request.reset => {
+            if s.damping_rate_per_s == request.damping_rate_per_s {
+                s.simulator.set_activations(&solution.activations).map_err(refused)?;
+                s.simulator
+            } else {
+                let state: State = s.simulator.state().clone();
+                fresh().and_then(|sim| sim.with_state(state)).map_err(refused)?
+            }
+        }
+        _ => fresh().map_err(refused)?,
     };
-    sim = sim.with_state(start.clone()).map_err(|e| Failure::Refused(format!("simulator: {e}")))?;
-    *arm_state = Some(ArmState { elements: arm.elements, state: start });
     // No samples are kept: the frames are read from the simulator's state.
     let mut rec = Recording::new(RecordOptions {
         sampling: Sampling::EverySteps(u64::MAX),
@@ -196,52 +207,60 @@ fn stream(
         probe_times: Vec::new(),
     });
     let frames = (request.duration_s * FRAME_RATE).round().max(1.0) as u64;
-    let clock = Instant::now();
+    let (clock, t0) = (Instant::now(), sim.time());
     let mut first_sent: Option<Instant> = None;
     let mut end = End::Finished;
+    let mut failure = None;
     for k in 1..=frames {
         if cancel.load(Ordering::Relaxed) {
             end = End::Cancelled;
             break;
         }
         let t = k as f64 / FRAME_RATE;
-        if let Err(e) = sim.run_until(t, &mut rec) {
-            *arm_state = None;
-            return Err(Failure::Refused(format!("simulation: {e}")));
+        if let Err(e) = sim.run_until(t0 + t, &mut rec) {
+            failure = Some(format!("simulation: {e}"));
+            break;
         }
         rec.samples.clear();
         let poses = sim.state().poses();
         let energy_j = sim.energy().total();
         let now_tip = sim.state().tip();
-        // Pace: frame k is due (t_k − t_1) / speed after the first was sent.
+        // Pace: frame k is due (t_k − t_1) / speed after the first was sent. A cancel
+        // while waiting still sends the frame, so the next plan starts where the arm was shown.
         if let Some(first) = first_sent {
             let due = first + Duration::from_secs_f64((t - 1.0 / FRAME_RATE) / request.speed);
-            while Instant::now() < due {
-                if cancel.load(Ordering::Relaxed) {
-                    end = End::Cancelled;
-                    break;
-                }
+            while Instant::now() < due && !cancel.load(Ordering::Relaxed) {
                 std::thread::sleep((due - Instant::now()).min(Duration::from_millis(2)));
             }
-            if end == End::Cancelled {
-                break;
-            }
         }
-        let frame = Frame::of(t, &poses, &nodes);
-        event(
+        let sent = event(
             out,
             "frame",
             &json!({
-                "frame": frame,
+                "frame": Frame::of(t, &poses, &nodes),
                 "energy_J": energy_j,
                 "tip_error_m": (now_tip.x - aim_point[0]).hypot(now_tip.y - aim_point[1]),
             }),
-        )
-        .inspect_err(|_| {
-            *arm_state = Some(ArmState { elements: arm.elements, state: sim.state().clone() })
-        })?;
+        );
+        if sent.is_err() {
+            end = End::Disconnected;
+            break;
+        }
         first_sent.get_or_insert_with(Instant::now);
-        *arm_state = Some(ArmState { elements: arm.elements, state: sim.state().clone() });
+    }
+    let simulated = sim.time() - t0;
+    if failure.is_none() {
+        *arm_state = Some(ArmState {
+            elements: arm.elements,
+            damping_rate_per_s: request.damping_rate_per_s,
+            simulator: sim,
+        });
+    }
+    if let Some(message) = failure {
+        return Err(Failure::Refused(message));
+    }
+    if end == End::Disconnected {
+        return Ok(end);
     }
     let wall = clock.elapsed().as_secs_f64();
     let _ = event(
@@ -249,7 +268,7 @@ fn stream(
         "end",
         &json!({
             "reason": end.name(),
-            "simulated_s": sim.time(),
+            "simulated_s": simulated,
             "wall_seconds": wall,
         }),
     );

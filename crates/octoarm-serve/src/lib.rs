@@ -607,23 +607,49 @@ fn start_plan(request: tiny_http::Request, plan: request::PlanRequest, shared: &
         return;
     }
     shared.plans.fetch_add(1, Ordering::SeqCst);
-    let mut raw = request.into_writer();
     // Chunked, so that the stream's end is marked and the connection can serve again.
     let head = "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\nTransfer-Encoding: chunked\r\n\r\n";
-    if raw.write_all(head.as_bytes()).and_then(|()| raw.flush()).is_ok() {
-        let mut out = Chunked { inner: raw, buffer: Vec::new() };
-        if job::run(&shared.model, &plan, &mut arm, &mut out, &cancel) == End::Cancelled {
-            shared.cancelled.fetch_add(1, Ordering::SeqCst);
-        }
-        let _ = out.inner.write_all(b"0\r\n\r\n").and_then(|()| out.inner.flush());
+    let mut out = Chunked {
+        inner: request.into_writer(),
+        buffer: Vec::new(),
+        pending: head.as_bytes().to_vec(),
+        held: 1,
+    };
+    if job::run(&shared.model, &plan, &mut arm, &mut out, &cancel) == End::Cancelled {
+        shared.cancelled.fetch_add(1, Ordering::SeqCst);
     }
+    let _ = out.finish();
     shared.jobs.fetch_sub(1, Ordering::SeqCst);
 }
 
 /// HTTP/1.1 chunked transfer coding: what is written between two flushes is one chunk.
+/// The head and the first `held` chunks (the plan event) go out with the next one (the
+/// first frame) in one write: two small writes in a row would wait for the client's
+/// delayed acknowledgement (Nagle's algorithm; tiny_http leaves it on), ≈ 40 ms.
 struct Chunked<W: Write> {
     inner: W,
     buffer: Vec<u8>,
+    pending: Vec<u8>,
+    held: usize,
+}
+
+impl<W: Write> Chunked<W> {
+    fn frame_chunk(&mut self) {
+        if !self.buffer.is_empty() {
+            self.pending.extend_from_slice(format!("{:x}\r\n", self.buffer.len()).as_bytes());
+            self.pending.append(&mut self.buffer);
+            self.pending.extend_from_slice(b"\r\n");
+        }
+    }
+
+    /// Writes what is held and the last chunk.
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.frame_chunk();
+        self.pending.extend_from_slice(b"0\r\n\r\n");
+        self.inner.write_all(&self.pending)?;
+        self.pending.clear();
+        self.inner.flush()
+    }
 }
 
 impl<W: Write> Write for Chunked<W> {
@@ -633,12 +659,13 @@ impl<W: Write> Write for Chunked<W> {
     }
 
     fn flush(&mut self) -> std::io::Result<()> {
-        if !self.buffer.is_empty() {
-            write!(self.inner, "{:x}\r\n", self.buffer.len())?;
-            self.inner.write_all(&self.buffer)?;
-            self.inner.write_all(b"\r\n")?;
-            self.buffer.clear();
+        self.frame_chunk();
+        if self.held > 0 {
+            self.held -= 1;
+            return Ok(());
         }
+        self.inner.write_all(&self.pending)?;
+        self.pending.clear();
         self.inner.flush()
     }
 }

@@ -176,7 +176,10 @@ pub fn parse_plan(
         "reach" => match map.get("target_m") {
             Some(v) if !v.is_null() => Aim::Reach { target_m: point(v, "target_m", reach_m)? },
             _ => {
-                return Err(Refusal::bad("target_m", "missing: a reach needs a target [x, y] in m"));
+                return Err(Refusal::bad(
+                    "target_m",
+                    "missing: a reach needs a target [x, y] in m",
+                ));
             }
         },
         _ => {
