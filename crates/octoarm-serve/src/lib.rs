@@ -448,7 +448,11 @@ fn accept(http: &tiny_http::Server, shared: &Arc<Shared>) {
         let request = match http.recv_timeout(Duration::from_millis(200)) {
             Ok(Some(r)) => r,
             Ok(None) => continue,
-            Err(_) => continue,
+            Err(_) => {
+                // An accept error (e.g. out of file descriptors): wait, then go on serving.
+                std::thread::sleep(Duration::from_millis(50));
+                continue;
+            }
         };
         shared.requests.fetch_add(1, Ordering::SeqCst);
         if shared.connections.fetch_add(1, Ordering::SeqCst) >= shared.limits.max_connections {
