@@ -102,7 +102,8 @@ fn hamiltonian_never_rises_within_an_interval_with_damping_and_drag() {
 }
 
 /// Proposition 2 in 3D: every one of the seven groups held on, the default damping, and
-/// after 8 s the tip is within 1e-6 m of the 3D statics' equilibrium.
+/// after 8 s the tip is within 1e-6 m of the 3D statics' equilibrium (observed 7.2e-12 m
+/// and 1.4e-10 rad at Δt = 1e-4 s, a quarter of the stable step; asserted at 5e-11 m).
 #[test]
 fn constant_activations_of_all_seven_groups_settle_on_the_spatial_statics() {
     let energy = SpatialEnergy::preset(Preset::Coomm);
@@ -122,7 +123,7 @@ fn constant_activations_of_all_seven_groups_settle_on_the_spatial_statics() {
         eq.tip().position
     );
     assert!((eq.tip().position - SpatialPose::BASE.position).norm() > 0.05);
-    assert!(distance <= 1e-6 && turn <= 1e-4, "{distance:e} m, {turn:e} rad");
+    assert!(distance <= 5e-11 && turn <= 1e-9, "{distance:e} m, {turn:e} rad");
 }
 
 /// `R = BASE r BASE⁻¹` (+90° about `x̂`) and `r` (+90° about `e3`).
@@ -191,7 +192,8 @@ fn quarter_turn_about_the_base_axis_commutes_with_the_simulation() {
         moved = moved.max((pa.position - start.tip().position).norm());
     }
     println!("turned runs differ by {worst:.3e} m");
-    assert!(moved > 1e-3 && worst <= 1e-13, "{worst:e}");
+    // Observed 3.7e-16 to 5e-16 m.
+    assert!(moved > 1e-3 && worst <= 5e-15, "{worst:e}");
 }
 
 /// The cdc2021 arm embedded in 3D with its in-plane muscles (lm2 = LM_t, lm4 = LM_b, tm)
@@ -224,7 +226,8 @@ fn planar_arm_embedded_in_3d_reproduces_the_planar_trajectory() {
     }
     println!("3D vs planar: {worst:.3e} m over 0.4 s; tip at {:?}", sim3.state().tip().position);
     assert!(sim3.state().tip().position.y.abs() > 0.01);
-    assert!(worst <= 1e-9, "{worst:e}");
+    // The issue asks for 1e-9 m; observed 1.2e-15 m.
+    assert!(worst <= 2e-14, "{worst:e}");
 }
 
 /// The batch gives bit-identical results on one and two threads, and the same as runs
