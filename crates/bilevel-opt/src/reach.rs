@@ -70,11 +70,15 @@ impl Task for Reach {
         gradient[n] += Vector3::new(self.mu_tip * e.x, self.mu_tip * e.y, 0.0);
     }
 
-    /// `μ_tip` scaled by 1e-3, 1e-2, 1e-1: with the full weight the tip sits within µm of
+    /// `μ_tip` scaled by 1e-5, 1e-3, 1e-1: with the full weight the tip sits within µm of
     /// the target and the multiplier `μ_tip (r_N − r*)` hangs on that µm, so Newton's fast
-    /// basin is tiny; each smaller weight's optimum lies inside the next one's.
+    /// basin is tiny; each smaller weight's optimum lies inside the next one's. The first
+    /// weight is small enough (the tip term's curvature ≈ the activation cost's) that the
+    /// straight arm at `α = 0`, where the tip pull makes `∇²J` strongly indefinite, is
+    /// left in a few damped steps; at 1e-3 from `α = 0` the damping first had to rise to
+    /// ≈ 1e3 ℓ and then took eight accepted steps to fall back below 0.1 ℓ.
     fn relaxations(&self) -> Vec<Box<dyn Task>> {
-        [1e-3, 1e-2, 1e-1]
+        [1e-5, 1e-3, 1e-1]
             .iter()
             .map(|f| Box::new(Reach { mu_tip: self.mu_tip * f, ..*self }) as Box<dyn Task>)
             .collect()

@@ -41,21 +41,23 @@ fn sharded_maps_merge_into_exactly_the_unsharded_map() {
     assert!(err.contains("cover"), "{err}");
 }
 
-/// Behind the arm, 3.3 mm off its axis, α = 0 leads the optimiser onto the mirror-symmetric
-/// saddle (LM_t = LM_b = 1, the tip 0.25 m short); the retry from the one-muscle starts
-/// reaches the target bending with the top muscle only, toward the target's side.
+/// Behind the arm on its axis, α = 0 leads the optimiser onto the mirror-symmetric saddle
+/// (LM_t = LM_b, the tip 0.26 m short: the gradient is mirror symmetric there, so every
+/// iterate is); the retry from the one-muscle starts reaches the target bending with one
+/// longitudinal muscle only. (3.3 mm off the axis the continuation from μ_tip × 1e-5 now
+/// leaves the saddle by itself.)
 #[test]
-fn a_target_just_off_the_axis_behind_the_arm_is_reached_past_the_mirror_saddle() {
+fn a_target_on_the_axis_behind_the_arm_is_reached_past_the_mirror_saddle() {
     let dir = common::empty_dir("workspace-saddle");
     let file = dir.join("strip.toml");
-    let cell = "[task]\nkind = \"workspace\"\nx_range = [-0.1133, -0.1067]\ny_range = [0.0, 0.0067]\nnx = 1\nny = 1\n";
+    let cell = "[task]\nkind = \"workspace\"\nx_range = [-0.1133, -0.1067]\ny_range = [-0.00335, 0.00335]\nnx = 1\nny = 1\n";
     std::fs::write(&file, cell).unwrap();
     // The precondition: from α = 0 alone the optimiser stops on the saddle, mirror
     // symmetric and far from the target (else this test would test nothing).
     let scenario = Scenario::parse(cell, Path::new("strip.toml")).unwrap();
     let Task::Workspace { mu_tip, reach_tolerance, .. } = scenario.task else { unreachable!() };
     let energy = StoredEnergy::octopus(scenario.arm.clone(), &scenario.muscles).unwrap();
-    let target = [-0.11, 0.00335];
+    let target = [-0.11, 0.0];
     let problem = Problem::new(energy, Reach::new(target, mu_tip).unwrap()).unwrap();
     let saddle = optimize(&problem, &scenario.optimizer).unwrap();
     let (top, bottom) = (saddle.activations.profile(LM_TOP), saddle.activations.profile(LM_BOTTOM));
@@ -71,5 +73,5 @@ fn a_target_just_off_the_axis_behind_the_arm_is_reached_past_the_mirror_saddle()
     let csv = std::fs::read_to_string(dir.join("out").join("workspace.csv")).unwrap();
     let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
     let (top, bottom): (f64, f64) = (row[12].parse().unwrap(), row[13].parse().unwrap());
-    assert!(top > 0.0 && bottom == 0.0, "the bend is not one-sided toward +y: {csv}");
+    assert!((top > 0.0) != (bottom > 0.0), "the bend is not one-sided: {csv}");
 }
