@@ -23,7 +23,8 @@ pub fn strain_gradient(
 /// `Σ_k (∂w_jk/∂α_mj) y_jk` (element-major): a strain gradient `y` carried to the
 /// activations through the statics sensitivity.
 pub fn to_activations(sensitivity: &Sensitivity, strain_gradient: &[Vector3<f64>]) -> Vec<f64> {
-    let mut out = Vec::new();
+    let muscles = sensitivity.element(0).len();
+    let mut out = Vec::with_capacity(muscles * strain_gradient.len());
     for (j, y) in strain_gradient.iter().enumerate() {
         out.extend(sensitivity.element(j).iter().map(|col| col.dot(y)));
     }
@@ -54,4 +55,51 @@ pub fn node_row(
     let mut seed = vec![Vector3::zeros(); eq.poses.len()];
     seed[node] = *direction;
     task_gradient(element_length, eq, sensitivity, &seed)
+}
+
+/// `(sin θ̄_j, cos θ̄_j)` of every element's midpoint angle `θ̄_j = θ_j + ℓ κ_j / 2`.
+pub(crate) fn midpoint_trig(element_length: f64, eq: &Equilibrium) -> Vec<(f64, f64)> {
+    eq.strains
+        .iter()
+        .zip(&eq.poses)
+        .map(|(w, q)| (q.theta + 0.5 * element_length * w.kappa).sin_cos())
+        .collect()
+}
+
+/// [`node_row`] for each of `rows` (`(node, direction)`), written one after another into
+/// `out` (`rows.len() × M N`, row-major), with the midpoint angles' `trig` of
+/// [`midpoint_trig`]: the same numbers as [`node_row`] (the same costate sweep, operation
+/// for operation), without its allocations and sines.
+pub(crate) fn node_rows_into(
+    element_length: f64,
+    eq: &Equilibrium,
+    sensitivity: &Sensitivity,
+    trig: &[(f64, f64)],
+    rows: impl Iterator<Item = (usize, Vector3<f64>)>,
+    out: &mut Vec<f64>,
+) {
+    let l = element_length;
+    let n = eq.strains.len();
+    let muscles = sensitivity.element(0).len();
+    for (node, direction) in rows {
+        let start = out.len();
+        out.resize(start + muscles * n, 0.0);
+        let row = &mut out[start..];
+        let mut lambda = direction;
+        for j in (0..node.min(n)).rev() {
+            let (from, to) = (&eq.poses[j], &eq.poses[j + 1]);
+            let (sn, cs) = trig[j];
+            let (dx, dy) = (to.x - from.x, to.y - from.y);
+            // `B_jᵀ λ` with `B_j` of rod_kinematics::pull_back; its zero entries left out.
+            let y = Vector3::new(
+                (l * cs) * lambda.x + (l * sn) * lambda.y,
+                (-l * sn) * lambda.x + (l * cs) * lambda.y,
+                (-0.5 * l * dy) * lambda.x + (0.5 * l * dx) * lambda.y + l * lambda.z,
+            );
+            for (m, col) in sensitivity.element(j).iter().enumerate() {
+                row[j * muscles + m] = col.dot(&y);
+            }
+            lambda = Vector3::new(lambda.x, lambda.y, lambda.z - dy * lambda.x + dx * lambda.y);
+        }
+    }
 }

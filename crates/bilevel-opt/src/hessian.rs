@@ -202,7 +202,8 @@ impl Problem {
 
     /// `∇²J` at `eval` as an operator.
     pub fn hessian_operator(&self, eval: &Evaluation) -> HessianOperator {
-        let (row_count, rows) = self.curvature_jacobian(eval);
+        let trig = crate::adjoint::midpoint_trig(self.arm().element_length(), &eval.equilibrium);
+        let (row_count, rows) = self.curvature_jacobian_with(eval, &trig);
         let mm = self.muscles();
         let ne = self.energy().elements();
         let l = self.arm().element_length();
@@ -249,8 +250,7 @@ impl Problem {
         let mut cross = vec![0.0; ne * mm];
         let mut curvature_rows = vec![0.0; ne * mm];
         for j in 0..ne {
-            let theta_bar = eq.poses[j].theta + 0.5 * l * eq.strains[j].kappa;
-            let (sn, cs) = theta_bar.sin_cos();
+            let (sn, cs) = trig[j];
             let dr = eq.poses[j + 1].position() - eq.poses[j].position();
             let lam = lambda[j];
             // ∂²(Λ·ℓR(θ̄)ν)/∂ν_k∂θ̄ = ℓ Λ·R'(θ̄)e_k.

@@ -1,7 +1,7 @@
 //! The discrete upper-level problem: activations → statics → cost, gradient and
 //! Gauss–Newton model.
 
-use crate::adjoint::{node_row, strain_gradient, to_activations};
+use crate::adjoint::{midpoint_trig, node_rows_into, strain_gradient, to_activations};
 use crate::task::{CurvatureRow, Task, TaskError};
 use muscle_energy::{Activations, StoredEnergy};
 use nalgebra::Vector3;
@@ -174,13 +174,23 @@ impl Problem {
     /// element-major) per [`CurvatureRow`] of the task, so that the model Hessian of `J`
     /// is `ℓ I + Gᵀ G`. Returned row-major with its row count.
     pub fn curvature_jacobian(&self, eval: &Evaluation) -> (usize, Vec<f64>) {
+        let trig = midpoint_trig(self.arm().element_length(), &eval.equilibrium);
+        self.curvature_jacobian_with(eval, &trig)
+    }
+
+    /// [`Problem::curvature_jacobian`] with the midpoint angles' sines and cosines `trig`
+    /// ([`crate::adjoint::midpoint_trig`]).
+    pub(crate) fn curvature_jacobian_with(
+        &self,
+        eval: &Evaluation,
+        trig: &[(f64, f64)],
+    ) -> (usize, Vec<f64>) {
         let mut rows: Vec<CurvatureRow> = Vec::new();
         self.task.add_curvature(self.arm(), &eval.equilibrium.poses, &mut rows);
         let l = self.arm().element_length();
         let mut out = Vec::with_capacity(rows.len() * self.variables());
-        for row in &rows {
-            out.extend(node_row(l, &eval.equilibrium, &eval.sensitivity, row.node, &row.direction));
-        }
+        let (eq, sens) = (&eval.equilibrium, &eval.sensitivity);
+        node_rows_into(l, eq, sens, trig, rows.iter().map(|r| (r.node, r.direction)), &mut out);
         (rows.len(), out)
     }
 }

@@ -1,5 +1,6 @@
 //! The matrix-free Hessian operator against its dense assembly and symmetry.
 
+use bilevel_opt::adjoint::node_row;
 use bilevel_opt::{Grasp, Problem, Reach};
 use muscle_energy::Activations;
 use proptest::prelude::*;
@@ -29,5 +30,41 @@ proptest! {
         let vhu: f64 = v.iter().zip(&hu).map(|(a, b)| a * b).sum();
         let scale = hu.iter().chain(&hv).fold(0.0f64, |m, x| m.max(x.abs()));
         prop_assert!((uhv - vhu).abs() <= 1e-10 * scale * 45.0, "{uhv:e} vs {vhu:e}");
+    }
+}
+
+proptest! {
+    #![proptest_config(config(32))]
+
+    /// The Gauss–Newton rows of the Hessian are exactly the costate sweep
+    /// (`adjoint::node_row`, through `rod_kinematics::pull_back`) of each curvature row of
+    /// the task (equal as numbers: the sweep writes −0.0 where the rows hold 0.0 beyond
+    /// the row's node); the grasp's rows sit at many nodes, the reach's at the tip.
+    #[test]
+    fn curvature_rows_are_exactly_the_costate_sweep_of_each_row(
+        alpha in prop::collection::vec(0.0..1.0f64, 45),
+        grasp in any::<bool>()
+    ) {
+        let p = if grasp {
+            Problem::new(energy(15), Grasp::paper([0.1, 0.08], 0.02).unwrap()).unwrap()
+        } else {
+            Problem::new(energy(15), Reach::paper([0.1, 0.1]).unwrap()).unwrap()
+        };
+        let a = Activations::from_element_major(3, alpha).unwrap();
+        let eval = p.evaluate(&a).unwrap();
+        let mut rows = Vec::new();
+        p.task().add_curvature(p.arm(), &eval.equilibrium.poses, &mut rows);
+        let (count, jacobian) = p.curvature_jacobian(&eval);
+        prop_assert_eq!(count, rows.len());
+        let l = p.arm().element_length();
+        for (r, row) in rows.iter().enumerate() {
+            let swept =
+                node_row(l, &eval.equilibrium, &eval.sensitivity, row.node, &row.direction);
+            let got = &jacobian[r * 45..(r + 1) * 45];
+            prop_assert!(
+                got.iter().zip(&swept).all(|(a, b)| a == b),
+                "row {} (node {}): {:?} vs {:?}", r, row.node, got, swept
+            );
+        }
     }
 }
