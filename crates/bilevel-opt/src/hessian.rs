@@ -17,7 +17,9 @@
 
 use crate::problem::{Evaluation, Problem};
 use faer::Mat;
-use nalgebra::Vector2;
+use muscle_energy::ElementEnergy;
+use nalgebra::{Vector2, Vector3};
+use rod_kinematics::Strain;
 
 /// `a · b` with eight partial sums, so that it vectorises (a single running sum is one
 /// long dependency chain: 4 cycles per element).
@@ -111,30 +113,31 @@ impl HessianOperator {
         // then a suffix sum. The forward pass parks φ_j and z_j = F_j φ_j + (U v)_j in
         // out[j][0..2]; the backward pass reads them before writing out[j].
         let mut prefix = 0.0;
-        for j in 0..self.elements {
+        let forward = v.iter().zip(sk).zip(cross).zip(&self.bend).zip(out.iter_mut());
+        for ((((x, skj), crj), bend), o) in forward {
             let (mut a, mut c) = (0.0, 0.0);
             for m in 0..M {
-                a += sk[j][m] * v[j][m];
-                c += cross[j][m] * v[j][m];
+                a += skj[m] * x[m];
+                c += crj[m] * x[m];
             }
             let phi = l * (prefix + 0.5 * a);
             prefix += a;
-            out[j][0] = phi;
-            out[j][1] = self.bend[j] * phi + c;
+            o[0] = phi;
+            o[1] = bend * phi + c;
         }
         let mut suffix = 0.0;
-        for i in (0..self.elements).rev() {
-            let (phi, z) = (out[i][0], out[i][1]);
+        let backward = v.iter().zip(sk).zip(cross).zip(blocks.chunks_exact(M)).zip(out.iter_mut());
+        for ((((x, skj), crj), block), o) in backward.rev() {
+            let (phi, z) = (o[0], o[1]);
             let psi = l * (suffix + 0.5 * z);
             suffix += z;
-            let x = &v[i];
             for m in 0..M {
-                let row = &blocks[i * M + m];
+                let row = &block[m];
                 let mut acc = l * x[m];
                 for k in 0..M {
                     acc += row[k] * x[k];
                 }
-                out[i][m] = acc + (sk[i][m] * psi + cross[i][m] * phi);
+                o[m] = acc + (skj[m] * psi + crj[m] * phi);
             }
         }
     }
@@ -210,32 +213,25 @@ impl Problem {
         let eq = &eval.equilibrium;
         let alpha = eval.activations.as_slice();
         let mut blocks = vec![0.0; ne * mm * mm];
-        // Per fibre p: capacity f_l', capacity f_l'', ∂ν^p/∂w · Q⁻¹ ∂T/∂w, and
-        // gs[p][k] = ∂ν^p/∂w · ∂w/∂α_k.
-        let (mut slope, mut curvature, mut lever) = (vec![0.0; mm], vec![0.0; mm], vec![0.0; mm]);
-        let mut gs = vec![0.0; mm * mm];
-        for j in 0..ne {
+        for (j, block) in blocks.chunks_exact_mut(mm * mm).enumerate() {
             let el = self.energy().element(j);
+            let u = &alpha[j * mm..(j + 1) * mm];
             let s = eval.sensitivity.element(j);
             let v = statics_solver::solve_stiffness(&eq.stiffness[j], &eval.strain_gradient[j]);
-            let w = &eq.strains[j];
-            for (p, f) in el.fibers.iter().enumerate() {
-                let z = f.stretch(w);
-                slope[p] = f.capacity * f.curve.slope(z);
-                curvature[p] = alpha[j * mm + p] * f.capacity * f.curve.second_slope(z);
-                lever[p] = f.gradient.dot(&v);
-                for k in 0..mm {
-                    gs[p * mm + k] = f.gradient.dot(&s[k]);
+            let (u, w) = (&u[..mm], &eq.strains[j]);
+            match mm {
+                3 => {
+                    let (mut a, mut b, mut c, mut d) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 9]);
+                    let t =
+                        FibreTerms { slope: &mut a, curvature: &mut b, lever: &mut c, gs: &mut d };
+                    element_block(&el, &u[..3], &s[..3], w, &v, &mut block[..9], t);
                 }
-            }
-            for m in 0..mm {
-                for k in 0..mm {
-                    let mut d =
-                        slope[k] * lever[k] * gs[k * mm + m] + slope[m] * lever[m] * gs[m * mm + k];
-                    for p in 0..mm {
-                        d += curvature[p] * gs[p * mm + k] * gs[p * mm + m] * lever[p];
-                    }
-                    blocks[(j * mm + m) * mm + k] = -d;
+                _ => {
+                    let (mut a, mut b, mut c) = (vec![0.0; mm], vec![0.0; mm], vec![0.0; mm]);
+                    let mut d = vec![0.0; mm * mm];
+                    let t =
+                        FibreTerms { slope: &mut a, curvature: &mut b, lever: &mut c, gs: &mut d };
+                    element_block(&el, u, s, w, &v, block, t);
                 }
             }
         }
@@ -272,6 +268,53 @@ impl Problem {
             bend,
             rows,
             row_count,
+        }
+    }
+}
+
+/// Work arrays of [`element_block`], one entry per fibre `p` (and `gs` per fibre and muscle).
+struct FibreTerms<'a> {
+    /// `c_p f_l'(ν^p)`.
+    slope: &'a mut [f64],
+    /// `α_p c_p f_l''(ν^p)`.
+    curvature: &'a mut [f64],
+    /// `∂ν^p/∂w · Q⁻¹ ∂T/∂w`.
+    lever: &'a mut [f64],
+    /// `gs[p][k] = ∂ν^p/∂w · ∂w/∂α_k` (row-major `M × M`).
+    gs: &'a mut [f64],
+}
+
+/// `D_j` (row-major `M × M`, into `block`) of one element with activations `u`,
+/// sensitivity columns `s`, strain `w` and `v = Q_j⁻¹ ∂T/∂w_j`. Inlined, so that with
+/// `M = 3` known at the call the loops are unrolled.
+#[inline(always)]
+fn element_block(
+    el: &ElementEnergy<'_>,
+    u: &[f64],
+    s: &[Vector3<f64>],
+    w: &Strain,
+    v: &Vector3<f64>,
+    block: &mut [f64],
+    t: FibreTerms<'_>,
+) {
+    let mm = u.len();
+    for (p, f) in el.fibers[..mm].iter().enumerate() {
+        let z = f.stretch(w);
+        t.slope[p] = f.capacity * f.curve.slope(z);
+        t.curvature[p] = u[p] * f.capacity * f.curve.second_slope(z);
+        t.lever[p] = f.gradient.dot(v);
+        for k in 0..mm {
+            t.gs[p * mm + k] = f.gradient.dot(&s[k]);
+        }
+    }
+    let (slope, curvature, lever, gs) = (&*t.slope, &*t.curvature, &*t.lever, &*t.gs);
+    for m in 0..mm {
+        for k in 0..mm {
+            let mut d = slope[k] * lever[k] * gs[k * mm + m] + slope[m] * lever[m] * gs[m * mm + k];
+            for p in 0..mm {
+                d += curvature[p] * gs[p * mm + k] * gs[p * mm + m] * lever[p];
+            }
+            block[m * mm + k] = -d;
         }
     }
 }

@@ -30,6 +30,7 @@ use crate::hessian::{HessianOperator, dot};
 use crate::problem::{Evaluation, Problem};
 use muscle_energy::Activations;
 use nalgebra::{DMatrix, DVector};
+use std::cell::RefCell;
 
 /// Largest damping relative to `ℓ` before the method declares it cannot make progress.
 const MAX_DAMPING: f64 = 1e16;
@@ -97,6 +98,7 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
     let mut nu = 1e-6 * l;
     let mut growth = 2.0;
     let mut residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
+    let scratch = RefCell::new(Scratch::default());
     'outer: while residual > tol && iterations < budget {
         let h = problem.hessian_operator(&eval);
         let forcing = residual.powf(1.5).clamp(CG_TOLERANCE, CG_LOOSEST);
@@ -107,7 +109,7 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
             // The most negative curvature `pᵀ(H_FF + νI)p / pᵀp` CG met, if any.
             let mut indefinite: Option<f64> = None;
             for kind in [StepKind::ActiveSet, StepKind::Cauchy] {
-                let (step, factor) = match propose(kind, &h, &eval, l, nu, forcing) {
+                let (step, factor) = match propose(kind, &h, &scratch, &eval, l, nu, forcing) {
                     Ok(proposal) => proposal,
                     Err(Indefinite { curvature }) => {
                         // `min` keeps the number when CG's arithmetic broke down (NaN).
@@ -159,6 +161,7 @@ enum StepKind {
 fn propose<'h>(
     kind: StepKind,
     h: &'h HessianOperator,
+    scratch: &'h RefCell<Scratch>,
     eval: &Evaluation,
     l: f64,
     nu: f64,
@@ -177,7 +180,7 @@ fn propose<'h>(
             let mut round = 1;
             let mut guess: Option<Vec<f64>> = None;
             loop {
-                let factor = Factor::new(h, &free, nu, forcing);
+                let factor = Factor::new(h, scratch, &free, nu, forcing);
                 // The model's gradient at the fixed moves `base` (none in the first round).
                 let mut rhs = if round == 1 { vec![0.0; n] } else { h.apply(&base) };
                 for i in 0..n {
@@ -220,7 +223,7 @@ fn propose<'h>(
             let at_cauchy: Vec<f64> = x.iter().zip(&cauchy).map(|(a, d)| a + d).collect();
             let free: Vec<usize> =
                 (0..n).filter(|&i| at_cauchy[i] > 0.0 && at_cauchy[i] < 1.0).collect();
-            let factor = Factor::new(h, &free, nu, forcing);
+            let factor = Factor::new(h, scratch, &free, nu, forcing);
             let mut model_gradient = h.apply(&cauchy);
             for i in 0..n {
                 model_gradient[i] += g[i] + nu * cauchy[i];
@@ -361,6 +364,7 @@ fn finish(
 /// preconditioned spectrum is clustered near 1 and CG needs few iterations.
 struct Factor<'a> {
     op: &'a HessianOperator,
+    scratch: &'a RefCell<Scratch>,
     free: Vec<usize>,
     nu: f64,
     /// The relative residual at which CG stops.
@@ -382,15 +386,38 @@ const CG_TOLERANCE: f64 = 1e-6;
 /// The loosest (far from it).
 const CG_LOOSEST: f64 = 1e-2;
 
-/// Work vectors of one CG solve.
+/// Work vectors of the CG solves, reused by every solve of one [`minimise`] (sized on
+/// each use).
+#[derive(Default)]
 struct Scratch {
+    /// A vector over all variables, zero off the free ones, and its image under `H`.
     full: Vec<f64>,
     image: Vec<f64>,
+    /// `G_F r`, one entry per curvature row.
     small: DVector<f64>,
+    /// CG's residual, preconditioned residual, direction and its image, on the free
+    /// variables.
+    r: Vec<f64>,
+    z: Vec<f64>,
+    p: Vec<f64>,
+    ap: Vec<f64>,
+}
+
+/// `v` cleared and resized to `n` zeros (no allocation once it has held `n`).
+fn zeroed(v: &mut Vec<f64>, n: usize) -> &mut [f64] {
+    v.clear();
+    v.resize(n, 0.0);
+    v
 }
 
 impl<'a> Factor<'a> {
-    fn new(op: &'a HessianOperator, free: &[usize], nu: f64, tolerance: f64) -> Self {
+    fn new(
+        op: &'a HessianOperator,
+        scratch: &'a RefCell<Scratch>,
+        free: &[usize],
+        nu: f64,
+        tolerance: f64,
+    ) -> Self {
         let (k, rows) = op.rows();
         let n = op.dimension();
         let nf = free.len();
@@ -404,41 +431,34 @@ impl<'a> Factor<'a> {
         });
         // Positive definite for finite rows; NaN rows surface in CG instead.
         let schur = if k > 0 { s.cholesky() } else { None };
-        Self { op, free: free.to_vec(), nu, tolerance, rows: g, schur }
-    }
-
-    fn scratch(&self) -> Scratch {
-        Scratch {
-            full: vec![0.0; self.op.dimension()],
-            image: vec![0.0; self.op.dimension()],
-            small: DVector::zeros(self.op.rows().0),
-        }
+        Self { op, scratch, free: free.to_vec(), nu, tolerance, rows: g, schur }
     }
 
     /// `out = ((ℓ + ν) I + G_Fᵀ G_F)⁻¹ r` by Woodbury.
-    fn precondition(&self, r: &[f64], out: &mut [f64], w: &mut Scratch) {
+    fn precondition(&self, r: &[f64], out: &mut [f64], small: &mut DVector<f64>) {
         let c = self.op.element_length() + self.nu;
         let nf = self.free.len();
         out.iter_mut().zip(r).for_each(|(o, x)| *o = x / c);
         let Some(schur) = &self.schur else { return };
-        for (k, y) in w.small.iter_mut().enumerate() {
+        for (k, y) in small.iter_mut().enumerate() {
             *y = dot(&self.rows[k * nf..(k + 1) * nf], r);
         }
-        schur.solve_mut(&mut w.small);
-        for (k, y) in w.small.iter().enumerate() {
+        schur.solve_mut(small);
+        for (k, y) in small.iter().enumerate() {
             let row = &self.rows[k * nf..(k + 1) * nf];
             out.iter_mut().zip(row).for_each(|(o, a)| *o -= a * y / c);
         }
     }
 
     /// `out = (H_FF + ν I) p`.
-    fn apply(&self, p: &[f64], out: &mut [f64], w: &mut Scratch) {
+    /// `full` must be zero off the free variables.
+    fn apply(&self, p: &[f64], out: &mut [f64], full: &mut [f64], image: &mut [f64]) {
         for (f, &i) in self.free.iter().enumerate() {
-            w.full[i] = p[f];
+            full[i] = p[f];
         }
-        self.op.apply_into(&w.full, &mut w.image);
+        self.op.apply_into(full, image);
         for (f, &i) in self.free.iter().enumerate() {
-            out[f] = w.image[i] + self.nu * p[f];
+            out[f] = image[i] + self.nu * p[f];
         }
     }
 
@@ -452,44 +472,56 @@ impl<'a> Factor<'a> {
     /// that is closer than zero.
     fn solve_from(&self, g: &[f64], guess: Option<&[f64]>) -> Result<Vec<f64>, Indefinite> {
         let nf = self.free.len();
-        let b: Vec<f64> = self.free.iter().map(|&i| -g[i]).collect();
-        let b_norm = dot(&b, &b).sqrt();
+        let n = self.op.dimension();
+        let w = &mut *self.scratch.borrow_mut();
+        let Scratch { full, image, small, r, z, p, ap } = w;
+        let r = zeroed(r, nf);
+        for (r, &i) in r.iter_mut().zip(&self.free) {
+            *r = -g[i];
+        }
+        let b_norm = dot(r, r).sqrt();
         let mut x = vec![0.0; nf];
         if b_norm == 0.0 {
             return Ok(x);
         }
-        let mut w = self.scratch();
-        let mut r = b;
+        let (full, image) = (zeroed(full, n), zeroed(image, n));
+        if small.len() != self.op.rows().0 {
+            *small = DVector::zeros(self.op.rows().0);
+        }
+        let (z, p, ap) = (zeroed(z, nf), zeroed(p, nf), zeroed(ap, nf));
         if let Some(guess) = guess {
-            let x0: Vec<f64> = self.free.iter().map(|&i| guess[i]).collect();
-            let mut ax = vec![0.0; nf];
-            self.apply(&x0, &mut ax, &mut w);
-            let r0: Vec<f64> = r.iter().zip(&ax).map(|(b, a)| b - a).collect();
-            if dot(&r0, &r0).sqrt() < b_norm {
-                (x, r) = (x0, r0);
+            // `p` holds the guess and `ap` its image; `z` the residual `b − A x0`.
+            for (p, &i) in p.iter_mut().zip(&self.free) {
+                *p = guess[i];
+            }
+            self.apply(p, ap, full, image);
+            for f in 0..nf {
+                z[f] = r[f] - ap[f];
+            }
+            if dot(z, z).sqrt() < b_norm {
+                x.copy_from_slice(p);
+                r.copy_from_slice(z);
             }
         }
-        let mut z = vec![0.0; nf];
-        self.precondition(&r, &mut z, &mut w);
-        let mut p = z.clone();
-        let mut ap = vec![0.0; nf];
-        let mut rz = dot(&r, &z);
+        self.precondition(r, z, small);
+        p.copy_from_slice(z);
+        let mut rz = dot(r, z);
         for _ in 0..(nf + 20).min(1000) {
-            self.apply(&p, &mut ap, &mut w);
-            let pap = dot(&p, &ap);
+            self.apply(p, ap, full, image);
+            let pap = dot(p, ap);
             if pap.is_nan() || pap <= 0.0 {
-                return Err(Indefinite { curvature: pap / dot(&p, &p) });
+                return Err(Indefinite { curvature: pap / dot(p, p) });
             }
             let step = rz / pap;
             for f in 0..nf {
                 x[f] += step * p[f];
                 r[f] -= step * ap[f];
             }
-            if dot(&r, &r).sqrt() <= self.tolerance * b_norm {
+            if dot(r, r).sqrt() <= self.tolerance * b_norm {
                 break;
             }
-            self.precondition(&r, &mut z, &mut w);
-            let rz_new = dot(&r, &z);
+            self.precondition(r, z, small);
+            let rz_new = dot(r, z);
             let beta = rz_new / rz;
             rz = rz_new;
             for f in 0..nf {
