@@ -40,6 +40,34 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     sum
 }
 
+/// `[a · b_0, …, a · b_3]`, each bit for bit [`dot`]`(a, b_i)` (the same partial sums in
+/// the same order), with `a` loaded once for the four.
+pub(crate) fn dot4(a: &[f64], b: [&[f64]; 4]) -> [f64; 4] {
+    assert!(b.iter().all(|b| b.len() == a.len()), "dot4: lengths differ");
+    let (ac, ar) = a.as_chunks::<8>();
+    let bc = b.map(|b| b.as_chunks::<8>().0);
+    let mut acc = [[0.0; 8]; 4];
+    for (c, x) in ac.iter().enumerate() {
+        for (i, acc) in acc.iter_mut().enumerate() {
+            let y = &bc[i][c];
+            for k in 0..8 {
+                acc[k] += x[k] * y[k];
+            }
+        }
+    }
+    let rest = ac.len() * 8;
+    let mut out = [0.0; 4];
+    for (i, acc) in acc.iter().enumerate() {
+        let mut sum =
+            ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+        for (x, y) in ar.iter().zip(&b[i][rest..]) {
+            sum += x * y;
+        }
+        out[i] = sum;
+    }
+    out
+}
+
 /// `∇²J` at one point as an operator: `v ↦ ∇²J v` in O(N M² + K M N) without forming
 /// the matrix (`K` curvature rows).
 #[derive(Clone, Debug)]
@@ -315,6 +343,31 @@ fn element_block(
                 d += curvature[p] * gs[p * mm + k] * gs[p * mm + m] * lever[p];
             }
             block[m * mm + k] = -d;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(test_support::config(128))]
+
+        /// Each of `dot4`'s four products is `dot`'s, bit for bit, for any length (the
+        /// chunks of eight and the remainder).
+        #[test]
+        fn dot4_is_four_dots_bit_for_bit(
+            v in (0usize..40).prop_flat_map(|n| prop::collection::vec(-1e3..1e3f64, 5 * n))
+        ) {
+            let n = v.len() / 5;
+            let (a, b) = v.split_at(n);
+            let b: [&[f64]; 4] = std::array::from_fn(|i| &b[i * n..(i + 1) * n]);
+            let four = dot4(a, b);
+            for i in 0..4 {
+                prop_assert_eq!(four[i].to_bits(), dot(a, b[i]).to_bits());
+            }
         }
     }
 }

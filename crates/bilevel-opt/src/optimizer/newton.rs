@@ -26,7 +26,7 @@
 //! activations away from the start and then back.
 
 use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
-use crate::hessian::{HessianOperator, dot};
+use crate::hessian::{HessianOperator, dot, dot4};
 use crate::problem::{Evaluation, Problem};
 use muscle_energy::Activations;
 use nalgebra::{DMatrix, DVector};
@@ -101,6 +101,7 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
     let scratch = RefCell::new(Scratch::default());
     'outer: while residual > tol && iterations < budget {
         let h = problem.hessian_operator(&eval);
+        scratch.borrow_mut().grams.clear();
         let forcing = residual.powf(1.5).clamp(CG_TOLERANCE, CG_LOOSEST);
         loop {
             if nu > MAX_DAMPING * l {
@@ -401,6 +402,61 @@ struct Scratch {
     z: Vec<f64>,
     p: Vec<f64>,
     ap: Vec<f64>,
+    /// Gram matrices of the current Hessian's task rows ([`gram`]).
+    grams: Vec<Gram>,
+}
+
+/// The task rows restricted to a free set and their Gram matrix.
+#[derive(Clone)]
+struct Gram {
+    free: Vec<usize>,
+    /// `G_F`, row-major `K × n_F`.
+    rows: Vec<f64>,
+    /// `G_F G_Fᵀ`, row-major `K × K`.
+    gram: Vec<f64>,
+}
+
+/// Gram matrices kept per Hessian: the active-set step's first free set is the same for
+/// every damping tried at one iterate.
+const GRAMS_KEPT: usize = 4;
+
+/// `G_F` and `G_F G_Fᵀ` for the free set `free` of `op`, from the scratch's cache of the
+/// current Hessian when it holds that free set. Each entry is [`dot`] of two rows (one
+/// triangle computed, four rows at a time).
+fn gram(op: &HessianOperator, scratch: &RefCell<Scratch>, free: &[usize]) -> Gram {
+    if let Some(hit) = scratch.borrow().grams.iter().find(|g| g.free == free) {
+        return hit.clone();
+    }
+    let (k, rows) = op.rows();
+    let n = op.dimension();
+    let nf = free.len();
+    let mut g = Vec::with_capacity(k * nf);
+    for r in 0..k {
+        g.extend(free.iter().map(|&i| rows[r * n + i]));
+    }
+    let row = |a: usize| &g[a * nf..(a + 1) * nf];
+    let mut gram = vec![0.0; k * k];
+    for a in 0..k {
+        let mut b = a;
+        while b + 4 <= k {
+            let d = dot4(row(a), [row(b), row(b + 1), row(b + 2), row(b + 3)]);
+            for (i, d) in d.into_iter().enumerate() {
+                (gram[a * k + b + i], gram[(b + i) * k + a]) = (d, d);
+            }
+            b += 4;
+        }
+        for b in b..k {
+            let d = dot(row(a), row(b));
+            (gram[a * k + b], gram[b * k + a]) = (d, d);
+        }
+    }
+    let entry = Gram { free: free.to_vec(), rows: g, gram };
+    let grams = &mut scratch.borrow_mut().grams;
+    if grams.len() == GRAMS_KEPT {
+        grams.remove(0);
+    }
+    grams.push(entry.clone());
+    entry
 }
 
 /// `v` cleared and resized to `n` zeros (no allocation once it has held `n`).
@@ -418,17 +474,10 @@ impl<'a> Factor<'a> {
         nu: f64,
         tolerance: f64,
     ) -> Self {
-        let (k, rows) = op.rows();
-        let n = op.dimension();
-        let nf = free.len();
-        let mut g = Vec::with_capacity(k * nf);
-        for r in 0..k {
-            g.extend(free.iter().map(|&i| rows[r * n + i]));
-        }
+        let k = op.rows().0;
+        let Gram { rows: g, gram, .. } = gram(op, scratch, free);
         let c = op.element_length() + nu;
-        let s = DMatrix::from_fn(k, k, |a, b| {
-            dot(&g[a * nf..(a + 1) * nf], &g[b * nf..(b + 1) * nf]) + if a == b { c } else { 0.0 }
-        });
+        let s = DMatrix::from_fn(k, k, |a, b| gram[a * k + b] + if a == b { c } else { 0.0 });
         // Positive definite for finite rows; NaN rows surface in CG instead.
         let schur = if k > 0 { s.cholesky() } else { None };
         Self { op, scratch, free: free.to_vec(), nu, tolerance, rows: g, schur }
@@ -474,7 +523,7 @@ impl<'a> Factor<'a> {
         let nf = self.free.len();
         let n = self.op.dimension();
         let w = &mut *self.scratch.borrow_mut();
-        let Scratch { full, image, small, r, z, p, ap } = w;
+        let Scratch { full, image, small, r, z, p, ap, .. } = w;
         let r = zeroed(r, nf);
         for (r, &i) in r.iter_mut().zip(&self.free) {
             *r = -g[i];
