@@ -84,6 +84,13 @@ impl Task for Reach {
             .collect()
     }
 
+    /// 1e-2: each relaxation's `μ_tip` is 100× the last one's, so the next stage starts at
+    /// a KKT residual near 1 however closely this one was solved; its optimum only has to
+    /// be in the next stage's basin (the default 1e-3 costs about one step more per stage).
+    fn relaxation_tolerance(&self) -> f64 {
+        1e-2
+    }
+
     fn add_curvature(&self, _arm: &Arm, poses: &[Pose], rows: &mut Vec<CurvatureRow>) {
         // The tip cost is quadratic in r_N: its Hessian μ diag(1, 1, 0) exactly.
         let node = poses.len() - 1;

@@ -97,6 +97,13 @@ pub trait Task: Send + Sync + Debug {
     fn relaxations(&self) -> Vec<Box<dyn Task>> {
         Vec::new()
     }
+
+    /// The KKT residual (dimensionless, see [`crate::kkt_residual`]) to which the default
+    /// optimiser solves this task when it is one of another's [`Task::relaxations`],
+    /// before moving to the next. Default 1e-3.
+    fn relaxation_tolerance(&self) -> f64 {
+        1e-3
+    }
 }
 
 /// The sum of several tasks (e.g. a reach plus obstacles).

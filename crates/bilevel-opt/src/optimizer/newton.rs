@@ -20,8 +20,9 @@
 //! on the same free block) are tried first — and `ν` follows Nielsen's gain-ratio rule.
 //! Trials re-solve the statics only where the activations changed
 //! ([`Problem::evaluate_near`]). A trial whose statics fail is rejected like any other. The
-//! task's [`crate::Task::relaxations`] are solved first (continuation), each to a KKT
-//! residual of 1e-3, each stage with the full iteration budget; from a start near the
+//! task's [`crate::Task::relaxations`] are solved first (continuation), each to the KKT
+//! residual of its [`crate::Task::relaxation_tolerance`], each stage with the full
+//! iteration budget; from a start near the
 //! optimum (`near`) only the last of them, as the easier ones would first pull the
 //! activations away from the start and then back.
 
@@ -38,8 +39,6 @@ const MAX_DAMPING: f64 = 1e16;
 const ACCEPT: f64 = 1e-4;
 /// Second-order corrections tried on a rejected trial before raising the damping.
 const CORRECTIONS: usize = 2;
-/// KKT tolerance of the continuation stages ([`crate::Task::relaxations`]).
-const STAGE_TOLERANCE: f64 = 1e-3;
 /// Times the active-set step re-solves after fixing the variables its Newton step carries
 /// out of `[0, 1]`.
 const FIXING_ROUNDS: usize = 8;
@@ -59,7 +58,7 @@ pub(super) fn run(
     let relaxations = problem.relaxations();
     let skipped = if near { relaxations.len().saturating_sub(1) } else { 0 };
     for relaxed in relaxations.into_iter().skip(skipped) {
-        let tol = options.tolerance.max(STAGE_TOLERANCE);
+        let tol = options.tolerance.max(relaxed.task().relaxation_tolerance());
         let eval = match reached.take() {
             Some(e) => relaxed.reevaluate(e),
             None => match relaxed.evaluate(start) {
