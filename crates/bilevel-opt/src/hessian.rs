@@ -241,11 +241,12 @@ impl Problem {
         let eq = &eval.equilibrium;
         let alpha = eval.activations.as_slice();
         let mut blocks = vec![0.0; ne * mm * mm];
+        let levers = statics_solver::solve_stiffnesses(&eq.stiffness, &eval.strain_gradient);
         for (j, block) in blocks.chunks_exact_mut(mm * mm).enumerate() {
             let el = self.energy().element(j);
             let u = &alpha[j * mm..(j + 1) * mm];
             let s = eval.sensitivity.element(j);
-            let v = statics_solver::solve_stiffness(&eq.stiffness[j], &eval.strain_gradient[j]);
+            let v = levers[j];
             let (u, w) = (&u[..mm], &eq.strains[j]);
             match mm {
                 3 => {

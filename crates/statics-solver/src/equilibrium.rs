@@ -105,18 +105,9 @@ impl Equilibrium {
     /// `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j` at this equilibrium.
     pub fn sensitivity(&self, energy: &StoredEnergy) -> Sensitivity {
         let m = energy.muscle_count();
-        let mut columns = Vec::with_capacity(m * self.strains.len());
-        for (j, (w, q)) in self.strains.iter().zip(&self.stiffness).enumerate() {
-            let el = energy.element(j);
-            let ldlt = Ldlt::of(q);
-            for k in 0..m {
-                let rhs = el.muscle_stress(w, k);
-                columns.push(-match &ldlt {
-                    Some(f) => f.solve_vector(&rhs),
-                    None => solve_stiffness(q, &rhs),
-                });
-            }
-        }
+        let mut columns = vec![Vector3::zeros(); m * self.strains.len()];
+        let rhs = |j: usize, k: usize| energy.element(j).muscle_stress(&self.strains[j], k);
+        solve_in_lanes(&self.stiffness, m, rhs, |j, k, x| columns[j * m + k] = -x);
         Sensitivity { muscles: m, columns }
     }
 }
@@ -125,6 +116,53 @@ impl Equilibrium {
 /// always at an equilibrium), LU otherwise, and zero if `Q` is singular.
 pub fn solve_stiffness(q: &Matrix3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
     solve_positive_definite(q, b).unwrap_or_else(|| q.lu().solve(b).unwrap_or_else(Vector3::zeros))
+}
+
+/// [`solve_stiffness`]`(q[j], b[j])` for every `j`, [`LANES`] matrices at a time (the
+/// same numbers, bit for bit: the lanes do the one-matrix LDLᵀ's operations).
+pub fn solve_stiffnesses(q: &[Matrix3<f64>], b: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+    assert_eq!(q.len(), b.len(), "solve_stiffnesses: as many right-hand sides as matrices");
+    let mut out = vec![Vector3::zeros(); q.len()];
+    solve_in_lanes(q, 1, |j, _| b[j], |j, _, x| out[j] = x);
+    out
+}
+
+/// `Q_j⁻¹ rhs(j, k)` handed to `out(j, k, ·)` for every matrix `q[j]` and `k < columns`:
+/// each `Q_j` factored once, [`LANES`] at a time, [`solve_stiffness`] bit for bit.
+fn solve_in_lanes(
+    q: &[Matrix3<f64>],
+    columns: usize,
+    rhs: impl Fn(usize, usize) -> Vector3<f64>,
+    mut out: impl FnMut(usize, usize, Vector3<f64>),
+) {
+    for start in (0..q.len()).step_by(LANES) {
+        let chunk = &q[start..(start + LANES).min(q.len())];
+        // Lanes past the end hold the identity.
+        let mut upper =
+            [[1.0; LANES], [0.0; LANES], [0.0; LANES], [1.0; LANES], [0.0; LANES], [1.0; LANES]];
+        for (l, m) in chunk.iter().enumerate() {
+            let u = [m[(0, 0)], m[(0, 1)], m[(0, 2)], m[(1, 1)], m[(1, 2)], m[(2, 2)]];
+            (0..6).for_each(|i| upper[i][l] = u[i]);
+        }
+        let (factor, positive_definite) = Ldlt::<LANES>::factor(&upper);
+        for k in 0..columns {
+            let mut b = [[0.0; LANES]; 3];
+            for l in 0..chunk.len() {
+                let v = rhs(start + l, k);
+                (b[0][l], b[1][l], b[2][l]) = (v.x, v.y, v.z);
+            }
+            let x = factor.solve(&b);
+            for (l, m) in chunk.iter().enumerate() {
+                let j = start + l;
+                let v = if positive_definite[l] {
+                    Vector3::new(x[0][l], x[1][l], x[2][l])
+                } else {
+                    solve_stiffness(m, &rhs(j, k))
+                };
+                out(j, k, v);
+            }
+        }
+    }
 }
 
 /// The equilibrium for `activations`, with the default Newton options.

@@ -23,6 +23,7 @@ pub mod spatial;
 
 pub use element::{ElementSolution, NewtonOptions, NotConverged, solve_element};
 pub use equilibrium::{
-    Equilibrium, Sensitivity, StaticsError, solve, solve_reusing, solve_stiffness, solve_with,
+    Equilibrium, Sensitivity, StaticsError, solve, solve_reusing, solve_stiffness,
+    solve_stiffnesses, solve_with,
 };
 pub use lockstep::solve_elements;

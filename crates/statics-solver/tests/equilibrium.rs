@@ -1,9 +1,13 @@
 //! The static equilibrium against the paper's propositions and MODEL.md §6.
 
 use muscle_energy::{Activations, ForceLength, LM_BOTTOM, LM_TOP, MuscleParameters};
+use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
 use rod_kinematics::{Arm, Strain};
-use statics_solver::{NewtonOptions, solve, solve_element, solve_elements, solve_reusing};
+use statics_solver::{
+    NewtonOptions, solve, solve_element, solve_elements, solve_reusing, solve_stiffness,
+    solve_stiffnesses,
+};
 use test_support::strategies::{activation, profile};
 use test_support::{config, energy, energy_with};
 
@@ -244,5 +248,51 @@ proptest! {
         let scalar: Vec<_> = jobs.iter().map(|(el, u)| solve_element(el, u, &options)).collect();
         prop_assert_eq!(&solve_elements::<8>(&jobs, &options), &scalar);
         prop_assert_eq!(&solve_elements::<3>(&jobs, &options), &scalar);
+    }
+}
+
+proptest! {
+    #![proptest_config(config(128))]
+
+    /// Solving many element stiffnesses at once, eight to a set of lanes, gives each
+    /// `solve_stiffness` bit for bit: for any count (a partial last set), and for
+    /// indefinite matrices (the one-matrix fallback).
+    #[test]
+    fn stiffness_solves_in_lanes_equal_the_one_matrix_solves_bit_for_bit(
+        entries in prop::collection::vec(prop::array::uniform9(-2.0..2.0f64), 0..20)
+    ) {
+        let q: Vec<Matrix3<f64>> = entries
+            .iter()
+            .map(|e| {
+                let a = Matrix3::from_row_slice(e);
+                // Symmetric; positive definite unless the shift is small.
+                a.transpose() * a + Matrix3::identity() * (e[0] - 0.5)
+            })
+            .collect();
+        let b: Vec<Vector3<f64>> =
+            entries.iter().map(|e| Vector3::new(e[8], e[3] - e[1], 1.0)).collect();
+        let lanes = solve_stiffnesses(&q, &b);
+        for j in 0..q.len() {
+            let one = solve_stiffness(&q[j], &b[j]);
+            prop_assert_eq!(lanes[j].map(f64::to_bits), one.map(f64::to_bits), "matrix {}", j);
+        }
+    }
+
+    /// The sensitivity `∂w_j/∂α_mj = −Q_j⁻¹ ∂P_j/∂α_mj`, computed in lanes, is the one-element
+    /// solve of each column, bit for bit.
+    #[test]
+    fn sensitivity_columns_are_the_one_element_solves_bit_for_bit(
+        top in profile(19), bottom in profile(19), tm in profile(19)
+    ) {
+        let e = energy(19);
+        let eq = solve(&e, &Activations::from_profiles(&[top, bottom, tm]).unwrap()).unwrap();
+        let sens = eq.sensitivity(&e);
+        for j in 0..19 {
+            for k in 0..3 {
+                let rhs = e.element(j).muscle_stress(&eq.strains[j], k);
+                let one = -solve_stiffness(&eq.stiffness[j], &rhs);
+                prop_assert_eq!(sens.get(j, k).map(f64::to_bits), one.map(f64::to_bits));
+            }
+        }
     }
 }
