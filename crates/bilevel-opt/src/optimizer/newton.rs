@@ -22,9 +22,8 @@
 //! ([`Problem::evaluate_near`]). A trial whose statics fail is rejected like any other. The
 //! task's [`crate::Task::relaxations`] are solved first (continuation), each to the KKT
 //! residual of its [`crate::Task::relaxation_tolerance`], each stage with the full
-//! iteration budget; from a start near the
-//! optimum (`near`) only the last of them, as the easier ones would first pull the
-//! activations away from the start and then back.
+//! iteration budget; from a start near the optimum (`near`) only the last of them, as the
+//! easier ones would first pull the activations away from the start and then back.
 
 use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
 use crate::hessian::{HessianOperator, dot, dot4};
