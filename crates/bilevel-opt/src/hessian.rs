@@ -17,7 +17,9 @@
 
 use crate::problem::{Evaluation, Problem};
 use faer::Mat;
-use nalgebra::Vector2;
+use muscle_energy::ElementEnergy;
+use nalgebra::{Vector2, Vector3};
+use rod_kinematics::Strain;
 
 /// `a · b` with eight partial sums, so that it vectorises (a single running sum is one
 /// long dependency chain: 4 cycles per element).
@@ -36,6 +38,34 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
         sum += x * y;
     }
     sum
+}
+
+/// `[a · b_0, …, a · b_3]`, each bit for bit [`dot`]`(a, b_i)` (the same partial sums in
+/// the same order), with `a` loaded once for the four.
+pub(crate) fn dot4(a: &[f64], b: [&[f64]; 4]) -> [f64; 4] {
+    assert!(b.iter().all(|b| b.len() == a.len()), "dot4: lengths differ");
+    let (ac, ar) = a.as_chunks::<8>();
+    let bc = b.map(|b| b.as_chunks::<8>().0);
+    let mut acc = [[0.0; 8]; 4];
+    for (c, x) in ac.iter().enumerate() {
+        for (i, acc) in acc.iter_mut().enumerate() {
+            let y = &bc[i][c];
+            for k in 0..8 {
+                acc[k] += x[k] * y[k];
+            }
+        }
+    }
+    let rest = ac.len() * 8;
+    let mut out = [0.0; 4];
+    for (i, acc) in acc.iter().enumerate() {
+        let mut sum =
+            ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+        for (x, y) in ar.iter().zip(&b[i][rest..]) {
+            sum += x * y;
+        }
+        out[i] = sum;
+    }
+    out
 }
 
 /// `∇²J` at one point as an operator: `v ↦ ∇²J v` in O(N M² + K M N) without forming
@@ -111,30 +141,31 @@ impl HessianOperator {
         // then a suffix sum. The forward pass parks φ_j and z_j = F_j φ_j + (U v)_j in
         // out[j][0..2]; the backward pass reads them before writing out[j].
         let mut prefix = 0.0;
-        for j in 0..self.elements {
+        let forward = v.iter().zip(sk).zip(cross).zip(&self.bend).zip(out.iter_mut());
+        for ((((x, skj), crj), bend), o) in forward {
             let (mut a, mut c) = (0.0, 0.0);
             for m in 0..M {
-                a += sk[j][m] * v[j][m];
-                c += cross[j][m] * v[j][m];
+                a += skj[m] * x[m];
+                c += crj[m] * x[m];
             }
             let phi = l * (prefix + 0.5 * a);
             prefix += a;
-            out[j][0] = phi;
-            out[j][1] = self.bend[j] * phi + c;
+            o[0] = phi;
+            o[1] = bend * phi + c;
         }
         let mut suffix = 0.0;
-        for i in (0..self.elements).rev() {
-            let (phi, z) = (out[i][0], out[i][1]);
+        let backward = v.iter().zip(sk).zip(cross).zip(blocks.chunks_exact(M)).zip(out.iter_mut());
+        for ((((x, skj), crj), block), o) in backward.rev() {
+            let (phi, z) = (o[0], o[1]);
             let psi = l * (suffix + 0.5 * z);
             suffix += z;
-            let x = &v[i];
             for m in 0..M {
-                let row = &blocks[i * M + m];
+                let row = &block[m];
                 let mut acc = l * x[m];
                 for k in 0..M {
                     acc += row[k] * x[k];
                 }
-                out[i][m] = acc + (sk[i][m] * psi + cross[i][m] * phi);
+                o[m] = acc + (skj[m] * psi + crj[m] * phi);
             }
         }
     }
@@ -202,39 +233,34 @@ impl Problem {
 
     /// `∇²J` at `eval` as an operator.
     pub fn hessian_operator(&self, eval: &Evaluation) -> HessianOperator {
-        let (row_count, rows) = self.curvature_jacobian(eval);
+        let trig = crate::adjoint::midpoint_trig(self.arm().element_length(), &eval.equilibrium);
+        let (row_count, rows) = self.curvature_jacobian_with(eval, &trig);
         let mm = self.muscles();
         let ne = self.energy().elements();
         let l = self.arm().element_length();
         let eq = &eval.equilibrium;
         let alpha = eval.activations.as_slice();
         let mut blocks = vec![0.0; ne * mm * mm];
-        // Per fibre p: capacity f_l', capacity f_l'', ∂ν^p/∂w · Q⁻¹ ∂T/∂w, and
-        // gs[p][k] = ∂ν^p/∂w · ∂w/∂α_k.
-        let (mut slope, mut curvature, mut lever) = (vec![0.0; mm], vec![0.0; mm], vec![0.0; mm]);
-        let mut gs = vec![0.0; mm * mm];
-        for j in 0..ne {
+        let levers = statics_solver::solve_stiffnesses(&eq.stiffness, &eval.strain_gradient);
+        for (j, block) in blocks.chunks_exact_mut(mm * mm).enumerate() {
             let el = self.energy().element(j);
+            let u = &alpha[j * mm..(j + 1) * mm];
             let s = eval.sensitivity.element(j);
-            let v = statics_solver::solve_stiffness(&eq.stiffness[j], &eval.strain_gradient[j]);
-            let w = &eq.strains[j];
-            for (p, f) in el.fibers.iter().enumerate() {
-                let z = f.stretch(w);
-                slope[p] = f.capacity * f.curve.slope(z);
-                curvature[p] = alpha[j * mm + p] * f.capacity * f.curve.second_slope(z);
-                lever[p] = f.gradient.dot(&v);
-                for k in 0..mm {
-                    gs[p * mm + k] = f.gradient.dot(&s[k]);
+            let v = levers[j];
+            let (u, w) = (&u[..mm], &eq.strains[j]);
+            match mm {
+                3 => {
+                    let (mut a, mut b, mut c, mut d) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 9]);
+                    let t =
+                        FibreTerms { slope: &mut a, curvature: &mut b, lever: &mut c, gs: &mut d };
+                    element_block(&el, &u[..3], &s[..3], w, &v, &mut block[..9], t);
                 }
-            }
-            for m in 0..mm {
-                for k in 0..mm {
-                    let mut d =
-                        slope[k] * lever[k] * gs[k * mm + m] + slope[m] * lever[m] * gs[m * mm + k];
-                    for p in 0..mm {
-                        d += curvature[p] * gs[p * mm + k] * gs[p * mm + m] * lever[p];
-                    }
-                    blocks[(j * mm + m) * mm + k] = -d;
+                _ => {
+                    let (mut a, mut b, mut c) = (vec![0.0; mm], vec![0.0; mm], vec![0.0; mm]);
+                    let mut d = vec![0.0; mm * mm];
+                    let t =
+                        FibreTerms { slope: &mut a, curvature: &mut b, lever: &mut c, gs: &mut d };
+                    element_block(&el, u, s, w, &v, block, t);
                 }
             }
         }
@@ -249,8 +275,7 @@ impl Problem {
         let mut cross = vec![0.0; ne * mm];
         let mut curvature_rows = vec![0.0; ne * mm];
         for j in 0..ne {
-            let theta_bar = eq.poses[j].theta + 0.5 * l * eq.strains[j].kappa;
-            let (sn, cs) = theta_bar.sin_cos();
+            let (sn, cs) = trig[j];
             let dr = eq.poses[j + 1].position() - eq.poses[j].position();
             let lam = lambda[j];
             // ∂²(Λ·ℓR(θ̄)ν)/∂ν_k∂θ̄ = ℓ Λ·R'(θ̄)e_k.
@@ -272,6 +297,78 @@ impl Problem {
             bend,
             rows,
             row_count,
+        }
+    }
+}
+
+/// Work arrays of [`element_block`], one entry per fibre `p` (and `gs` per fibre and muscle).
+struct FibreTerms<'a> {
+    /// `c_p f_l'(ν^p)`.
+    slope: &'a mut [f64],
+    /// `α_p c_p f_l''(ν^p)`.
+    curvature: &'a mut [f64],
+    /// `∂ν^p/∂w · Q⁻¹ ∂T/∂w`.
+    lever: &'a mut [f64],
+    /// `gs[p][k] = ∂ν^p/∂w · ∂w/∂α_k` (row-major `M × M`).
+    gs: &'a mut [f64],
+}
+
+/// `D_j` (row-major `M × M`, into `block`) of one element with activations `u`,
+/// sensitivity columns `s`, strain `w` and `v = Q_j⁻¹ ∂T/∂w_j`. Inlined, so that with
+/// `M = 3` known at the call the loops are unrolled.
+#[inline(always)]
+fn element_block(
+    el: &ElementEnergy<'_>,
+    u: &[f64],
+    s: &[Vector3<f64>],
+    w: &Strain,
+    v: &Vector3<f64>,
+    block: &mut [f64],
+    t: FibreTerms<'_>,
+) {
+    let mm = u.len();
+    for (p, f) in el.fibers[..mm].iter().enumerate() {
+        let z = f.stretch(w);
+        t.slope[p] = f.capacity * f.curve.slope(z);
+        t.curvature[p] = u[p] * f.capacity * f.curve.second_slope(z);
+        t.lever[p] = f.gradient.dot(v);
+        for k in 0..mm {
+            t.gs[p * mm + k] = f.gradient.dot(&s[k]);
+        }
+    }
+    let (slope, curvature, lever, gs) = (&*t.slope, &*t.curvature, &*t.lever, &*t.gs);
+    for m in 0..mm {
+        for k in 0..mm {
+            let mut d = slope[k] * lever[k] * gs[k * mm + m] + slope[m] * lever[m] * gs[m * mm + k];
+            for p in 0..mm {
+                d += curvature[p] * gs[p * mm + k] * gs[p * mm + m] * lever[p];
+            }
+            block[m * mm + k] = -d;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(test_support::config(128))]
+
+        /// Each of `dot4`'s four products is `dot`'s, bit for bit, for any length (the
+        /// chunks of eight and the remainder).
+        #[test]
+        fn dot4_is_four_dots_bit_for_bit(
+            v in (0usize..40).prop_flat_map(|n| prop::collection::vec(-1e3..1e3f64, 5 * n))
+        ) {
+            let n = v.len() / 5;
+            let (a, b) = v.split_at(n);
+            let b: [&[f64]; 4] = std::array::from_fn(|i| &b[i * n..(i + 1) * n]);
+            let four = dot4(a, b);
+            for i in 0..4 {
+                prop_assert_eq!(four[i].to_bits(), dot(a, b[i]).to_bits());
+            }
         }
     }
 }

@@ -20,16 +20,17 @@
 //! on the same free block) are tried first — and `ν` follows Nielsen's gain-ratio rule.
 //! Trials re-solve the statics only where the activations changed
 //! ([`Problem::evaluate_near`]). A trial whose statics fail is rejected like any other. The
-//! task's [`crate::Task::relaxations`] are solved first (continuation), each to a KKT
-//! residual of 1e-3, each stage with the full iteration budget; from a start near the
-//! optimum (`near`) only the last of them, as the easier ones would first pull the
-//! activations away from the start and then back.
+//! task's [`crate::Task::relaxations`] are solved first (continuation), each to the KKT
+//! residual of its [`crate::Task::relaxation_tolerance`], each stage with the full
+//! iteration budget; from a start near the optimum (`near`) only the last of them, as the
+//! easier ones would first pull the activations away from the start and then back.
 
 use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
-use crate::hessian::{HessianOperator, dot};
+use crate::hessian::{HessianOperator, dot, dot4};
 use crate::problem::{Evaluation, Problem};
 use muscle_energy::Activations;
 use nalgebra::{DMatrix, DVector};
+use std::cell::RefCell;
 
 /// Largest damping relative to `ℓ` before the method declares it cannot make progress.
 const MAX_DAMPING: f64 = 1e16;
@@ -37,8 +38,6 @@ const MAX_DAMPING: f64 = 1e16;
 const ACCEPT: f64 = 1e-4;
 /// Second-order corrections tried on a rejected trial before raising the damping.
 const CORRECTIONS: usize = 2;
-/// KKT tolerance of the continuation stages ([`crate::Task::relaxations`]).
-const STAGE_TOLERANCE: f64 = 1e-3;
 /// Times the active-set step re-solves after fixing the variables its Newton step carries
 /// out of `[0, 1]`.
 const FIXING_ROUNDS: usize = 8;
@@ -58,7 +57,7 @@ pub(super) fn run(
     let relaxations = problem.relaxations();
     let skipped = if near { relaxations.len().saturating_sub(1) } else { 0 };
     for relaxed in relaxations.into_iter().skip(skipped) {
-        let tol = options.tolerance.max(STAGE_TOLERANCE);
+        let tol = options.tolerance.max(relaxed.task().relaxation_tolerance());
         let eval = match reached.take() {
             Some(e) => relaxed.reevaluate(e),
             None => match relaxed.evaluate(start) {
@@ -97,8 +96,10 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
     let mut nu = 1e-6 * l;
     let mut growth = 2.0;
     let mut residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
+    let scratch = RefCell::new(Scratch::default());
     'outer: while residual > tol && iterations < budget {
         let h = problem.hessian_operator(&eval);
+        scratch.borrow_mut().grams.clear();
         let forcing = residual.powf(1.5).clamp(CG_TOLERANCE, CG_LOOSEST);
         loop {
             if nu > MAX_DAMPING * l {
@@ -107,7 +108,7 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
             // The most negative curvature `pᵀ(H_FF + νI)p / pᵀp` CG met, if any.
             let mut indefinite: Option<f64> = None;
             for kind in [StepKind::ActiveSet, StepKind::Cauchy] {
-                let (step, factor) = match propose(kind, &h, &eval, l, nu, forcing) {
+                let (step, factor) = match propose(kind, &h, &scratch, &eval, l, nu, forcing) {
                     Ok(proposal) => proposal,
                     Err(Indefinite { curvature }) => {
                         // `min` keeps the number when CG's arithmetic broke down (NaN).
@@ -159,6 +160,7 @@ enum StepKind {
 fn propose<'h>(
     kind: StepKind,
     h: &'h HessianOperator,
+    scratch: &'h RefCell<Scratch>,
     eval: &Evaluation,
     l: f64,
     nu: f64,
@@ -177,7 +179,7 @@ fn propose<'h>(
             let mut round = 1;
             let mut guess: Option<Vec<f64>> = None;
             loop {
-                let factor = Factor::new(h, &free, nu, forcing);
+                let factor = Factor::new(h, scratch, &free, nu, forcing);
                 // The model's gradient at the fixed moves `base` (none in the first round).
                 let mut rhs = if round == 1 { vec![0.0; n] } else { h.apply(&base) };
                 for i in 0..n {
@@ -220,7 +222,7 @@ fn propose<'h>(
             let at_cauchy: Vec<f64> = x.iter().zip(&cauchy).map(|(a, d)| a + d).collect();
             let free: Vec<usize> =
                 (0..n).filter(|&i| at_cauchy[i] > 0.0 && at_cauchy[i] < 1.0).collect();
-            let factor = Factor::new(h, &free, nu, forcing);
+            let factor = Factor::new(h, scratch, &free, nu, forcing);
             let mut model_gradient = h.apply(&cauchy);
             for i in 0..n {
                 model_gradient[i] += g[i] + nu * cauchy[i];
@@ -361,6 +363,7 @@ fn finish(
 /// preconditioned spectrum is clustered near 1 and CG needs few iterations.
 struct Factor<'a> {
     op: &'a HessianOperator,
+    scratch: &'a RefCell<Scratch>,
     free: Vec<usize>,
     nu: f64,
     /// The relative residual at which CG stops.
@@ -382,63 +385,127 @@ const CG_TOLERANCE: f64 = 1e-6;
 /// The loosest (far from it).
 const CG_LOOSEST: f64 = 1e-2;
 
-/// Work vectors of one CG solve.
+/// Work vectors of the CG solves, reused by every solve of one [`minimise`] (sized on
+/// each use).
+#[derive(Default)]
 struct Scratch {
+    /// A vector over all variables, zero off the free ones, and its image under `H`.
     full: Vec<f64>,
     image: Vec<f64>,
+    /// `G_F r`, one entry per curvature row.
     small: DVector<f64>,
+    /// CG's residual, preconditioned residual, direction and its image, on the free
+    /// variables.
+    r: Vec<f64>,
+    z: Vec<f64>,
+    p: Vec<f64>,
+    ap: Vec<f64>,
+    /// Gram matrices of the current Hessian's task rows ([`gram`]).
+    grams: Vec<Gram>,
+}
+
+/// The task rows restricted to a free set and their Gram matrix.
+#[derive(Clone)]
+struct Gram {
+    free: Vec<usize>,
+    /// `G_F`, row-major `K × n_F`.
+    rows: Vec<f64>,
+    /// `G_F G_Fᵀ`, row-major `K × K`.
+    gram: Vec<f64>,
+}
+
+/// Gram matrices kept per Hessian: the active-set step's first free set is the same for
+/// every damping tried at one iterate.
+const GRAMS_KEPT: usize = 4;
+
+/// `G_F` and `G_F G_Fᵀ` for the free set `free` of `op`, from the scratch's cache of the
+/// current Hessian when it holds that free set. Each entry is [`dot`] of two rows (one
+/// triangle computed, four rows at a time).
+fn gram(op: &HessianOperator, scratch: &RefCell<Scratch>, free: &[usize]) -> Gram {
+    if let Some(hit) = scratch.borrow().grams.iter().find(|g| g.free == free) {
+        return hit.clone();
+    }
+    let (k, rows) = op.rows();
+    let n = op.dimension();
+    let nf = free.len();
+    let mut g = Vec::with_capacity(k * nf);
+    for r in 0..k {
+        g.extend(free.iter().map(|&i| rows[r * n + i]));
+    }
+    let row = |a: usize| &g[a * nf..(a + 1) * nf];
+    let mut gram = vec![0.0; k * k];
+    for a in 0..k {
+        let mut b = a;
+        while b + 4 <= k {
+            let d = dot4(row(a), [row(b), row(b + 1), row(b + 2), row(b + 3)]);
+            for (i, d) in d.into_iter().enumerate() {
+                (gram[a * k + b + i], gram[(b + i) * k + a]) = (d, d);
+            }
+            b += 4;
+        }
+        for b in b..k {
+            let d = dot(row(a), row(b));
+            (gram[a * k + b], gram[b * k + a]) = (d, d);
+        }
+    }
+    let entry = Gram { free: free.to_vec(), rows: g, gram };
+    let grams = &mut scratch.borrow_mut().grams;
+    if grams.len() == GRAMS_KEPT {
+        grams.remove(0);
+    }
+    grams.push(entry.clone());
+    entry
+}
+
+/// `v` cleared and resized to `n` zeros (no allocation once it has held `n`).
+fn zeroed(v: &mut Vec<f64>, n: usize) -> &mut [f64] {
+    v.clear();
+    v.resize(n, 0.0);
+    v
 }
 
 impl<'a> Factor<'a> {
-    fn new(op: &'a HessianOperator, free: &[usize], nu: f64, tolerance: f64) -> Self {
-        let (k, rows) = op.rows();
-        let n = op.dimension();
-        let nf = free.len();
-        let mut g = Vec::with_capacity(k * nf);
-        for r in 0..k {
-            g.extend(free.iter().map(|&i| rows[r * n + i]));
-        }
+    fn new(
+        op: &'a HessianOperator,
+        scratch: &'a RefCell<Scratch>,
+        free: &[usize],
+        nu: f64,
+        tolerance: f64,
+    ) -> Self {
+        let k = op.rows().0;
+        let Gram { rows: g, gram, .. } = gram(op, scratch, free);
         let c = op.element_length() + nu;
-        let s = DMatrix::from_fn(k, k, |a, b| {
-            dot(&g[a * nf..(a + 1) * nf], &g[b * nf..(b + 1) * nf]) + if a == b { c } else { 0.0 }
-        });
+        let s = DMatrix::from_fn(k, k, |a, b| gram[a * k + b] + if a == b { c } else { 0.0 });
         // Positive definite for finite rows; NaN rows surface in CG instead.
         let schur = if k > 0 { s.cholesky() } else { None };
-        Self { op, free: free.to_vec(), nu, tolerance, rows: g, schur }
-    }
-
-    fn scratch(&self) -> Scratch {
-        Scratch {
-            full: vec![0.0; self.op.dimension()],
-            image: vec![0.0; self.op.dimension()],
-            small: DVector::zeros(self.op.rows().0),
-        }
+        Self { op, scratch, free: free.to_vec(), nu, tolerance, rows: g, schur }
     }
 
     /// `out = ((ℓ + ν) I + G_Fᵀ G_F)⁻¹ r` by Woodbury.
-    fn precondition(&self, r: &[f64], out: &mut [f64], w: &mut Scratch) {
+    fn precondition(&self, r: &[f64], out: &mut [f64], small: &mut DVector<f64>) {
         let c = self.op.element_length() + self.nu;
         let nf = self.free.len();
         out.iter_mut().zip(r).for_each(|(o, x)| *o = x / c);
         let Some(schur) = &self.schur else { return };
-        for (k, y) in w.small.iter_mut().enumerate() {
+        for (k, y) in small.iter_mut().enumerate() {
             *y = dot(&self.rows[k * nf..(k + 1) * nf], r);
         }
-        schur.solve_mut(&mut w.small);
-        for (k, y) in w.small.iter().enumerate() {
+        schur.solve_mut(small);
+        for (k, y) in small.iter().enumerate() {
             let row = &self.rows[k * nf..(k + 1) * nf];
             out.iter_mut().zip(row).for_each(|(o, a)| *o -= a * y / c);
         }
     }
 
     /// `out = (H_FF + ν I) p`.
-    fn apply(&self, p: &[f64], out: &mut [f64], w: &mut Scratch) {
+    /// `full` must be zero off the free variables.
+    fn apply(&self, p: &[f64], out: &mut [f64], full: &mut [f64], image: &mut [f64]) {
         for (f, &i) in self.free.iter().enumerate() {
-            w.full[i] = p[f];
+            full[i] = p[f];
         }
-        self.op.apply_into(&w.full, &mut w.image);
+        self.op.apply_into(full, image);
         for (f, &i) in self.free.iter().enumerate() {
-            out[f] = w.image[i] + self.nu * p[f];
+            out[f] = image[i] + self.nu * p[f];
         }
     }
 
@@ -452,44 +519,56 @@ impl<'a> Factor<'a> {
     /// that is closer than zero.
     fn solve_from(&self, g: &[f64], guess: Option<&[f64]>) -> Result<Vec<f64>, Indefinite> {
         let nf = self.free.len();
-        let b: Vec<f64> = self.free.iter().map(|&i| -g[i]).collect();
-        let b_norm = dot(&b, &b).sqrt();
+        let n = self.op.dimension();
+        let w = &mut *self.scratch.borrow_mut();
+        let Scratch { full, image, small, r, z, p, ap, .. } = w;
+        let r = zeroed(r, nf);
+        for (r, &i) in r.iter_mut().zip(&self.free) {
+            *r = -g[i];
+        }
+        let b_norm = dot(r, r).sqrt();
         let mut x = vec![0.0; nf];
         if b_norm == 0.0 {
             return Ok(x);
         }
-        let mut w = self.scratch();
-        let mut r = b;
+        let (full, image) = (zeroed(full, n), zeroed(image, n));
+        if small.len() != self.op.rows().0 {
+            *small = DVector::zeros(self.op.rows().0);
+        }
+        let (z, p, ap) = (zeroed(z, nf), zeroed(p, nf), zeroed(ap, nf));
         if let Some(guess) = guess {
-            let x0: Vec<f64> = self.free.iter().map(|&i| guess[i]).collect();
-            let mut ax = vec![0.0; nf];
-            self.apply(&x0, &mut ax, &mut w);
-            let r0: Vec<f64> = r.iter().zip(&ax).map(|(b, a)| b - a).collect();
-            if dot(&r0, &r0).sqrt() < b_norm {
-                (x, r) = (x0, r0);
+            // `p` holds the guess and `ap` its image; `z` the residual `b − A x0`.
+            for (p, &i) in p.iter_mut().zip(&self.free) {
+                *p = guess[i];
+            }
+            self.apply(p, ap, full, image);
+            for f in 0..nf {
+                z[f] = r[f] - ap[f];
+            }
+            if dot(z, z).sqrt() < b_norm {
+                x.copy_from_slice(p);
+                r.copy_from_slice(z);
             }
         }
-        let mut z = vec![0.0; nf];
-        self.precondition(&r, &mut z, &mut w);
-        let mut p = z.clone();
-        let mut ap = vec![0.0; nf];
-        let mut rz = dot(&r, &z);
+        self.precondition(r, z, small);
+        p.copy_from_slice(z);
+        let mut rz = dot(r, z);
         for _ in 0..(nf + 20).min(1000) {
-            self.apply(&p, &mut ap, &mut w);
-            let pap = dot(&p, &ap);
+            self.apply(p, ap, full, image);
+            let pap = dot(p, ap);
             if pap.is_nan() || pap <= 0.0 {
-                return Err(Indefinite { curvature: pap / dot(&p, &p) });
+                return Err(Indefinite { curvature: pap / dot(p, p) });
             }
             let step = rz / pap;
             for f in 0..nf {
                 x[f] += step * p[f];
                 r[f] -= step * ap[f];
             }
-            if dot(&r, &r).sqrt() <= self.tolerance * b_norm {
+            if dot(r, r).sqrt() <= self.tolerance * b_norm {
                 break;
             }
-            self.precondition(&r, &mut z, &mut w);
-            let rz_new = dot(&r, &z);
+            self.precondition(r, z, small);
+            let rz_new = dot(r, z);
             let beta = rz_new / rz;
             rz = rz_new;
             for f in 0..nf {
