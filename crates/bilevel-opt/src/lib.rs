@@ -40,6 +40,7 @@ pub mod hessian;
 pub mod optimizer;
 pub mod problem;
 pub mod reach;
+pub mod spatial;
 pub mod sweep;
 pub mod task;
 

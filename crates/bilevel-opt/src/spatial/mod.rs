@@ -1,0 +1,33 @@
+//! The upper level for the arm in 3D: optimal activations of the 3D arm's muscle groups
+//! (docs/model.md, "The 3D upper level").
+//!
+//! - Problem ([`SpatialProblem`]): `J(α) = ½ Σ_j ℓ Σ_g α_gj² + T(r_N, Q_N)` over
+//!   `0 ≤ α ≤ 1` (G = 7 groups × N for `coomm`, 5 × N for `cdc2021`; a group can be held
+//!   at 0), with the reach [`SpatialReach`]: `T = ½ μ_tip |r_N − r*|²`, optionally
+//!   `+ μ_Q (3 − tr(Q_N Q*ᵀ))`.
+//! - Lower level: the pointwise 3D statics `P(w_j; α_j) = 0` (statics_solver::spatial)
+//!   and `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j`.
+//! - Gradient ([`adjoint`]): the discrete costate in position and orientation, swept from
+//!   the tip (eqs. (15)–(16) in 3D), times `∂w/∂α`: exact for the discrete `J`, O(N G).
+//! - Hessian ([`SpatialHessian`]): `ℓ I + Sᵀ H_ww S + D`, see [`hessian`].
+//! - Optimisers ([`optimize_spatial`]): projected Newton (default, [`newton`]) and the
+//!   paper's forward–backward sweep (Algorithm 1), both stopping on the planar KKT
+//!   residual `‖Π(α − ∇_L J) − α‖∞`, `∇_L J = ∇J/ℓ`.
+//!
+//! Units are SI; costs are in m (the unit of `½ ∫ α² ds`).
+
+pub mod adjoint;
+mod forward_backward;
+pub mod hessian;
+pub mod newton;
+pub mod optimizer;
+pub mod problem;
+pub mod reach;
+
+pub use hessian::SpatialHessian;
+pub use optimizer::{
+    SpatialOptimizeError, SpatialSolution, optimize_spatial, optimize_spatial_from,
+    spatial_kkt_residual,
+};
+pub use problem::{SpatialEvaluation, SpatialProblem, SpatialProblemError};
+pub use reach::{SpatialReach, TipGradient, TipOrientation};
