@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use octoarm::bilevel_opt::Method;
 use octoarm::run::{Observer, RunOptions, Shard, TaskReport, WorkspaceSummary};
-use octoarm::scenario::StaticsScenario;
+use octoarm::scenario::{SpatialReachScenario, StaticsScenario};
 use octoarm::{Error, Scenario, io};
 use paths::{default_out, default_scenario};
 use std::io::IsTerminal;
@@ -327,6 +327,11 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
     let path = args.common.scenario.unwrap_or_else(|| default_scenario(kind));
     let out = args.common.out.unwrap_or_else(|| default_out(kind));
     let quiet = args.common.quiet;
+    if kind == "reach"
+        && let Some(mut scenario) = SpatialReachScenario::load_if_spatial(&path)?
+    {
+        return reach3d(&mut scenario, args.method, args.statics_only, quiet, &path, &out);
+    }
     let mut scenario = Scenario::load(&path)?;
     if let Some(method) = args.method {
         scenario.set_method(method);
@@ -343,6 +348,52 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
         print_report(&report, files.len(), &out);
     }
     exit_code(report.failure, &bars, out)
+}
+
+/// Runs a 3D reach scenario (the optimisation; the 3D simulation is not yet available).
+fn reach3d(
+    scenario: &mut SpatialReachScenario,
+    method: Option<Method>,
+    statics_only: bool,
+    quiet: bool,
+    path: &Path,
+    out: &Path,
+) -> Result<ExitCode, Error> {
+    if let Some(method) = method {
+        let tolerance = scenario.optimizer.tolerance;
+        scenario.optimizer = octoarm::bilevel_opt::OptimizerOptions {
+            tolerance,
+            ..octoarm::bilevel_opt::OptimizerOptions::new(method)
+        };
+    }
+    let options = RunOptions { statics_only, ..RunOptions::default() };
+    let (s, files) = io::write_reach3d(scenario, &options, out)?;
+    if !quiet {
+        println!("scenario {} (3D, preset {})", path.display(), scenario.preset.name());
+        println!("reach: {}", s.status);
+        println!(
+            "{:>6} {:>26} {:>11} {:>12} {:>6} {:>6} {:>9} {:>9}",
+            "target", "position (m)", "tip error", "J (m)", "iters", "evals", "KKT", "time"
+        );
+        for (k, x) in s.solutions.iter().enumerate() {
+            let [tx, ty, tz] = x.target;
+            println!(
+                "{:>6} {:>26} {:>8.3} mm {:>12.6e} {:>6} {:>6} {:>9.2e} {:>6.1} ms{}",
+                k + 1,
+                format!("({tx:.3}, {ty:.3}, {tz:.3})"),
+                x.static_tip_error * 1e3,
+                x.cost.total,
+                x.optimizer.iterations,
+                x.optimizer.evaluations,
+                x.optimizer.kkt_residual,
+                x.optimizer.seconds * 1e3,
+                if x.optimizer.converged { "" } else { "  (not converged)" }
+            );
+        }
+        println!("wall time: optimisation {:.3} s", s.optimization_seconds);
+        println!("wrote {} files to {}", files.len(), out.display());
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Runs a tracking scenario.

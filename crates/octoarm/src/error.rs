@@ -58,6 +58,22 @@ pub enum Error {
         /// Why.
         source: bilevel_opt::OptimizeError,
     },
+    /// A 3D reach target could not be optimised.
+    #[error("3D optimisation of target {} failed: {source}", target + 1)]
+    SpatialOptimization {
+        /// Target index (0-based).
+        target: usize,
+        /// Why.
+        source: bilevel_opt::spatial::SpatialOptimizeError,
+    },
+    /// A 3D reach asked for its simulation, which does not exist yet.
+    #[error(
+        "scenario {file}: the 3D reach can only optimise for now: the simulation of the 3D arm (dynamics_sim's spatial arm) is not yet available; run with --statics-only"
+    )]
+    SpatialSimulationUnavailable {
+        /// The scenario file.
+        file: PathBuf,
+    },
     /// The grasp's reach-then-wrap plan could not be built.
     #[error("grasp plan: {0}")]
     Plan(#[from] bilevel_opt::PlanError),

@@ -5,6 +5,7 @@
 //! write into each other's files (the temporary file is removed on error).
 
 mod npz;
+mod reach3d;
 mod shapes;
 mod statics3d;
 mod task;
@@ -12,6 +13,7 @@ mod track;
 mod workspace;
 
 pub use npz::{NpyArray, npy_bytes, write_npz};
+pub use reach3d::write_reach3d;
 pub use shapes::write_shapes;
 pub use statics3d::write_statics3d;
 pub use task::write_task;

@@ -1,7 +1,7 @@
 //! Running a scenario: typed reports, no files and no printing.
 //!
 //! - [`statics`]: the equilibrium for given activations (Proposition 3);
-//!   [`statics3d`] the same for the spatial arm.
+//!   [`statics3d`] the same for the spatial arm, [`reach3d`] its optimal reach.
 //! - [`reach`], [`grasp`] ([`task`] with options and progress): optimise each target
 //!   (eq. (14)), then simulate the energy-shaping control (Proposition 2); a grasp with
 //!   the object in the simulation follows its reach-then-wrap plan ([`PlanSummary`]).
@@ -9,6 +9,7 @@
 //! - [`workspace_map`]: the optimal reach of every target of a grid.
 
 mod grasp;
+mod reach3d;
 mod statics;
 mod statics3d;
 mod task;
@@ -16,6 +17,10 @@ mod track;
 mod workspace;
 
 pub use grasp::{PlanSummary, StageSummary};
+pub use reach3d::{
+    SpatialReachParameters, SpatialReachReport, SpatialReachSummary, SpatialSolutionSummary,
+    reach3d,
+};
 pub use statics::{Parameters, StaticsSummary, pose_array, statics};
 pub use statics3d::{
     GroupParameters, SpatialParameters, SpatialStaticsReport, SpatialStaticsSummary, statics3d,

@@ -75,7 +75,7 @@ pub struct GroupParameters {
 }
 
 impl GroupParameters {
-    fn of(group: &MuscleGroup) -> Self {
+    pub(crate) fn of(group: &MuscleGroup) -> Self {
         let (kind, angles, offset_fraction, turns, law) = match &group.kind {
             GroupKind::Transverse { law } => (
                 "transverse",

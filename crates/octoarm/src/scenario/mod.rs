@@ -7,7 +7,7 @@ pub mod spatial;
 
 pub use reader::FieldError;
 use reader::{Problems, Section};
-pub use spatial::SpatialScenario;
+pub use spatial::{SpatialReachScenario, SpatialScenario};
 
 use bilevel_opt::{Grasp, Method, OptimizerOptions, Reach, Task as _};
 use dynamics_sim::{Damping, Obstacle, RecordOptions, Sampling};

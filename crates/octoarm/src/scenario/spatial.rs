@@ -7,6 +7,8 @@
 
 use super::ScenarioError;
 use super::reader::{Problems, Section, show};
+use bilevel_opt::OptimizerOptions;
+use bilevel_opt::spatial::SpatialReach;
 use muscle_energy::spatial::{Preset, SpatialEnergy};
 use muscle_energy::{Activations, MUSCLE_NAMES};
 use rod_kinematics::ArmError;
@@ -86,6 +88,170 @@ pub(super) fn from_table(
     } else {
         Err(ScenarioError::Invalid { file: path.to_path_buf(), problems: problems.0 })
     }
+}
+
+/// A 3D reach scenario: `[arm] dimension = 3` with `[task] kind = "reach"`, `targets` an
+/// array of points `[x, y, z]` (m) reached in turn, `mu_tip` (1/m), and the planar
+/// `[optimizer]` keys (`extra_starts` aside).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialReachScenario {
+    /// The file it was read from (for messages).
+    pub source: PathBuf,
+    /// `[arm] preset`.
+    pub preset: Preset,
+    /// `[arm]`: the preset's arm with the keys given overriding its values.
+    pub arm: SpatialArm,
+    /// `[task] targets`, m, in the order they are reached.
+    pub targets: Vec<[f64; 3]>,
+    /// `[task] mu_tip`, 1/m.
+    pub mu_tip: f64,
+    /// `[optimizer]`.
+    pub optimizer: OptimizerOptions,
+}
+
+impl SpatialReachScenario {
+    /// The stored energy of the preset's muscles on this arm.
+    pub fn energy(&self) -> Result<SpatialEnergy, ArmError> {
+        SpatialEnergy::preset_on(self.preset, self.arm.clone())
+    }
+
+    /// Reads `path` as a 3D reach scenario if its `[arm] dimension` is 3; `None` for a
+    /// planar scenario.
+    pub fn load_if_spatial(path: &Path) -> Result<Option<Self>, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ScenarioError::Io { file: path.to_path_buf(), source })?;
+        Self::parse_if_spatial(&text, path)
+    }
+
+    /// Checks the scenario text `text` (naming `path` in messages) as a 3D reach
+    /// scenario if its `[arm] dimension` is 3; `None` for a planar scenario.
+    pub fn parse_if_spatial(text: &str, path: &Path) -> Result<Option<Self>, ScenarioError> {
+        let table = super::parse_table(text, path)?;
+        let dimension = table
+            .get("arm")
+            .and_then(|arm| arm.as_table())
+            .and_then(|arm| arm.get("dimension"))
+            .and_then(|d| d.as_integer());
+        if dimension == Some(3) { reach_from_table(&table, path).map(Some) } else { Ok(None) }
+    }
+}
+
+/// Reads a 3D reach scenario.
+fn reach_from_table(
+    table: &toml::Table,
+    path: &Path,
+) -> Result<SpatialReachScenario, ScenarioError> {
+    let mut problems = Problems::default();
+    let p = &mut problems;
+    let mut root = Section::root(table);
+
+    let mut arm_section = root.section("arm", p);
+    arm_section.integer("dimension", 2, 2, 3, p);
+    let preset_name = arm_section.choice("preset", Preset::NAMES[0], &Preset::NAMES, p);
+    let preset = Preset::from_name(preset_name).expect("a name from Preset::NAMES");
+    let arm = read_arm(&mut arm_section, preset, p);
+    arm_section.finish(p);
+
+    for (name, why) in [
+        ("muscles", "only with [arm] dimension = 2 (the 3D arm's preset fixes the muscles)"),
+        ("damping", "only with [arm] dimension = 2 (the 3D simulation is not yet available)"),
+        ("simulation", "only with [arm] dimension = 2 (the 3D simulation is not yet available)"),
+        ("activations", "only in a statics scenario (a reach optimises the activations)"),
+    ] {
+        if root.raw(name).is_some() {
+            p.push(name, "(a table)", why);
+        }
+    }
+
+    let mut task = root.section("task", p);
+    match task.raw("kind") {
+        Some(k) if k.as_str() == Some("reach") => {}
+        other => p.push(
+            task.field("kind"),
+            other.map_or("(missing)".to_string(), show),
+            "\"reach\" for `cargo xtask reach` with [arm] dimension = 3 (\"statics\" is run by `cargo xtask statics`)",
+        ),
+    }
+    let targets = read_targets(&mut task, p);
+    let mu_tip = task.number(
+        "mu_tip",
+        SpatialReach::PAPER_MU_TIP,
+        "a finite number > 0 (1/m)",
+        |x| x > 0.0,
+        p,
+    );
+    let field = task.field("targets");
+    for (i, t) in targets.iter().enumerate() {
+        if let Err(e) = SpatialReach::new(*t, mu_tip).and_then(|r| r.validate(&arm)) {
+            p.push(format!("{field}[{i}]"), format!("{t:?}"), e.to_string());
+        }
+    }
+    task.finish(p);
+
+    let mut optimizer_section = root.section("optimizer", p);
+    let (optimizer, _) = super::read_optimizer(&mut optimizer_section, p);
+    if optimizer.extra_starts != 0 {
+        p.push(
+            optimizer_section.field("extra_starts"),
+            optimizer.extra_starts.to_string(),
+            "0 with [arm] dimension = 3 (the 3D optimiser starts from α = 0)",
+        );
+    }
+    optimizer_section.finish(p);
+    root.finish(p);
+
+    if problems.0.is_empty() {
+        Ok(SpatialReachScenario {
+            source: path.to_path_buf(),
+            preset,
+            arm,
+            targets,
+            mu_tip,
+            optimizer,
+        })
+    } else {
+        Err(ScenarioError::Invalid { file: path.to_path_buf(), problems: problems.0 })
+    }
+}
+
+/// `targets`: at least one point `[x, y, z]` of finite numbers (m).
+fn read_targets(s: &mut Section<'_>, p: &mut Problems) -> Vec<[f64; 3]> {
+    let field = s.field("targets");
+    let allowed = "an array of at least 1 point [x, y, z] (m), finite";
+    let list = match s.raw("targets") {
+        None => {
+            p.push(field, "(missing)", allowed);
+            return Vec::new();
+        }
+        Some(toml::Value::Array(a)) if !a.is_empty() => a,
+        Some(v) => {
+            p.push(field, show(v), allowed);
+            return Vec::new();
+        }
+    };
+    let number = |v: &toml::Value| match v {
+        toml::Value::Float(x) if x.is_finite() => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    let mut out = Vec::with_capacity(list.len());
+    for (i, v) in list.iter().enumerate() {
+        let point = match v {
+            toml::Value::Array(a) if a.len() == 3 => {
+                a.iter().map(number).collect::<Option<Vec<f64>>>().map(|c| [c[0], c[1], c[2]])
+            }
+            _ => None,
+        };
+        match point {
+            Some(xyz) => out.push(xyz),
+            None => p.push(
+                format!("{field}[{i}]"),
+                show(v),
+                "a point [x, y, z] of three finite numbers (m)",
+            ),
+        }
+    }
+    out
 }
 
 fn read_arm(s: &mut Section<'_>, preset: Preset, p: &mut Problems) -> SpatialArm {

@@ -1,0 +1,39 @@
+//! The files of a 3D reach: `summary.json` and (feature `figures`) the optimal arm of
+//! each target in three views, `arm3d-target1.svg`/`.png`, ….
+
+use crate::Error;
+use crate::run::{RunOptions, SpatialReachSummary, reach3d};
+use crate::scenario::SpatialReachScenario;
+use std::path::{Path, PathBuf};
+
+/// Optimises the 3D reach scenario `scenario` and writes its files into `out_dir`
+/// (nothing is written if any target fails).
+pub fn write_reach3d(
+    scenario: &SpatialReachScenario,
+    options: &RunOptions,
+    out_dir: &Path,
+) -> Result<(SpatialReachSummary, Vec<PathBuf>), Error> {
+    let report = reach3d(scenario, options)?;
+    let mut files = vec![super::write_json(out_dir, "summary.json", &report.summary)?];
+    #[cfg(feature = "figures")]
+    {
+        use crate::figures::{Figure, save, spatial::SpatialArmFigure};
+        for (k, (sol, s)) in report.solutions.iter().zip(&report.summary.solutions).enumerate() {
+            let [x, y, z] = s.target;
+            let title = format!(
+                "3D reach of ({x:.3}, {y:.3}, {z:.3}) m, preset {}: tip {:.3} mm off, J = {:.4e} m",
+                scenario.preset.name(),
+                s.static_tip_error * 1e3,
+                s.cost.total
+            );
+            let figure =
+                SpatialArmFigure::of(title, &report.energy, &sol.equilibrium, &sol.activations);
+            files.extend(save(
+                &Figure::Spatial(&figure),
+                out_dir,
+                &format!("arm3d-target{}", k + 1),
+            )?);
+        }
+    }
+    Ok((report.summary, files))
+}
