@@ -58,6 +58,29 @@ fn gradient_error(p: &SpatialProblem, a: &Activations) -> f64 {
 proptest! {
     #![proptest_config(config(16))]
 
+    /// `∂(J_r(φ)ᵀ b)/∂φ` equals central differences of `J_r(φ)ᵀ b`, at small angles (the
+    /// series branch) and large ones.
+    #[test]
+    fn left_jacobian_derivative_equals_central_differences(
+        phi in prop::array::uniform3(-1.5..1.5f64), b in prop::array::uniform3(-1.0..1.0f64), tiny in 1e-4..1.0f64,
+    ) {
+        use bilevel_opt::spatial::hessian::left_jacobian_derivative;
+        use rod_kinematics::spatial::rotation::right_jacobian;
+        let b = Vector3::from(b);
+        for phi in [Vector3::from(phi), Vector3::from(phi) * (tiny * 1e-2)] {
+            let d = left_jacobian_derivative(&phi, &b);
+            for k in 0..3 {
+                // Fourth-order differences with h = 1e-4: rod-kinematics' J_r takes
+                // (1 − cos θ)/θ² as written, whose round-off a smaller step would amplify.
+                let h = 1e-4;
+                let f = |t: f64| right_jacobian(&(phi + Vector3::ith(k, t))).transpose() * b;
+                let fd = (f(-2.0 * h) - f(2.0 * h) + (f(h) - f(-h)) * 8.0) / (12.0 * h);
+                // Observed ≤ 4.1e-10 (16 cases).
+                prop_assert!((fd - d.column(k)).norm() <= 2e-9, "φ = {phi}: {fd} vs {}", d.column(k));
+            }
+        }
+    }
+
     /// `∂J/∂α` of the costate sweep equals central differences of `J` through the 3D
     /// statics, for the tip position alone and with the orientation term.
     #[test]

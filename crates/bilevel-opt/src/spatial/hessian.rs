@@ -4,11 +4,15 @@
 //! `y = ∂T/∂w`), differentiating along the equilibrium gives
 //! `∇²J = ℓ I + Sᵀ H_ww S + D`:
 //!
-//! - `H_ww = ∂y/∂w`, the Hessian of `T` through the kinematics (the tip's Gauss–Newton
-//!   part and the kinematics' second derivatives weighted by the costate), applied to
-//!   `δw = S v` as the central difference `(y(w + hδw) − y(w − hδw))/2h` of the exact
-//!   costate sweep ([`super::adjoint`]): a kinematics pass and a costate sweep per side,
-//!   O(N), no statics; error O(h²).
+//! - `H_ww = ∂y/∂w`, the Hessian of `T` through the kinematics (the tip's curvature and
+//!   the kinematics' second derivatives weighted by the costate), applied to `δw = S v`
+//!   exactly by the tangent-linear of the costate sweep ([`super::adjoint`]): a forward
+//!   sweep of the pose variations (`δθ̄_j = δθ_j + ½ℓ Q̄_jᵀ J_r(½ℓκ_j) δκ_j`,
+//!   `δr_{j+1} = δr_j + δθ̄_j × (r_{j+1} − r_j) + ℓ Q̄_jᵀ δν_j`,
+//!   `δθ_{j+1} = δθ_j + ℓ Q_{j+1}ᵀ J_r(ℓκ_j) δκ_j`), the tip's `δλ`, then the variation of
+//!   each element's costate products, with the frames' turns and the derivative of
+//!   `J_r(φ)ᵀ b` in `φ` ([`left_jacobian_derivative`]) taken at the base point: O(N), no
+//!   trigonometry per product.
 //! - `D`: block diagonal, per element
 //!   `D_ab = −z · Q_a S_b − S_a · Q_b z − S_aᵀ (∂Q/∂w[z]) S_b` with `z = Q⁻¹ y` and
 //!   `Q_a = ∂²W_a/∂w²` the group's own stiffness (from differentiating `Q S = −B` once
@@ -23,12 +27,11 @@ use super::adjoint::strain_gradient;
 use super::problem::{SpatialEvaluation, SpatialProblem, to_activations};
 use super::reach::TipGradient;
 use muscle_energy::spatial::{SpatialElement, symmetric};
-use nalgebra::{Matrix6, Vector3, Vector6};
-use rod_kinematics::spatial::{SpatialStrain, integrate};
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use rod_kinematics::spatial::SpatialStrain;
+use rod_kinematics::spatial::rotation::{exp_quaternion, hat, right_jacobian};
 use statics_solver::spatial::{Ldlt6, SpatialSensitivity};
 
-/// Activation change (dimensionless) of the central differences along `v`.
-const ACTIVATION_STEP: f64 = 1e-5;
 /// Strain change (relative to `ν ~ 1`, `κ φ ~ 1`) of the third-derivative difference.
 const STRAIN_STEP: f64 = 1e-5;
 
@@ -37,14 +40,72 @@ const STRAIN_STEP: f64 = 1e-5;
 pub struct SpatialHessian {
     groups: usize,
     element_length: f64,
-    task: super::reach::SpatialReach,
-    strains: Vec<SpatialStrain>,
     sensitivity: SpatialSensitivity,
+    /// The base point's kinematics and costate, per element.
+    elements: Vec<ElementTangent>,
+    /// Node positions `r_i`, m (N + 1).
+    positions: Vec<Vector3<f64>>,
+    /// `λ_r = ∂T/∂r_N` and `∂T/∂θ_N`.
+    tip: TipGradient,
+    /// `μ_tip`, 1/m: `δλ_r = μ_tip δr_N`.
+    mu_tip: f64,
+    /// `∂(∂T/∂θ_N)/∂θ_N`.
+    rotation_jacobian: Matrix3<f64>,
     /// `D_j`, element-major `G × G` blocks.
     blocks: Vec<f64>,
     /// The task's stiff rows `G` (row-major, `K × G N`).
     rows: Vec<f64>,
     row_count: usize,
+}
+
+/// One element's part of the costate sweep at the base point.
+#[derive(Clone, Copy, Debug)]
+struct ElementTangent {
+    /// `Q̄_jᵀ` and `Q_{j+1}ᵀ` (columns: the directors).
+    mid: Matrix3<f64>,
+    next: Matrix3<f64>,
+    /// `J_r(½ℓκ_j)`, `J_r(ℓκ_j)`.
+    half_jacobian: Matrix3<f64>,
+    full_jacobian: Matrix3<f64>,
+    /// `ν_j`.
+    nu: Vector3<f64>,
+    /// `a = Q̄_j λ_r`, `λ_θ,j+1`.
+    a: Vector3<f64>,
+    lambda_theta: Vector3<f64>,
+    /// `∂(J_r(φ)ᵀ b)/∂φ` at `φ = ½ℓκ_j`, `b = ν_j × a`; and at `ℓκ_j`, `b = Q_{j+1} λ_θ,j+1`.
+    half_derivative: Matrix3<f64>,
+    full_derivative: Matrix3<f64>,
+}
+
+/// `∂(J_r(φ)ᵀ b)/∂φ` for fixed `b`. With `J_r(φ)ᵀ b = b + A(θ) φ × b + C(θ) φ × (φ × b)`,
+/// `A = (1 − cos θ)/θ²`, `C = (θ − sin θ)/θ³`, `θ = |φ|`:
+/// `−A [b]× + (φ × b)(A'/θ) φᵀ + C ((φ·b) I + φ bᵀ − 2 b φᵀ) + (φ × (φ × b))(C'/θ) φᵀ`.
+pub fn left_jacobian_derivative(phi: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
+    let t2 = phi.norm_squared();
+    let (a, da, c, dc) = if t2 < 1e-4 {
+        (
+            0.5 - t2 / 24.0 + t2 * t2 / 720.0,
+            -1.0 / 12.0 + t2 / 180.0,
+            1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0,
+            -1.0 / 60.0 + t2 / 1260.0,
+        )
+    } else {
+        let t = t2.sqrt();
+        let sin = t.sin();
+        let one_minus_cos = 2.0 * (0.5 * t).sin().powi(2);
+        (
+            one_minus_cos / t2,
+            sin / (t2 * t) - 2.0 * one_minus_cos / (t2 * t2),
+            (t - sin) / (t2 * t),
+            one_minus_cos / (t2 * t2) - 3.0 * (t - sin) / (t2 * t2 * t),
+        )
+    };
+    let pb = phi.cross(b);
+    let ppb = phi.cross(&pb);
+    -hat(b) * a
+        + pb * phi.transpose() * da
+        + (Matrix3::identity() * phi.dot(b) + phi * b.transpose() - b * phi.transpose() * 2.0) * c
+        + ppb * phi.transpose() * dc
 }
 
 /// The muscles' part of `Q` at `w` for activations `u`.
@@ -63,7 +124,7 @@ fn muscle_stiffness(el: &SpatialElement<'_>, w: &SpatialStrain, u: &[f64]) -> Ma
 impl SpatialHessian {
     /// Number of unknowns `G · N`.
     pub fn dimension(&self) -> usize {
-        self.groups * self.strains.len()
+        self.groups * self.elements.len()
     }
 
     /// The task's stiff rows `G` (row-major) and their count `K`.
@@ -85,32 +146,48 @@ impl SpatialHessian {
 
     /// `out = ∇²J v`.
     pub fn apply_into(&self, v: &[f64], out: &mut [f64]) {
-        let (gn, n) = (self.groups, self.strains.len());
+        let (gn, n) = (self.groups, self.elements.len());
         assert!(v.len() == gn * n && out.len() == gn * n, "SpatialHessian::apply: wrong length");
-        let scale = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let l = self.element_length;
-        if scale == 0.0 {
-            out.fill(0.0);
-            return;
-        }
-        let h = ACTIVATION_STEP / scale;
         let dw: Vec<Vector6<f64>> = (0..n)
             .map(|j| (0..gn).map(|g| self.sensitivity.get(j, g) * v[j * gn + g]).sum())
             .collect();
-        let side = |sign: f64| {
-            let strains: Vec<SpatialStrain> = self
-                .strains
-                .iter()
-                .zip(&dw)
-                .map(|(w, d)| SpatialStrain::from_vector(&(w.to_vector() + d * (sign * h))))
-                .collect();
-            let poses = integrate(l, &strains);
-            let tip = self.task.gradient(poses.last().expect("N + 1 poses"));
-            strain_gradient(l, &strains, &poses, &tip)
-        };
-        let (plus, minus) = (side(1.0), side(-1.0));
-        let dy: Vec<Vector6<f64>> =
-            plus.iter().zip(&minus).map(|(a, b)| (a - b) / (2.0 * h)).collect();
+        // Forward: the pose variations δθ_j, δr_j and the midpoint frames' δθ̄_j.
+        let mut d_theta = vec![Vector3::zeros(); n + 1];
+        let mut d_r = vec![Vector3::zeros(); n + 1];
+        let mut d_mid = vec![Vector3::zeros(); n];
+        for (j, (e, d)) in self.elements.iter().zip(&dw).enumerate() {
+            let (d_nu, d_kappa) = (d.fixed_rows::<3>(0), d.fixed_rows::<3>(3));
+            d_mid[j] = d_theta[j] + e.mid * (e.half_jacobian * d_kappa) * (0.5 * l);
+            d_r[j + 1] = d_r[j]
+                + d_mid[j].cross(&(self.positions[j + 1] - self.positions[j]))
+                + e.mid * d_nu * l;
+            d_theta[j + 1] = d_theta[j] + e.next * (e.full_jacobian * d_kappa) * l;
+        }
+        let lambda_r = self.tip.position;
+        let d_lambda_r = d_r[n] * self.mu_tip;
+        let d_g_theta = self.rotation_jacobian * d_theta[n];
+        let r_tip = self.positions[n];
+        let dy: Vec<Vector6<f64>> = (0..n)
+            .map(|j| {
+                let e = &self.elements[j];
+                let (d_nu, d_kappa) = (dw[j].fixed_rows::<3>(0), dw[j].fixed_rows::<3>(3));
+                let d_a = e.mid.transpose() * (d_lambda_r - d_mid[j].cross(&lambda_r));
+                let y_nu = d_a * l;
+                let d_b = d_nu.cross(&e.a) + e.nu.cross(&d_a);
+                let y_c = (e.half_jacobian.transpose() * d_b
+                    + e.half_derivative * d_kappa * (0.5 * l))
+                    * (0.5 * l * l);
+                let d_lambda_theta = d_g_theta
+                    + (d_r[n] - d_r[j + 1]).cross(&lambda_r)
+                    + (r_tip - self.positions[j + 1]).cross(&d_lambda_r);
+                let d_c =
+                    e.next.transpose() * (d_lambda_theta - d_theta[j + 1].cross(&e.lambda_theta));
+                let y_r = (e.full_jacobian.transpose() * d_c + e.full_derivative * d_kappa * l) * l;
+                let y_kappa = y_c + y_r;
+                Vector6::new(y_nu.x, y_nu.y, y_nu.z, y_kappa.x, y_kappa.y, y_kappa.z)
+            })
+            .collect();
         let image = to_activations(gn, &self.sensitivity, &dy, |j, g| {
             let block = &self.blocks[j * gn * gn + g * gn..j * gn * gn + (g + 1) * gn];
             l * v[j * gn + g] + (0..gn).map(|b| block[b] * v[j * gn + b]).sum::<f64>()
@@ -185,12 +262,45 @@ impl SpatialProblem {
             let y = strain_gradient(l, &eq.strains, &eq.poses, d);
             rows.extend(to_activations(gn, s, &y, |_, _| 0.0));
         }
+        let tip_pose = eq.tip();
+        let tip = self.task().gradient(&tip_pose);
+        let positions: Vec<Vector3<f64>> = eq.poses.iter().map(|p| p.position).collect();
+        let mut elements = Vec::with_capacity(n);
+        let mut lambda_theta = tip.rotation;
+        let mut thetas = vec![Vector3::zeros(); n];
+        for j in (0..n).rev() {
+            thetas[j] = lambda_theta;
+            lambda_theta += (positions[j + 1] - positions[j]).cross(&tip.position);
+        }
+        for (j, w) in eq.strains.iter().enumerate() {
+            let half = w.kappa * (0.5 * l);
+            let full = w.kappa * l;
+            let mid =
+                (eq.poses[j].orientation * exp_quaternion(&half)).to_rotation_matrix().into_inner();
+            let next = eq.poses[j + 1].orientation.to_rotation_matrix().into_inner();
+            let a = mid.transpose() * tip.position;
+            let c = next.transpose() * thetas[j];
+            elements.push(ElementTangent {
+                mid,
+                next,
+                half_jacobian: right_jacobian(&half),
+                full_jacobian: right_jacobian(&full),
+                nu: w.nu,
+                a,
+                lambda_theta: thetas[j],
+                half_derivative: left_jacobian_derivative(&half, &w.nu.cross(&a)),
+                full_derivative: left_jacobian_derivative(&full, &c),
+            });
+        }
         SpatialHessian {
             groups: gn,
             element_length: l,
-            task: *self.task(),
-            strains: eq.strains.clone(),
             sensitivity: s.clone(),
+            elements,
+            positions,
+            tip,
+            mu_tip: self.task().mu_tip,
+            rotation_jacobian: self.task().rotation_gradient_jacobian(&tip_pose),
             blocks,
             rows,
             row_count: directions.len(),

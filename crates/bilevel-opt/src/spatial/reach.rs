@@ -132,6 +132,24 @@ impl SpatialReach {
         TipGradient { position, rotation }
     }
 
+    /// `∂(∂T/∂θ_N)/∂θ_N` at `tip`: how the rotation gradient of [`Self::gradient`] moves
+    /// when the tip frame turns by `δθ` (`Q ← Q(I − [δθ]×)`), m per rad².
+    pub fn rotation_gradient_jacobian(&self, tip: &SpatialPose) -> Matrix3<f64> {
+        let Some(o) = &self.orientation else { return Matrix3::zeros() };
+        let m = o.directors.transpose() * tip.directors();
+        let mut out = Matrix3::zeros();
+        for k in 0..3 {
+            let dm = -m * rod_kinematics::spatial::rotation::hat(&Vector3::ith(k, 1.0));
+            let col = Vector3::new(
+                dm[(1, 2)] - dm[(2, 1)],
+                dm[(2, 0)] - dm[(0, 2)],
+                dm[(0, 1)] - dm[(1, 0)],
+            );
+            out.set_column(k, &(col * o.mu_q));
+        }
+        out
+    }
+
     /// Distance from the tip `tip` to the target, m.
     pub fn tip_error(&self, tip: &SpatialPose) -> f64 {
         (tip.position - self.target).norm()
