@@ -128,4 +128,27 @@ proptest! {
         );
         prop_assert!((uhv - vhu).abs() <= 1e-7 * (uhv.abs() + vhu.abs()), "{uhv:e} vs {vhu:e}");
     }
+
+    /// The preconditioner's rows are `√μ_tip ∂r_N/∂α` (and `√(2μ_Q) ∂θ_N/∂α`): the first
+    /// three against central differences of the static tip.
+    #[test]
+    fn hessian_rows_are_the_scaled_tip_jacobian(a in activations(), t in target()) {
+        let p = problem(t, None);
+        let h = p.hessian(&p.evaluate(&a).unwrap());
+        let (k, rows) = h.rows();
+        prop_assert_eq!(k, 3);
+        let n = a.as_slice().len();
+        let root = p.task().mu_tip.sqrt();
+        let scale = rows.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let mut worst = 0.0f64;
+        for i in (0..n).step_by(3) {
+            let tip = |d: f64| p.cost(&shifted(&a, i, d)).unwrap().1.tip().position;
+            let fd = (tip(1e-5) - tip(-1e-5)) * (root / 2e-5);
+            for c in 0..3 {
+                worst = worst.max((fd[c] - rows[c * n + i]).abs() / scale);
+            }
+        }
+        // Observed ≤ 2.3e-10 (16 cases).
+        prop_assert!(worst <= 1e-9, "rows vs differences of the tip: {worst:e}");
+    }
 }

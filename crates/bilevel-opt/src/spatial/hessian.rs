@@ -23,14 +23,13 @@
 //! `μ_Q`) are also kept as rows `G` (`GᵀG` their Gauss–Newton part) for the
 //! preconditioner of the Newton solves.
 
-use super::adjoint::strain_gradient;
-use super::problem::{SpatialEvaluation, SpatialProblem, to_activations};
+use super::problem::{SpatialEvaluation, SpatialProblem};
 use super::reach::TipGradient;
 use muscle_energy::spatial::{SpatialElement, symmetric};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use rod_kinematics::spatial::SpatialStrain;
 use rod_kinematics::spatial::rotation::{exp_quaternion, hat, right_jacobian};
-use statics_solver::spatial::{Ldlt6, SpatialSensitivity};
+use statics_solver::spatial::Ldlt6;
 
 /// Strain change (relative to `ν ~ 1`, `κ φ ~ 1`) of the third-derivative difference.
 const STRAIN_STEP: f64 = 1e-5;
@@ -40,7 +39,8 @@ const STRAIN_STEP: f64 = 1e-5;
 pub struct SpatialHessian {
     groups: usize,
     element_length: f64,
-    sensitivity: SpatialSensitivity,
+    /// `∂w_j/∂α_gj`, element-major: `columns[j G + g]`.
+    columns: Vec<Vector6<f64>>,
     /// The base point's kinematics and costate, per element.
     elements: Vec<ElementTangent>,
     /// Node positions `r_i`, m (N + 1).
@@ -108,6 +108,21 @@ pub fn left_jacobian_derivative(phi: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3
         + ppb * phi.transpose() * dc
 }
 
+/// Every group's own stiffness `Q_g = ∂²W_g/∂w²` at `w` (full activation), one pass
+/// over the fibres.
+fn group_stiffnesses(
+    el: &SpatialElement<'_>,
+    w: &SpatialStrain,
+    groups: usize,
+) -> Vec<Matrix6<f64>> {
+    let mut p = Vector6::zeros();
+    let mut q = vec![[[0.0; 6]; 6]; groups];
+    for f in el.fibres {
+        f.accumulate(w, 1.0, &mut p, &mut q[f.group]);
+    }
+    q.iter().map(symmetric).collect()
+}
+
 /// The muscles' part of `Q` at `w` for activations `u`.
 fn muscle_stiffness(el: &SpatialElement<'_>, w: &SpatialStrain, u: &[f64]) -> Matrix6<f64> {
     let mut p = Vector6::zeros();
@@ -150,7 +165,15 @@ impl SpatialHessian {
         assert!(v.len() == gn * n && out.len() == gn * n, "SpatialHessian::apply: wrong length");
         let l = self.element_length;
         let dw: Vec<Vector6<f64>> = (0..n)
-            .map(|j| (0..gn).map(|g| self.sensitivity.get(j, g) * v[j * gn + g]).sum())
+            .map(|j| {
+                let mut d = Vector6::zeros();
+                for (c, x) in
+                    self.columns[j * gn..(j + 1) * gn].iter().zip(&v[j * gn..(j + 1) * gn])
+                {
+                    d += c * *x;
+                }
+                d
+            })
             .collect();
         // Forward: the pose variations δθ_j, δr_j and the midpoint frames' δθ̄_j.
         let mut d_theta = vec![Vector3::zeros(); n + 1];
@@ -188,11 +211,17 @@ impl SpatialHessian {
                 Vector6::new(y_nu.x, y_nu.y, y_nu.z, y_kappa.x, y_kappa.y, y_kappa.z)
             })
             .collect();
-        let image = to_activations(gn, &self.sensitivity, &dy, |j, g| {
-            let block = &self.blocks[j * gn * gn + g * gn..j * gn * gn + (g + 1) * gn];
-            l * v[j * gn + g] + (0..gn).map(|b| block[b] * v[j * gn + b]).sum::<f64>()
-        });
-        out.copy_from_slice(&image);
+        for (j, y) in dy.iter().enumerate() {
+            let x = &v[j * gn..(j + 1) * gn];
+            for g in 0..gn {
+                let block = &self.blocks[(j * gn + g) * gn..(j * gn + g + 1) * gn];
+                let mut acc = l * x[g] + self.columns[j * gn + g].dot(y);
+                for (b, xb) in block.iter().zip(x) {
+                    acc += b * xb;
+                }
+                out[j * gn + g] = acc;
+            }
+        }
     }
 
     /// `vᵀ ∇²J v`.
@@ -208,7 +237,6 @@ impl SpatialProblem {
         let eq = &eval.equilibrium;
         let s = &eval.sensitivity;
         let mut blocks = vec![0.0; n * gn * gn];
-        let mut unit = vec![0.0; gn];
         for j in 0..n {
             let el = self.energy().element(j);
             let w = eq.strains[j];
@@ -227,13 +255,7 @@ impl SpatialProblem {
             } else {
                 Matrix6::zeros()
             };
-            let own: Vec<Matrix6<f64>> = (0..gn)
-                .map(|g| {
-                    unit.fill(0.0);
-                    unit[g] = 1.0;
-                    muscle_stiffness(&el, &w, &unit)
-                })
-                .collect();
+            let own = group_stiffnesses(&el, &w, gn);
             let qz: Vec<Vector6<f64>> = own.iter().map(|q| q * z).collect();
             for a in 0..gn {
                 let sa = s.get(j, a);
@@ -256,11 +278,6 @@ impl SpatialProblem {
                 directions
                     .push(TipGradient { rotation: Vector3::ith(k, root), ..Default::default() });
             }
-        }
-        let mut rows = Vec::with_capacity(directions.len() * gn * n);
-        for d in &directions {
-            let y = strain_gradient(l, &eq.strains, &eq.poses, d);
-            rows.extend(to_activations(gn, s, &y, |_, _| 0.0));
         }
         let tip_pose = eq.tip();
         let tip = self.task().gradient(&tip_pose);
@@ -292,10 +309,28 @@ impl SpatialProblem {
                 full_derivative: left_jacobian_derivative(&full, &c),
             });
         }
+        // The rows are costate sweeps seeded with each direction, from the element
+        // matrices above (the lever of node j + 1 to the tip carries a tip force into a
+        // couple): ∂T/∂ν_j = ℓ Q̄_j λ_r, ∂T/∂κ_j = ½ℓ² J_r(½ℓκ)ᵀ (ν × Q̄_j λ_r)
+        // + ℓ J_r(ℓκ)ᵀ Q_{j+1} (λ_θ + (r_N − r_{j+1}) × λ_r).
+        let mut rows = vec![0.0; directions.len() * gn * n];
+        for (k, d) in directions.iter().enumerate() {
+            for (j, e) in elements.iter().enumerate() {
+                let a = e.mid.transpose() * d.position;
+                let y_nu = a * l;
+                let lever = (positions[n] - positions[j + 1]).cross(&d.position);
+                let y_kappa = e.half_jacobian.transpose() * e.nu.cross(&a) * (0.5 * l * l)
+                    + e.full_jacobian.transpose() * (e.next.transpose() * (d.rotation + lever)) * l;
+                let y = Vector6::new(y_nu.x, y_nu.y, y_nu.z, y_kappa.x, y_kappa.y, y_kappa.z);
+                for g in 0..gn {
+                    rows[(k * n + j) * gn + g] = s.get(j, g).dot(&y);
+                }
+            }
+        }
         SpatialHessian {
             groups: gn,
             element_length: l,
-            sensitivity: s.clone(),
+            columns: (0..n).flat_map(|j| (0..gn).map(move |g| s.get(j, g))).collect(),
             elements,
             positions,
             tip,
