@@ -7,7 +7,8 @@
 //! variables the step carries out of their bounds are fixed there and the rest re-solved
 //! (up to [`FIXING_ROUNDS`] times). A step is accepted when `J` falls by at least 1e-4 of
 //! the model's fall, after up to [`CORRECTIONS`] second-order corrections (Newton steps
-//! from the trial on the same free set); `ν` follows Nielsen's gain-ratio rule, and
+//! from the trial on the same free set); `ν` follows Nielsen's gain-ratio rule (falling
+//! by up to 10× per step), and
 //! rises past any negative curvature CG meets. The task's weights are first solved at
 //! 1e-3, 1e-2, 1e-1 of their value (continuation, each stage to a KKT residual of 1e-3):
 //! with the full `μ_tip` the fast basin around the optimum is tiny.
@@ -23,6 +24,10 @@ use nalgebra::{DMatrix, DVector};
 const MAX_DAMPING: f64 = 1e16;
 /// Gain ratio below which a step is rejected.
 const ACCEPT: f64 = 1e-4;
+/// The largest fall of `ν` after an accepted step (Nielsen's rule has 1/3): the model is
+/// good here, and after a rejection 1/3 took ~10 iterations to undo a raised `ν` at the
+/// full `μ_tip` (COOMM's target at N = 100: 39 → 31 iterations).
+const DAMPING_FALL: f64 = 0.1;
 /// Second-order corrections tried on a rejected trial.
 const CORRECTIONS: usize = 2;
 /// KKT tolerance of the continuation stages.
@@ -115,7 +120,7 @@ fn minimise(
                     evaluations += used;
                     if let Some((next, rho)) = result {
                         if let Some(rho) = rho {
-                            nu *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+                            nu *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(DAMPING_FALL);
                             growth = 2.0;
                         }
                         eval = next;
