@@ -109,7 +109,7 @@ fn cdc2021_with_lm2_lm4_tm_free_reproduces_the_planar_optimum() {
             assert!(s.activations.profile(m3).iter().all(|&a| a == 0.0));
         }
         eprintln!("{target:?}: relative ΔJ {dj:e}, largest Δα {worst:e}");
-        // Two optimisers, each to KKT 1e-8: observed ΔJ ≤ 5.1e-15, Δα ≤ 1.3e-11.
+        // Two optimisers, each to KKT 1e-8: observed ΔJ ≤ 8.5e-15, Δα ≤ 1.3e-11.
         assert!(dj <= 5e-14, "{target:?}: J {} vs planar {}", s.cost.total, planar.cost.total);
         assert!(worst <= 1e-10, "{target:?}: activations differ by {worst:e}");
     }
