@@ -151,4 +151,31 @@ proptest! {
         // Observed ≤ 2.3e-10 (16 cases).
         prop_assert!(worst <= 1e-9, "rows vs differences of the tip: {worst:e}");
     }
+
+    /// The same on the `cdc2021` preset, whose fibres follow the seed's linear laws.
+    #[test]
+    fn hessian_vector_products_of_the_linear_law_preset_equal_differences_of_the_gradient(
+        a in prop::collection::vec(0.05..0.45f64, 5 * ELEMENTS), t in target(),
+        v in prop::collection::vec(-1.0..1.0f64, 5 * ELEMENTS),
+    ) {
+        let arm = SpatialArm { elements: ELEMENTS, ..SpatialArm::cdc2021() };
+        let energy = SpatialEnergy::preset_on(Preset::Cdc2021, arm).unwrap();
+        let p = SpatialProblem::new(energy, SpatialReach::paper(t).unwrap()).unwrap();
+        let a = Activations::from_element_major(5, a).unwrap();
+        let hv = p.hessian(&p.evaluate(&a).unwrap()).apply(&v);
+        let moved = |s: f64| {
+            let x: Vec<f64> = a.as_slice().iter().zip(&v).map(|(x, d)| x + s * d).collect();
+            p.evaluate(&Activations::from_element_major(5, x).unwrap()).unwrap().gradient
+        };
+        let step = 1e-5;
+        let (gp, gm) = (moved(step), moved(-step));
+        let scale = hv.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let mut worst = 0.0f64;
+        for i in 0..hv.len() {
+            let fd = (gp[i] - gm[i]) / (2.0 * step);
+            worst = worst.max((fd - hv[i]).abs() / (hv[i].abs() + 1e-3 * scale));
+        }
+        // Observed ≤ 5.1e-8 (16 cases).
+        prop_assert!(worst <= 2e-7, "Hv vs differences of the gradient: {worst:e}");
+    }
 }

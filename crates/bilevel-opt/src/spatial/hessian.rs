@@ -16,8 +16,7 @@
 //! - `D`: block diagonal, per element
 //!   `D_ab = −z · Q_a S_b − S_a · Q_b z − S_aᵀ (∂Q/∂w[z]) S_b` with `z = Q⁻¹ y` and
 //!   `Q_a = ∂²W_a/∂w²` the group's own stiffness (from differentiating `Q S = −B` once
-//!   more). The one third derivative of `W`, `∂Q/∂w[z]`, is the central difference of the
-//!   analytic `Q` along `z`.
+//!   more); the third derivative `∂Q/∂w[z]` in closed form (`third_derivative`).
 //!
 //! The task's stiff directions (the tip position, weight `μ_tip`, and the tip frame,
 //! `μ_Q`) are also kept as rows `G` (`GᵀG` their Gauss–Newton part) for the
@@ -25,14 +24,12 @@
 
 use super::problem::{SpatialEvaluation, SpatialProblem};
 use super::reach::TipGradient;
-use muscle_energy::spatial::{SpatialElement, symmetric};
+use muscle_energy::spatial::{FibreGeometry, FibreLaw, SpatialElement, TransverseLaw, symmetric};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use rod_kinematics::spatial::SpatialStrain;
 use rod_kinematics::spatial::rotation::{exp_quaternion, hat, right_jacobian};
 use statics_solver::spatial::Ldlt6;
-
-/// Strain change (relative to `ν ~ 1`, `κ φ ~ 1`) of the third-derivative difference.
-const STRAIN_STEP: f64 = 1e-5;
+use std::ops::AddAssign;
 
 /// `∇²J` at one point: `v ↦ ∇²J v` in O(N G²) plus two kinematics passes.
 #[derive(Clone, Debug)]
@@ -123,17 +120,76 @@ fn group_stiffnesses(
     q.iter().map(symmetric).collect()
 }
 
-/// The muscles' part of `Q` at `w` for activations `u`.
-fn muscle_stiffness(el: &SpatialElement<'_>, w: &SpatialStrain, u: &[f64]) -> Matrix6<f64> {
-    let mut p = Vector6::zeros();
-    let mut q = [[0.0; 6]; 6];
+/// `∂Q/∂w[z] = Σ_f u_f ∂³W_f[z, ·, ·]`, the muscles' third derivative along `z`.
+///
+/// A fibre whose energy is radial, `ψ(|g|)` with `g = J w + g₀` (`J = [I, −[x]×]` off the
+/// centreline, `[I, 0]` for the transverse muscle), has
+/// `∂³ψ[ẑ, ·, ·] = (ψ‴ − 3γ)(t·ẑ) t tᵀ + γ ((t·ẑ) I + t ẑᵀ + ẑ tᵀ)` in `g`, with
+/// `ẑ = J z`, `t = g/|g|`, `γ = (ψ″ − ψ′/|g|)/|g|`; exact law `ψ′ = c f_l`,
+/// `ψ″ = c f_l′/z°`, `ψ‴ = c f_l″/z°²`; transverse (`z = |ν|^(−1/2)`) `ψ′ = −c f_l`,
+/// `ψ″ = ½ c z³ f_l′`, `ψ‴ = −¼ c (3 z⁵ f_l′ + z⁶ f_l″)`. A linear law `c F_l(a · w)`
+/// has `c f_l″ (a · z) a aᵀ`.
+fn third_derivative(
+    el: &SpatialElement<'_>,
+    w: &SpatialStrain,
+    u: &[f64],
+    z: &Vector6<f64>,
+) -> Matrix6<f64> {
+    let (z_nu, z_kappa) = (z.fixed_rows::<3>(0).into_owned(), z.fixed_rows::<3>(3).into_owned());
+    let radial = |g: Vector3<f64>, dg: Vector3<f64>, psi: [f64; 3]| -> Matrix3<f64> {
+        let r = g.norm();
+        let t = g / r;
+        let gamma = (psi[1] - psi[0] / r) / r;
+        let tz = t.dot(&dg);
+        t * t.transpose() * ((psi[2] - 3.0 * gamma) * tz)
+            + (Matrix3::identity() * tz + t * dg.transpose() + dg * t.transpose()) * gamma
+    };
+    let mut out = Matrix6::zeros();
     for f in el.fibres {
         let a = u[f.group];
-        if a != 0.0 {
-            f.accumulate(w, a, &mut p, &mut q);
+        if a == 0.0 {
+            continue;
+        }
+        let c = a * f.capacity;
+        let curve = &f.curve.force_length;
+        match f.geometry {
+            FibreGeometry::Offset { x, dx, rest, law: FibreLaw::Exact } => {
+                let g = w.nu + w.kappa.cross(&x) + dx;
+                let zeta = g.norm() / rest;
+                let psi = [
+                    c * curve.force(zeta),
+                    c * curve.slope(zeta) / rest,
+                    c * curve.second_slope(zeta) / (rest * rest),
+                ];
+                let m = radial(g, z_nu + z_kappa.cross(&x), psi);
+                let xh = hat(&x);
+                out.fixed_view_mut::<3, 3>(0, 0).add_assign(&m);
+                out.fixed_view_mut::<3, 3>(0, 3).add_assign(&(-m * xh));
+                out.fixed_view_mut::<3, 3>(3, 0).add_assign(&(xh * m));
+                out.fixed_view_mut::<3, 3>(3, 3).add_assign(&(-xh * m * xh));
+            }
+            FibreGeometry::Offset { x, law: FibreLaw::Linear, .. } => {
+                let a = Vector6::new(0.0, 0.0, 1.0, x.y, -x.x, 0.0);
+                let zeta = w.nu.z + w.kappa.x * x.y - w.kappa.y * x.x;
+                out += a * a.transpose() * (c * curve.second_slope(zeta) * a.dot(z));
+            }
+            FibreGeometry::Transverse(TransverseLaw::Exact) => {
+                let zeta = 1.0 / w.nu.norm().sqrt();
+                let (z3, z5, z6) = (zeta.powi(3), zeta.powi(5), zeta.powi(6));
+                let (s1, s2) = (curve.slope(zeta), curve.second_slope(zeta));
+                let psi = [
+                    -c * curve.force(zeta),
+                    0.5 * c * z3 * s1,
+                    -0.25 * c * (3.0 * z5 * s1 + z6 * s2),
+                ];
+                out.fixed_view_mut::<3, 3>(0, 0).add_assign(&radial(w.nu, z_nu, psi));
+            }
+            FibreGeometry::Transverse(TransverseLaw::Linear) => {
+                out[(2, 2)] -= c * curve.second_slope(2.0 - w.nu.z) * z[2];
+            }
         }
     }
-    symmetric(&q)
+    out
 }
 
 impl SpatialHessian {
@@ -245,16 +301,7 @@ impl SpatialProblem {
                 Some(f) => f.solve(&y),
                 None => eq.stiffness[j].lu().solve(&y).unwrap_or_else(Vector6::zeros),
             };
-            let size =
-                z.fixed_rows::<3>(0).amax().max(z.fixed_rows::<3>(3).amax() * el.section.radius);
-            let third = if size > 0.0 {
-                let h = STRAIN_STEP / size;
-                let u = eval.activations.element(j);
-                let at = |t: f64| SpatialStrain::from_vector(&(w.to_vector() + z * t));
-                (muscle_stiffness(&el, &at(h), u) - muscle_stiffness(&el, &at(-h), u)) / (2.0 * h)
-            } else {
-                Matrix6::zeros()
-            };
+            let third = third_derivative(&el, &w, eval.activations.element(j), &z);
             let own = group_stiffnesses(&el, &w, gn);
             let qz: Vec<Vector6<f64>> = own.iter().map(|q| q * z).collect();
             for a in 0..gn {
