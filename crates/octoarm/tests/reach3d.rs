@@ -110,10 +110,9 @@ fn bad_3d_reach_input_names_file_field_value_and_what_is_allowed() {
             assert!(err.contains(part), "{extra:?}: `{part}` missing from: {err}");
         }
     }
-    let err =
-        parse("[arm]\ndimension = 3\n[task]\nkind = \"statics\"\ntargets = [[0.1, 0.1, 0.0]]\n")
-            .unwrap_err();
-    assert!(err.contains("task.kind") && err.contains("cargo xtask statics"), "{err}");
+    // Another kind is not a 3D reach: it goes to the statics / simulation reader.
+    let other = "[arm]\ndimension = 3\n[task]\nkind = \"simulate\"\n";
+    assert!(SpatialReachScenario::parse_if_spatial(other, Path::new("s.toml")).unwrap().is_none());
     let err = parse("[arm]\ndimension = 3\nradius_tip = 1.0\n[task]\nkind = \"reach\"\ntargets = [[0.1, 0.1, 0.0]]\n").unwrap_err();
     assert!(err.contains("arm.radius_tip"), "{err}");
 }

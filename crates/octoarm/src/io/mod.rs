@@ -7,6 +7,7 @@
 mod npz;
 mod reach3d;
 mod shapes;
+mod simulate3d;
 mod statics3d;
 mod task;
 mod track;
@@ -15,6 +16,7 @@ mod workspace;
 pub use npz::{NpyArray, npy_bytes, write_npz};
 pub use reach3d::write_reach3d;
 pub use shapes::write_shapes;
+pub use simulate3d::{write_simulate3d, write_simulation3d_files, write_spatial_shapes};
 pub use statics3d::write_statics3d;
 pub use task::write_task;
 pub use track::write_track;
