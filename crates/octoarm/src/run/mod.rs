@@ -23,7 +23,9 @@ pub use reach3d::{
     SpatialReachParameters, SpatialReachReport, SpatialReachSummary, SpatialSolutionSummary,
     reach3d,
 };
-pub use simulate3d::{SpatialSimulationReport, SpatialSimulationSummary, simulate3d};
+pub use simulate3d::{
+    SpatialSimulationReport, SpatialSimulationSummary, simulate_spatial, simulate3d,
+};
 pub use statics::{Parameters, StaticsSummary, pose_array, statics};
 pub use statics3d::{
     GroupParameters, SpatialParameters, SpatialStaticsReport, SpatialStaticsSummary, statics3d,
