@@ -1,8 +1,8 @@
 //! Running a scenario: typed reports, no files and no printing.
 //!
 //! - [`statics`]: the equilibrium for given activations (Proposition 3);
-//!   [`statics3d`] the same for the spatial arm, and [`simulate3d`] the damped spatial
-//!   arm under given activations (Proposition 2 in 3D).
+//!   [`statics3d`] the same for the spatial arm, [`reach3d`] its optimal reach, and
+//!   [`simulate3d`] the damped spatial arm under given activations (Proposition 2 in 3D).
 //! - [`reach`], [`grasp`] ([`task`] with options and progress): optimise each target
 //!   (eq. (14)), then simulate the energy-shaping control (Proposition 2); a grasp with
 //!   the object in the simulation follows its reach-then-wrap plan ([`PlanSummary`]).
@@ -10,6 +10,7 @@
 //! - [`workspace_map`]: the optimal reach of every target of a grid.
 
 mod grasp;
+mod reach3d;
 mod simulate3d;
 mod statics;
 mod statics3d;
@@ -18,6 +19,10 @@ mod track;
 mod workspace;
 
 pub use grasp::{PlanSummary, StageSummary};
+pub use reach3d::{
+    SpatialReachParameters, SpatialReachReport, SpatialReachSummary, SpatialSolutionSummary,
+    reach3d,
+};
 pub use simulate3d::{
     SpatialSimulationReport, SpatialSimulationSummary, simulate_spatial, simulate3d,
 };
