@@ -31,9 +31,11 @@ impl Reach {
         Self::new(target, Self::PAPER_MU_TIP)
     }
 
-    /// Distance from the tip of `poses` to the target, m.
+    /// Distance from the tip of `poses` to the target, m (by `hypot`, as the summaries
+    /// of `octoarm::run` compute it, so the two agree to the last bit).
     pub fn tip_error(&self, poses: &[Pose]) -> f64 {
-        (tip(poses).position() - self.target).norm()
+        let d = tip(poses).position() - self.target;
+        d.x.hypot(d.y)
     }
 }
 
