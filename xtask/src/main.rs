@@ -369,10 +369,7 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
         scenario.set_method(method);
     }
     let mut bars = interruptible_bars(quiet);
-    let options = RunOptions {
-        statics_only: args.statics_only,
-        max_recording_bytes: (args.max_recording_gib.max(0.0) * (1u64 << 30) as f64) as u64,
-    };
+    let options = run_options(args.statics_only, args.max_recording_gib);
     let mut report = octoarm::run::task(kind, &scenario, &options, &mut bars)?;
     let files = io::write_task(&out, &mut report)?;
     if !quiet {
@@ -483,6 +480,14 @@ fn run_track(args: Common) -> Result<ExitCode, Error> {
     exit_code(report.failure, &bars, out)
 }
 
+/// The run options of `--statics-only` and `--max-recording-gib` (GiB).
+fn run_options(statics_only: bool, max_recording_gib: f64) -> RunOptions {
+    RunOptions {
+        statics_only,
+        max_recording_bytes: (max_recording_gib.max(0.0) * (1u64 << 30) as f64) as u64,
+    }
+}
+
 /// `cargo xtask reach|grasp|simulate` of a 3D scenario: its `kind = "simulate"` task
 /// (given activations and switches), written as `summary.json` and `shapes.npz`.
 fn run_spatial(
@@ -501,10 +506,7 @@ fn run_spatial(
         }));
     }
     let mut bars = interruptible_bars(quiet);
-    let options = RunOptions {
-        statics_only: false,
-        max_recording_bytes: (max_recording_gib.max(0.0) * (1u64 << 30) as f64) as u64,
-    };
+    let options = run_options(false, max_recording_gib);
     let report = octoarm::run::simulate3d(scenario, &options, &mut bars)?;
     let files = io::write_simulation3d_files(&report, scenario.arm.clone(), &out)?;
     if !quiet {
