@@ -389,11 +389,7 @@ fn reach3d(
     out: &Path,
 ) -> Result<ExitCode, Error> {
     if let Some(method) = method {
-        let tolerance = scenario.optimizer.tolerance;
-        scenario.optimizer = octoarm::bilevel_opt::OptimizerOptions {
-            tolerance,
-            ..octoarm::bilevel_opt::OptimizerOptions::new(method)
-        };
+        scenario.set_method(method);
     }
     let options = RunOptions { statics_only, ..RunOptions::default() };
     let (s, files) = io::write_reach3d(scenario, &options, out)?;

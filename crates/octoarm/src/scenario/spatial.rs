@@ -15,8 +15,8 @@
 
 use super::reader::{Problems, Section, show};
 use super::{ScenarioError, Simulation, read_simulation};
-use bilevel_opt::OptimizerOptions;
 use bilevel_opt::spatial::SpatialReach;
+use bilevel_opt::{Method, OptimizerOptions};
 use dynamics_sim::spatial::{Drag, SpatialDamping};
 use muscle_energy::spatial::{Preset, SpatialEnergy};
 use muscle_energy::{Activations, MUSCLE_NAMES};
@@ -161,6 +161,13 @@ impl SpatialReachScenario {
     /// The stored energy of the preset's muscles on this arm.
     pub fn energy(&self) -> Result<SpatialEnergy, ArmError> {
         SpatialEnergy::preset_on(self.preset, self.arm.clone())
+    }
+
+    /// Switches the optimiser to `method` (the command line's `--method`) with that
+    /// method's defaults, keeping the scenario's tolerance.
+    pub fn set_method(&mut self, method: Method) {
+        let tolerance = self.optimizer.tolerance;
+        self.optimizer = OptimizerOptions { tolerance, ..OptimizerOptions::new(method) };
     }
 
     /// Reads `path` as a 3D reach scenario if its `[arm] dimension` is 3 and its
