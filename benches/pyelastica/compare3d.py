@@ -255,7 +255,7 @@ def coomm_muscles(rod, activation):
     groups.append(0)
     for g, theta0, offset, turns, stress, area_fraction in helical_fibres():
         ratio = np.zeros((3, n))
-        ratio[0] = offset
+        ratio[:2] = offset  # COOMM multiplies this by (cos, sin, 0) of the fibre's angle
         kw = dict(ratio_muscle_position=ratio, rest_muscle_area=area_fraction * area,
                   max_muscle_stress=stress, force_length_weight=force_length_weight_poly)
         if turns == 0.0:

@@ -5,25 +5,21 @@
 use crate::paths::{default_out, workspace_root};
 use muscle_energy::MuscleParameters;
 use octoarm::Error;
+use octoarm::compare::spatial::{
+    SpatialCase, SpatialCompareReport, SpatialPyRun, combine_spatial, dist3, markdown_spatial,
+    markdown_spatial_report, parse_pyelastica_spatial, run_ours_spatial, spatial_cases,
+    spatial_energy, static_tip_resampled_spatial,
+};
 use octoarm::compare::{
-    Case, CaseResult, CompareReport, PyRun, cases, combine, dist, energy, markdown_optimizers,
-    markdown_report, markdown_table, optimizer_race, parse_pyelastica, run_ours,
-    static_tip_resampled,
+    Case, CaseResult, CompareReport, PyRun, SINGLE_THREAD_ENV, cases, combine, dist, energy,
+    markdown_optimizers, markdown_report, markdown_table, optimizer_race, parse_pyelastica,
+    run_ours, static_tip_resampled,
 };
 use octoarm::{dynamics_sim, muscle_energy};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
-
-/// Environment variables that pin numba / BLAS / OpenMP to one thread.
-const SINGLE_THREAD_ENV: [(&str, &str); 5] = [
-    ("NUMBA_NUM_THREADS", "1"),
-    ("OMP_NUM_THREADS", "1"),
-    ("MKL_NUM_THREADS", "1"),
-    ("OPENBLAS_NUM_THREADS", "1"),
-    ("RAYON_NUM_THREADS", "1"),
-];
 
 fn compare_error(e: impl std::fmt::Display) -> Error {
     Error::Compare(e.to_string())
@@ -52,6 +48,11 @@ pub struct BenchCompareArgs {
     /// Also time the optimisers (Algorithm 1 vs projected Newton) on the three targets.
     #[arg(long)]
     pub optimizers: bool,
+    /// The arm in 3D instead (COOMM's arm, seven groups): ours against PyElastica with our
+    /// energy on three cases, and against PyElastica + COOMM 0.1.1's own muscles and drag on
+    /// the first.
+    #[arg(long)]
+    pub spatial: bool,
     /// Output folder (default out/bench-compare).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -68,7 +69,10 @@ fn ensure_venv() -> Result<PathBuf, Error> {
     if python.exists() {
         return Ok(python);
     }
-    println!("creating {} (python3 -m venv; pip install -r requirements.txt)", venv.display());
+    println!(
+        "creating {} (python3 -m venv; pip install -r requirements.txt; coomm 0.1.1 --no-deps)",
+        venv.display()
+    );
     let ok = Command::new("python3")
         .args(["-m", "venv"])
         .arg(&venv)
@@ -78,6 +82,13 @@ fn ensure_venv() -> Result<PathBuf, Error> {
         && Command::new(venv.join("bin").join("pip"))
             .args(["install", "-r"])
             .arg(dir.join("requirements.txt"))
+            .status()
+            .map_err(compare_error)?
+            .success()
+        // COOMM 0.1.1 declares Python < 3.11 and would pull an older PyElastica; it runs on
+        // 3.11 beside PyElastica 1.0, its other needs are in requirements.txt.
+        && Command::new(venv.join("bin").join("pip"))
+            .args(["install", "--no-deps", "--ignore-requires-python", "coomm==0.1.1"])
             .status()
             .map_err(compare_error)?
             .success();
@@ -90,6 +101,34 @@ fn ensure_venv() -> Result<PathBuf, Error> {
     Ok(python)
 }
 
+/// Runs `benches/pyelastica/<script>` on `input` (written as `dir/cases-<output>`) with
+/// `args`, one thread, and returns the text of its output file `dir/<output>`.
+fn run_script(
+    python: &Path,
+    script: &str,
+    input: &Value,
+    dir: &Path,
+    output: &str,
+    args: &[String],
+) -> Result<String, Error> {
+    let input_path = dir.join(format!("cases-{output}"));
+    let output = dir.join(output);
+    let text = serde_json::to_string(input).map_err(compare_error)?;
+    std::fs::write(&input_path, text)
+        .map_err(|e| Error::Output { path: input_path.clone(), source: e })?;
+    let script = workspace_root().join("benches").join("pyelastica").join(script);
+    let mut cmd = Command::new(python);
+    cmd.arg(&script).arg("--input").arg(&input_path).arg("--output").arg(&output).args(args);
+    for (k, v) in SINGLE_THREAD_ENV {
+        cmd.env(k, v);
+    }
+    let status = cmd.status().map_err(compare_error)?;
+    if !status.success() {
+        return Err(Error::Compare(format!("{} failed: {status}", script.display())));
+    }
+    std::fs::read_to_string(&output).map_err(|e| Error::Output { path: output.clone(), source: e })
+}
+
 /// Runs `compare.py` on `cases`; returns `(warm-up s, parameters, runs)`.
 fn run_pyelastica(
     python: &Path,
@@ -100,31 +139,64 @@ fn run_pyelastica(
     final_time: f64,
     dt: f64,
 ) -> Result<(f64, Value, Vec<PyRun>), Error> {
-    let input = dir.join("cases.json");
-    let output = dir.join(format!("pyelastica-{law}-n{elements}.json"));
-    let text = serde_json::to_string(&json!({ "cases": cases })).map_err(compare_error)?;
-    std::fs::write(&input, text).map_err(|e| Error::Output { path: input.clone(), source: e })?;
-    let script = workspace_root().join("benches").join("pyelastica").join("compare.py");
-    let mut cmd = Command::new(python);
-    cmd.arg(&script)
-        .arg("--input")
-        .arg(&input)
-        .arg("--output")
-        .arg(&output)
-        .args(["--law", law])
-        .args(["--elements", &elements.to_string()])
-        .args(["--final-time", &final_time.to_string()])
-        .args(["--dt", &dt.to_string()]);
-    for (k, v) in SINGLE_THREAD_ENV {
-        cmd.env(k, v);
-    }
-    let status = cmd.status().map_err(compare_error)?;
-    if !status.success() {
-        return Err(Error::Compare(format!("{} failed: {status}", script.display())));
-    }
-    let text = std::fs::read_to_string(&output)
-        .map_err(|e| Error::Output { path: output.clone(), source: e })?;
+    let args = [
+        "--law".into(),
+        law.into(),
+        "--elements".into(),
+        elements.to_string(),
+        "--final-time".into(),
+        final_time.to_string(),
+        "--dt".into(),
+        dt.to_string(),
+    ];
+    let text = run_script(
+        python,
+        "compare.py",
+        &json!({ "cases": cases }),
+        dir,
+        &format!("pyelastica-{law}-n{elements}.json"),
+        &args,
+    )?;
     parse_pyelastica(&text)
+}
+
+/// Runs `compare3d.py` on `cases` with `--muscles muscles --drag drag`; returns
+/// `(warm-up s, parameters, runs)`.
+#[allow(clippy::too_many_arguments)]
+fn run_pyelastica_spatial(
+    python: &Path,
+    cases: &[SpatialCase],
+    dir: &Path,
+    muscles: &str,
+    drag: &str,
+    law: &str,
+    elements: usize,
+    final_time: f64,
+    dt: f64,
+) -> Result<(f64, Value, Vec<SpatialPyRun>), Error> {
+    let args = [
+        "--muscles".into(),
+        muscles.into(),
+        "--drag".into(),
+        drag.into(),
+        "--law".into(),
+        law.into(),
+        "--elements".into(),
+        elements.to_string(),
+        "--final-time".into(),
+        final_time.to_string(),
+        "--dt".into(),
+        dt.to_string(),
+    ];
+    let text = run_script(
+        python,
+        "compare3d.py",
+        &json!({ "cases": cases }),
+        dir,
+        &format!("pyelastica3d-{muscles}-{law}-drag-{drag}-n{elements}.json"),
+        &args,
+    )?;
+    parse_pyelastica_spatial(&text)
 }
 
 /// The 1-minute load average from /proc/loadavg (NaN where unavailable): the machine is
@@ -145,12 +217,10 @@ pub fn run_cli(args: BenchCompareArgs) -> Result<(), Error> {
             args.law
         )));
     }
-    let out = args.out.clone().unwrap_or_else(|| default_out("bench-compare"));
-    std::fs::create_dir_all(&out).map_err(|e| Error::Output { path: out.clone(), source: e })?;
-    let python = match &args.python {
-        Some(p) => p.clone(),
-        None => ensure_venv()?,
-    };
+    if args.spatial {
+        return run_spatial_cli(args);
+    }
+    let (out, python) = out_and_python(&args)?;
     let n = args.elements;
     let py_n = args.pyelastica_elements.unwrap_or(n);
     let steps = (args.final_time / args.dt).round() as u64;
@@ -235,12 +305,127 @@ pub fn run_cli(args: BenchCompareArgs) -> Result<(), Error> {
     if !report.optimizers.is_empty() {
         println!("\n{}", markdown_optimizers(&report.optimizers));
     }
+    write_report(&out, &md, &report)
+}
+
+/// The output folder (created) and the Python interpreter (the venv set up if needed).
+fn out_and_python(args: &BenchCompareArgs) -> Result<(PathBuf, PathBuf), Error> {
+    let out = args.out.clone().unwrap_or_else(|| default_out("bench-compare"));
+    std::fs::create_dir_all(&out).map_err(|e| Error::Output { path: out.clone(), source: e })?;
+    let python = match &args.python {
+        Some(p) => p.clone(),
+        None => ensure_venv()?,
+    };
+    Ok((out, python))
+}
+
+/// Writes `report.md` (`md`) and `report.json` (`report`) to `out`.
+fn write_report(out: &Path, md: &str, report: &impl serde::Serialize) -> Result<(), Error> {
     let md_path = out.join("report.md");
     std::fs::write(&md_path, md).map_err(|e| Error::Output { path: md_path.clone(), source: e })?;
     let json_path = out.join("report.json");
-    let text = serde_json::to_string_pretty(&report).map_err(compare_error)?;
+    let text = serde_json::to_string_pretty(report).map_err(compare_error)?;
     std::fs::write(&json_path, text)
         .map_err(|e| Error::Output { path: json_path.clone(), source: e })?;
     println!("wrote {} and {}", md_path.display(), json_path.display());
     Ok(())
+}
+
+/// `cargo xtask bench-compare --spatial`: the arm in 3D (see [`octoarm::compare::spatial`]).
+fn run_spatial_cli(args: BenchCompareArgs) -> Result<(), Error> {
+    if args.optimizers {
+        return Err(Error::Compare(
+            "--optimizers is for the planar comparison; with --spatial, leave it out".into(),
+        ));
+    }
+    let (out, python) = out_and_python(&args)?;
+    let n = args.elements;
+    let steps = (args.final_time / args.dt).round() as u64;
+    let rate = 6.0;
+    let energy = spatial_energy(n)?;
+    let load_before = load_average();
+    let t0 = Instant::now();
+    let cases = spatial_cases(&energy)?;
+    println!("optimised COOMM's journal reach in {:.3} s", t0.elapsed().as_secs_f64());
+    let mut ours = Vec::new();
+    for c in &cases {
+        let r = run_ours_spatial(&energy, c, args.dt, steps, rate, false)?;
+        println!(
+            "  ours {:<32} {:8.2} µs/step  tip {:.6?} m",
+            c.name, r.us_per_step, r.tip_position_m
+        );
+        ours.push(r);
+    }
+    let ours_drag = run_ours_spatial(&energy, &cases[0], args.dt, steps, rate, true)?;
+    println!(
+        "  ours {:<32} {:8.2} µs/step  tip {:.6?} m (COOMM's drag)",
+        cases[0].name, ours_drag.us_per_step, ours_drag.tip_position_m
+    );
+    let py_n = args.pyelastica_elements.unwrap_or(n);
+    let run = |cases: &[SpatialCase], muscles, drag, law, elements| {
+        run_pyelastica_spatial(
+            &python,
+            cases,
+            &out,
+            muscles,
+            drag,
+            law,
+            elements,
+            args.final_time,
+            args.dt,
+        )
+    };
+    let (warm_ours, params_ours, py) = run(&cases, "ours", "off", &args.law, py_n)?;
+    let (warm_coomm, params_coomm, coomm) = run(&cases[..1], "coomm", "coomm", "stock", n)?;
+    if py.len() != cases.len() || coomm.len() != 1 {
+        return Err(Error::Compare(format!(
+            "compare3d.py returned {} and {} cases for {} and 1",
+            py.len(),
+            coomm.len(),
+            cases.len()
+        )));
+    }
+    let mut coomm = coomm.into_iter().map(|c| (ours_drag.clone(), c));
+    let mut results: Vec<_> =
+        ours.into_iter().zip(py).map(|(o, p)| combine_spatial(o, p, coomm.next())).collect();
+    if py_n != n {
+        for (r, c) in results.iter_mut().zip(&cases) {
+            let t = static_tip_resampled_spatial(c, py_n)?;
+            println!(
+                "  {:<32} our static tip at N = {py_n}: {t:.6?} m; PyElastica N = {py_n} is {:.3} mm from it, ours N = {n} static {:.3} mm",
+                c.name,
+                dist3(t, &r.pyelastica.tip_position_m) * 1e3,
+                dist3(t, &r.ours.static_tip_m) * 1e3
+            );
+            r.static_tip_at_pyelastica_elements_m = Some(t);
+        }
+    }
+    let parameters = json!({
+        "elements": n,
+        "pyelastica_elements": py_n,
+        "time_step_s": args.dt,
+        "final_time_s": args.final_time,
+        "steps": steps,
+        "damping": "mass-proportional, 6 1/s on the translational and the angular velocity (both sides)",
+        "threads": "one each: our simulation is single-threaded; PyElastica with NUMBA/OMP/MKL/OPENBLAS_NUM_THREADS=1",
+        "initial_state": "straight along +x, at rest",
+        "load_average_1min_before_and_after": [load_before, load_average()],
+        "ours": {
+            "preset": "coomm",
+            "arm": format!("{:?}", energy.arm()),
+            "groups": energy.groups().iter().map(|g| g.name).collect::<Vec<_>>(),
+            "integrator": "Lie-group position Verlet, exact free rotation, exact damped kick",
+            "reach_optimizer": "projected Newton, exact Hessian, μ_tip = 1e5 1/m, from α = 0",
+        },
+        "pyelastica_our_energy": params_ours,
+        "pyelastica_coomm": params_coomm,
+        "pyelastica_law": args.law,
+    });
+    let report = SpatialCompareReport {
+        cases: results,
+        parameters,
+        pyelastica_warmup_seconds: vec![warm_ours, warm_coomm],
+    };
+    println!("\n{}", markdown_spatial(&report.cases));
+    write_report(&out, &markdown_spatial_report(&report), &report)
 }

@@ -50,9 +50,18 @@ struct TaskArgs {
     /// Optimiser: `projected-newton` (default) or `forward-backward` (the paper's Algorithm 1).
     #[arg(long)]
     method: Option<Method>,
-    /// Largest recording the simulation may make, GiB.
-    #[arg(long, default_value_t = 2.0)]
+    /// Largest recording the simulation may make, GiB (a finite number ≥ 0).
+    #[arg(long, default_value_t = 2.0, value_parser = non_negative_gib, allow_negative_numbers = true)]
     max_recording_gib: f64,
+}
+
+/// Parses `--max-recording-gib`: a finite number of GiB ≥ 0.
+fn non_negative_gib(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(v) => Err(format!("{v} GiB: allowed a finite number ≥ 0")),
+        Err(e) => Err(format!("{text:?}: {e}; allowed a finite number ≥ 0 (GiB)")),
+    }
 }
 
 #[derive(Subcommand)]
@@ -480,7 +489,7 @@ fn run_track(args: Common) -> Result<ExitCode, Error> {
 fn run_options(statics_only: bool, max_recording_gib: f64) -> RunOptions {
     RunOptions {
         statics_only,
-        max_recording_bytes: (max_recording_gib.max(0.0) * (1u64 << 30) as f64) as u64,
+        max_recording_bytes: (max_recording_gib * (1u64 << 30) as f64) as u64,
     }
 }
 

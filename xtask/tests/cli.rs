@@ -120,3 +120,19 @@ fn an_interrupted_run_exits_130_with_an_honest_summary() {
     assert!(said.starts_with("interrupted while simulating"), "{said}");
     assert!(summary["simulation"]["time_reached"].as_f64().unwrap() < 3000.0);
 }
+
+#[test]
+fn a_negative_or_non_finite_recording_limit_is_refused_naming_the_option() {
+    for bad in ["-1", "NaN", "inf", "lots"] {
+        let dir = fresh_dir(&format!("bad-gib-{bad}"));
+        let out = Command::new(env!("CARGO_BIN_EXE_xtask"))
+            .args(["reach", "--max-recording-gib", bad, "--out"])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains("--max-recording-gib") && err.contains("allowed"), "{bad}: {err}");
+        assert!(!dir.join("summary.json").exists(), "{bad}: wrote a summary");
+    }
+}
