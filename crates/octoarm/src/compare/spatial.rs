@@ -106,7 +106,10 @@ pub struct CoommRow {
     pub pyelastica_coomm: SpatialPyRun,
     /// `pyelastica_coomm.us_per_step / ours_with_drag.us_per_step`.
     pub ratio: f64,
-    /// COOMM's settled tip − our static tip, m (another model: information).
+    /// COOMM's tip − ours with the same drag, both at the final time, m (another model:
+    /// information; drag slows the approach, so neither need have settled).
+    pub coomm_to_ours_m: f64,
+    /// COOMM's tip at the final time − our static tip, m.
     pub coomm_to_static_m: f64,
 }
 
@@ -268,6 +271,7 @@ pub fn combine_spatial(
         pyelastica_to_static_m: dist3(ours.static_tip_m, &py.tip_position_m),
         coomm: coomm.map(|(o, c)| CoommRow {
             ratio: c.us_per_step / o.us_per_step,
+            coomm_to_ours_m: dist3(o.tip_position_m, &c.tip_position_m),
             coomm_to_static_m: dist3(o.static_tip_m, &c.tip_position_m),
             ours_with_drag: o,
             pyelastica_coomm: c,
@@ -308,15 +312,17 @@ pub fn markdown_spatial(cases: &[SpatialCaseResult]) -> String {
     let coomm: Vec<_> =
         cases.iter().filter_map(|c| c.coomm.as_ref().map(|r| (&c.name, r))).collect();
     if !coomm.is_empty() {
-        s.push_str("\nCOOMM's full arm (its muscles, PyElastica's stock rod, its water drag) against ours with the same drag:\n\n| case | ours + drag (µs/step) | PyElastica + COOMM 0.1.1 (µs/step) | ratio | COOMM − our static (mm) |\n|---|---:|---:|---:|---:|\n");
+        s.push_str("\nCOOMM's full arm (its muscles, PyElastica's stock rod, its water drag) against ours with the same drag:\n\n| case | ours + drag (µs/step) | PyElastica + COOMM 0.1.1 (µs/step) | ratio | COOMM − ours + drag (mm) | ours + drag − static (mm) | COOMM tip speed (m/s) |\n|---|---:|---:|---:|---:|---:|---:|\n");
         for (name, r) in coomm {
             s.push_str(&format!(
-                "| {} | {:.2} | {:.1} | {:.0}× | {:.2} |\n",
+                "| {} | {:.2} | {:.1} | {:.0}× | {:.2} | {:.2} | {:.1e} |\n",
                 name,
                 r.ours_with_drag.us_per_step,
                 r.pyelastica_coomm.us_per_step,
                 r.ratio,
-                r.coomm_to_static_m * 1e3
+                r.coomm_to_ours_m * 1e3,
+                dist3(r.ours_with_drag.tip_position_m, &r.ours_with_drag.static_tip_m) * 1e3,
+                r.pyelastica_coomm.max_node_speed_m_per_s,
             ));
         }
     }
@@ -375,9 +381,10 @@ mod tests {
         let c = r.coomm.as_ref().unwrap();
         assert_eq!(c.ratio, 50.0);
         assert!((c.coomm_to_static_m - 0.012).abs() < 1e-15);
+        assert!((c.coomm_to_ours_m - 0.012).abs() < 1e-15);
         let md = markdown_spatial(std::slice::from_ref(&r));
         assert!(md.contains("| 50× | 4.000 |"), "{md}");
-        assert!(md.contains("| 12.00 | 600.0 | 50× | 12.00 |"), "{md}");
+        assert!(md.contains("| 12.00 | 600.0 | 50× | 12.00 | 0.00 |"), "{md}");
     }
 
     #[test]
