@@ -101,24 +101,39 @@ fn ensure_venv() -> Result<PathBuf, Error> {
     Ok(python)
 }
 
-/// Runs `benches/pyelastica/<script>` on `input` (written as `dir/cases-<output>`) with
-/// `args`, one thread, and returns the text of its output file `dir/<output>`.
+/// What every PyElastica run shares: elements `N`, final time (s), time step (s).
+#[derive(Clone, Copy)]
+struct Run {
+    elements: usize,
+    final_time: f64,
+    dt: f64,
+}
+
+/// Runs `benches/pyelastica/<script>` on `cases` (written as `dir/cases-<output>`) with
+/// `flags` and `run`'s, one thread, and returns the text of its output file `dir/<output>`.
 fn run_script(
     python: &Path,
     script: &str,
-    input: &Value,
+    cases: Value,
     dir: &Path,
     output: &str,
-    args: &[String],
+    flags: &[(&str, &str)],
+    run: Run,
 ) -> Result<String, Error> {
     let input_path = dir.join(format!("cases-{output}"));
     let output = dir.join(output);
-    let text = serde_json::to_string(input).map_err(compare_error)?;
+    let text = serde_json::to_string(&json!({ "cases": cases })).map_err(compare_error)?;
     std::fs::write(&input_path, text)
         .map_err(|e| Error::Output { path: input_path.clone(), source: e })?;
     let script = workspace_root().join("benches").join("pyelastica").join(script);
     let mut cmd = Command::new(python);
-    cmd.arg(&script).arg("--input").arg(&input_path).arg("--output").arg(&output).args(args);
+    cmd.arg(&script).arg("--input").arg(&input_path).arg("--output").arg(&output);
+    for (flag, value) in flags {
+        cmd.arg(flag).arg(value);
+    }
+    cmd.args(["--elements", &run.elements.to_string()])
+        .args(["--final-time", &run.final_time.to_string()])
+        .args(["--dt", &run.dt.to_string()]);
     for (k, v) in SINGLE_THREAD_ENV {
         cmd.env(k, v);
     }
@@ -129,74 +144,40 @@ fn run_script(
     std::fs::read_to_string(&output).map_err(|e| Error::Output { path: output.clone(), source: e })
 }
 
-/// Runs `compare.py` on `cases`; returns `(warm-up s, parameters, runs)`.
+/// Runs `compare.py` on `cases` with elastic law `law`; returns `(warm-up s, parameters, runs)`.
 fn run_pyelastica(
     python: &Path,
     cases: &[Case],
     dir: &Path,
     law: &str,
-    elements: usize,
-    final_time: f64,
-    dt: f64,
+    run: Run,
 ) -> Result<(f64, Value, Vec<PyRun>), Error> {
-    let args = [
-        "--law".into(),
-        law.into(),
-        "--elements".into(),
-        elements.to_string(),
-        "--final-time".into(),
-        final_time.to_string(),
-        "--dt".into(),
-        dt.to_string(),
-    ];
-    let text = run_script(
+    let output = format!("pyelastica-{law}-n{}.json", run.elements);
+    let cases = serde_json::to_value(cases).map_err(compare_error)?;
+    parse_pyelastica(&run_script(
         python,
         "compare.py",
-        &json!({ "cases": cases }),
+        cases,
         dir,
-        &format!("pyelastica-{law}-n{elements}.json"),
-        &args,
-    )?;
-    parse_pyelastica(&text)
+        &output,
+        &[("--law", law)],
+        run,
+    )?)
 }
 
-/// Runs `compare3d.py` on `cases` with `--muscles muscles --drag drag`; returns
+/// Runs `compare3d.py` on `cases` with `--muscles muscles --drag drag --law law`; returns
 /// `(warm-up s, parameters, runs)`.
-#[allow(clippy::too_many_arguments)]
 fn run_pyelastica_spatial(
     python: &Path,
     cases: &[SpatialCase],
     dir: &Path,
-    muscles: &str,
-    drag: &str,
-    law: &str,
-    elements: usize,
-    final_time: f64,
-    dt: f64,
+    [muscles, drag, law]: [&str; 3],
+    run: Run,
 ) -> Result<(f64, Value, Vec<SpatialPyRun>), Error> {
-    let args = [
-        "--muscles".into(),
-        muscles.into(),
-        "--drag".into(),
-        drag.into(),
-        "--law".into(),
-        law.into(),
-        "--elements".into(),
-        elements.to_string(),
-        "--final-time".into(),
-        final_time.to_string(),
-        "--dt".into(),
-        dt.to_string(),
-    ];
-    let text = run_script(
-        python,
-        "compare3d.py",
-        &json!({ "cases": cases }),
-        dir,
-        &format!("pyelastica3d-{muscles}-{law}-drag-{drag}-n{elements}.json"),
-        &args,
-    )?;
-    parse_pyelastica_spatial(&text)
+    let output = format!("pyelastica3d-{muscles}-{law}-drag-{drag}-n{}.json", run.elements);
+    let cases = serde_json::to_value(cases).map_err(compare_error)?;
+    let flags = [("--muscles", muscles), ("--drag", drag), ("--law", law)];
+    parse_pyelastica_spatial(&run_script(python, "compare3d.py", cases, dir, &output, &flags, run)?)
 }
 
 /// The 1-minute load average from /proc/loadavg (NaN where unavailable): the machine is
@@ -242,8 +223,8 @@ pub fn run_cli(args: BenchCompareArgs) -> Result<(), Error> {
         );
         ours.push(r);
     }
-    let (warmup, py_params, py_runs) =
-        run_pyelastica(&python, &cases, &out, &args.law, py_n, args.final_time, args.dt)?;
+    let run = Run { elements: py_n, final_time: args.final_time, dt: args.dt };
+    let (warmup, py_params, py_runs) = run_pyelastica(&python, &cases, &out, &args.law, run)?;
     if py_runs.len() != cases.len() {
         return Err(Error::Compare(format!(
             "PyElastica returned {} cases for {}",
@@ -362,21 +343,12 @@ fn run_spatial_cli(args: BenchCompareArgs) -> Result<(), Error> {
         cases[0].name, ours_drag.us_per_step, ours_drag.tip_position_m
     );
     let py_n = args.pyelastica_elements.unwrap_or(n);
-    let run = |cases: &[SpatialCase], muscles, drag, law, elements| {
-        run_pyelastica_spatial(
-            &python,
-            cases,
-            &out,
-            muscles,
-            drag,
-            law,
-            elements,
-            args.final_time,
-            args.dt,
-        )
+    let run = |cases: &[SpatialCase], flags, elements| {
+        let run = Run { elements, final_time: args.final_time, dt: args.dt };
+        run_pyelastica_spatial(&python, cases, &out, flags, run)
     };
-    let (warm_ours, params_ours, py) = run(&cases, "ours", "off", &args.law, py_n)?;
-    let (warm_coomm, params_coomm, coomm) = run(&cases[..1], "coomm", "coomm", "stock", n)?;
+    let (warm_ours, params_ours, py) = run(&cases, ["ours", "off", &args.law], py_n)?;
+    let (warm_coomm, params_coomm, coomm) = run(&cases[..1], ["coomm", "coomm", "stock"], n)?;
     if py.len() != cases.len() || coomm.len() != 1 {
         return Err(Error::Compare(format!(
             "compare3d.py returned {} and {} cases for {} and 1",
