@@ -124,6 +124,11 @@ impl ForceLength {
         self.degree
     }
 
+    /// The coefficients of `p` in ascending powers of `z`, up to its degree.
+    pub fn coefficients(&self) -> &[f64] {
+        &self.coefficients[..=self.degree]
+    }
+
     /// [`ForceLength::force`] for a curve whose [`degree`](ForceLength::degree) is `D`,
     /// with the polynomial unrolled and the range test a select instead of a branch, so
     /// that loops over many fibres vectorise. Equal bit for bit to `force` when `D` is

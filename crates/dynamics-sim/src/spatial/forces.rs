@@ -15,9 +15,12 @@
 //! - `∂(ℓW)/∂θ_{j+1} = J_r⁻ᵀ(φ) b =: H_j` (material frame of node `j + 1`),
 //!
 //! so node `i` feels the force `F_i − F_{i−1}` and the torque `−(H_{i−1} + G_i)`, with
-//! the terms of the non-existent element `N` zero.
+//! the terms of the non-existent element `N` zero, and half the drag force of each of its
+//! elements.
 
+use super::environment::Drag;
 use super::lanes::ElementBlocks;
+use super::state::{SpatialState, padded_len};
 use muscle_energy::spatial::{SpatialElement, SpatialEnergy};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 use rod_kinematics::spatial::SpatialStrain;
@@ -76,46 +79,108 @@ pub(crate) fn element_loads(
     (force, tail, head)
 }
 
-/// The element loop's outputs: per element `F_j`, `G_j`, `H_j` and the strains.
+/// The drag of an evaluation: COOMM's law and each element's scale (padded with zeros).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct DragLoad<'a> {
+    pub(crate) law: &'a Drag,
+    /// Per element `φ_j/(φ_ref ℓ)`, 1/m ([`Drag::element_scales`]), padded to the columns.
+    pub(crate) scale: &'a [f64],
+}
+
+/// The element loop's outputs, by component and shifted by one node so that node `i`
+/// reads its loads at `i` and `i + 1`: column index `j + 1` holds element `j`'s `F_j`,
+/// `G_j`, `H_j` and drag force `D_j`; index 0 and every index past N hold zero.
 #[derive(Clone, Debug)]
 pub(crate) struct SpatialForces {
     pub(crate) length: f64,
     inv_length: f64,
+    elements: usize,
+    /// The strains of the last [`SpatialForces::strains_of`].
     pub(crate) strains: Vec<SpatialStrain>,
-    /// Midpoint frames `q̄_j`.
-    pub(crate) mids: Vec<UnitQuaternion<f64>>,
-    /// `F_j` (N + 1, entry N zero), N.
-    pub(crate) force: Vec<Vector3<f64>>,
-    /// `G_j` (N + 1, entry N zero), N·m.
-    pub(crate) tail: Vec<Vector3<f64>>,
-    /// `H_j` (N), N·m.
-    pub(crate) head: Vec<Vector3<f64>>,
+    /// `F_j` (lab), N.
+    pub(crate) force: [Vec<f64>; 3],
+    /// `G_j` (material frame of node `j`), N·m.
+    pub(crate) tail: [Vec<f64>; 3],
+    /// `H_j` (material frame of node `j + 1`), N·m.
+    pub(crate) head: [Vec<f64>; 3],
+    /// The drag force on element `j` (lab), N (zero without drag).
+    pub(crate) drag: [Vec<f64>; 3],
     /// The elements in SIMD blocks, when the energy's fibres fit lanes.
     blocks: Option<ElementBlocks>,
+}
+
+/// The columns of one evaluation's outputs (see [`SpatialForces`]).
+pub(crate) struct LoadColumns<'a> {
+    pub(crate) force: &'a mut [Vec<f64>; 3],
+    pub(crate) tail: &'a mut [Vec<f64>; 3],
+    pub(crate) head: &'a mut [Vec<f64>; 3],
+    pub(crate) drag: &'a mut [Vec<f64>; 3],
+}
+
+impl LoadColumns<'_> {
+    /// Stores element `j`'s loads.
+    #[inline]
+    pub(crate) fn set(&mut self, j: usize, loads: [Vector3<f64>; 4]) {
+        let [f, t, h, d] = loads;
+        for k in 0..3 {
+            self.force[k][j + 1] = f[k];
+            self.tail[k][j + 1] = t[k];
+            self.head[k][j + 1] = h[k];
+            self.drag[k][j + 1] = d[k];
+        }
+    }
+}
+
+/// Element `j`'s `F_j`, `G_j`, `H_j` and drag force by the exact scalar code.
+pub(crate) fn element_scalar(
+    energy: &SpatialEnergy,
+    u: &[f64],
+    state: &SpatialState,
+    drag: Option<DragLoad<'_>>,
+    j: usize,
+) -> [Vector3<f64>; 4] {
+    let g = energy.group_count();
+    let l = state.element_length;
+    let (q0, q1) = (state.orientation_of(j), state.orientation_of(j + 1));
+    let (d0, d1) = (state.displacement_of(j), state.displacement_of(j + 1));
+    let frame = element_frame(&q0, &q1, &d0, &d1, 1.0 / l);
+    let p = energy.element(j).stress(&frame.strain, &u[j * g..(j + 1) * g]);
+    let (force, tail, head) = element_loads(&frame, &p, l);
+    let drag = drag.map_or(Vector3::zeros(), |drag| {
+        let mid = &frame.mid;
+        let v = mid
+            .inverse_transform_vector(&((state.velocity_of(j) + state.velocity_of(j + 1)) * 0.5));
+        let length = l * frame.strain.nu.norm();
+        mid.transform_vector(&drag.law.material_force(&v, length, drag.scale[j]))
+    });
+    [force, tail, head, drag]
 }
 
 impl SpatialForces {
     pub(crate) fn new(energy: &SpatialEnergy) -> Self {
         let elements = energy.elements();
         let element_length = energy.arm().element_length();
+        let len = padded_len(elements);
+        let zeros = || [vec![0.0; len], vec![0.0; len], vec![0.0; len]];
         Self {
             blocks: ElementBlocks::new(energy),
             length: element_length,
             inv_length: 1.0 / element_length,
+            elements,
             strains: vec![SpatialStrain::REST; elements],
-            mids: vec![UnitQuaternion::identity(); elements],
-            force: vec![Vector3::zeros(); elements + 1],
-            tail: vec![Vector3::zeros(); elements + 1],
-            head: vec![Vector3::zeros(); elements],
+            force: zeros(),
+            tail: zeros(),
+            head: zeros(),
+            drag: zeros(),
         }
     }
 
-    /// The strains (and midpoint frames) at the nodal displacements `d` and orientations `q`.
-    pub(crate) fn strains_of(&mut self, d: &[Vector3<f64>], q: &[UnitQuaternion<f64>]) {
-        for j in 0..self.head.len() {
-            let f = element_frame(&q[j], &q[j + 1], &d[j], &d[j + 1], self.inv_length);
-            self.strains[j] = f.strain;
-            self.mids[j] = f.mid;
+    /// The strains at `state`.
+    pub(crate) fn strains_of(&mut self, state: &SpatialState) {
+        for j in 0..self.elements {
+            let (q0, q1) = (state.orientation_of(j), state.orientation_of(j + 1));
+            let (d0, d1) = (state.displacement_of(j), state.displacement_of(j + 1));
+            self.strains[j] = element_frame(&q0, &q1, &d0, &d1, self.inv_length).strain;
         }
     }
 
@@ -127,53 +192,40 @@ impl SpatialForces {
         }
     }
 
-    /// Every element's strain, stress and nodal loads at `d`, `q` with element-major
-    /// activations `u` (one per group and element; the last ones [`SpatialForces::load`]ed).
+    /// Every element's loads at `state` with element-major activations `u` (one per group
+    /// and element; the last ones [`SpatialForces::load`]ed), and the drag if given.
     pub(crate) fn evaluate(
         &mut self,
         energy: &SpatialEnergy,
         u: &[f64],
-        d: &[Vector3<f64>],
-        q: &[UnitQuaternion<f64>],
+        state: &SpatialState,
+        drag: Option<DragLoad<'_>>,
     ) {
+        let mut out = LoadColumns {
+            force: &mut self.force,
+            tail: &mut self.tail,
+            head: &mut self.head,
+            drag: &mut self.drag,
+        };
         if let Some(blocks) = &self.blocks {
-            let n = self.head.len();
-            blocks.evaluate(
-                energy,
-                u,
-                self.length,
-                d,
-                q,
-                &mut self.strains,
-                &mut self.mids,
-                &mut self.force[..n],
-                &mut self.tail[..n],
-                &mut self.head,
-            );
+            blocks.evaluate(energy, u, state, drag, &mut out);
             return;
         }
-        let g = energy.group_count();
-        let l = self.length;
-        for j in 0..self.head.len() {
-            let frame = element_frame(&q[j], &q[j + 1], &d[j], &d[j + 1], self.inv_length);
-            let p = energy.element(j).stress(&frame.strain, &u[j * g..(j + 1) * g]);
-            let (force, tail, head) = element_loads(&frame, &p, l);
-            self.strains[j] = frame.strain;
-            self.mids[j] = frame.mid;
-            self.force[j] = force;
-            self.tail[j] = tail;
-            self.head[j] = head;
+        for j in 0..self.elements {
+            out.set(j, element_scalar(energy, u, state, drag, j));
         }
     }
 
     /// The force (N, lab) and torque (N·m, material frame of the node) on node `i ≥ 1`
-    /// after [`SpatialForces::evaluate`].
+    /// after [`SpatialForces::evaluate`], without the drag.
     #[inline]
     pub(crate) fn node(&self, i: usize) -> (Vector3<f64>, Vector3<f64>) {
-        (self.force[i] - self.force[i - 1], -(self.head[i - 1] + self.tail[i]))
+        let at = |c: &[Vec<f64>; 3], i: usize| Vector3::new(c[0][i], c[1][i], c[2][i]);
+        (at(&self.force, i + 1) - at(&self.force, i), -(at(&self.head, i) + at(&self.tail, i + 1)))
     }
 
-    /// `V_h` and its elastic part (J) at the strains of the last evaluation.
+    /// `V_h` and its elastic part (J) at the strains of the last
+    /// [`SpatialForces::strains_of`].
     pub(crate) fn potential(&self, energy: &SpatialEnergy, u: &[f64]) -> (f64, f64) {
         let g = energy.group_count();
         let (mut total, mut elastic) = (0.0, 0.0);

@@ -16,16 +16,18 @@
 //! `H` is conserved to O(`h²`).
 
 use super::environment::{Drag, SpatialDamping};
-use super::forces::SpatialForces;
+use super::forces::{DragLoad, SpatialForces};
+use super::lanes::{L, product};
 use super::recorder::{SpatialProbe, SpatialRecording, SpatialSample};
 use super::stability::{self, SpatialStability};
-use super::state::{SpatialMass, SpatialState};
+use super::state::{SpatialMass, SpatialState, padded_len};
 use crate::damping::Kick;
 use crate::error::SimError;
 use crate::recorder::{Energy, Sampling};
 use crate::schedule::{Schedule, Segment};
 use muscle_energy::Activations;
 use muscle_energy::spatial::SpatialEnergy;
+use muscle_energy::spatial::simd::{self, F64x8};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// Everything about a spatial run that is not the arm or the activations.
@@ -63,15 +65,15 @@ pub struct SpatialSimulator {
     forces: SpatialForces,
     /// Velocity decays over a step: translational, bending, twist.
     decay: [f64; 3],
-    /// Per node: the kicks' gains, s/kg (translational) and s/(kg·m²).
+    /// Per node: the kicks' gains, s/kg (translational) and s/(kg·m²), zero at the
+    /// clamped base and past the tip (padded to the state's columns).
     gain_t: Vec<f64>,
     gain_b: Vec<f64>,
     gain_w: Vec<f64>,
-    /// Per node `J₃/J₁ − 1`.
+    /// Per node `J₃/J₁ − 1` (padded likewise).
     precession: Vec<f64>,
-    /// Per element the drag's `φ_j/(φ_ref ℓ)`, and its lab-frame force, N.
+    /// Per element the drag's `φ_j/(φ_ref ℓ)`, 1/m (padded with zeros).
     drag_scale: Vec<f64>,
-    drag_force: Vec<Vector3<f64>>,
     /// Element-major activations in use.
     activations: Vec<f64>,
     interval: Option<usize>,
@@ -114,22 +116,27 @@ impl SpatialSimulator {
         }
         let mass = SpatialMass::of(&arm);
         let d = parameters.damping;
-        let gains = |rate: f64, m: &[f64]| -> Vec<f64> {
-            m.iter().map(|&m| if m > 0.0 { Kick::new(h, rate, m).gain } else { 0.0 }).collect()
+        let n = arm.elements;
+        let len = padded_len(n);
+        let padded = |node: &dyn Fn(usize) -> f64| -> Vec<f64> {
+            (0..len).map(|i| if (1..=n).contains(&i) { node(i) } else { 0.0 }).collect()
+        };
+        let gains = |rate: f64, m: &[f64]| {
+            padded(&|i| if m[i] > 0.0 { Kick::new(h, rate, m[i]).gain } else { 0.0 })
         };
         let decay = [d.translational, d.bending, d.twist].map(|rate| Kick::new(h, rate, 1.0).decay);
-        let n = arm.elements;
         let mut sim = Self {
             gain_t: gains(d.translational, &mass.translational),
             gain_b: gains(d.bending, &mass.bending),
             gain_w: gains(d.twist, &mass.twist),
-            precession: (0..=n)
-                .map(|i| {
-                    if mass.bending[i] > 0.0 { mass.twist[i] / mass.bending[i] - 1.0 } else { 0.0 }
-                })
-                .collect(),
-            drag_scale: parameters.drag.map_or(Vec::new(), |drag| drag.element_scales(&arm)),
-            drag_force: vec![Vector3::zeros(); n],
+            precession: padded(&|i| {
+                if mass.bending[i] > 0.0 { mass.twist[i] / mass.bending[i] - 1.0 } else { 0.0 }
+            }),
+            drag_scale: parameters.drag.map_or(Vec::new(), |drag| {
+                let mut scale = drag.element_scales(&arm);
+                scale.resize(len, 0.0);
+                scale
+            }),
             decay,
             energy: energy.clone(),
             schedule,
@@ -277,21 +284,20 @@ impl SpatialSimulator {
     /// node `1..=N` at the current state, `−∂V_h/∂(r, θ)` with the current activations
     /// (no drag).
     pub fn forces(&mut self) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-        let s = &self.state;
-        self.forces.evaluate(&self.energy, &self.activations, &s.displacement, &s.orientation);
-        (1..=s.elements()).map(|i| self.forces.node(i)).collect()
+        self.forces.evaluate(&self.energy, &self.activations, &self.state, None);
+        (1..=self.state.elements()).map(|i| self.forces.node(i)).collect()
     }
 
     /// `H = T + V_h(α)` and its parts at the current state, with the current activations.
     pub fn energy(&mut self) -> Energy {
         let s = &self.state;
-        self.forces.strains_of(&s.displacement, &s.orientation);
+        self.forces.strains_of(s);
         let (potential, elastic_potential) = self.forces.potential(&self.energy, &self.activations);
         let m = &self.mass;
         let (mut translational_kinetic, mut rotational_kinetic) = (0.0, 0.0);
         for i in 1..=s.elements() {
-            let w = &s.angular_velocity[i];
-            translational_kinetic += 0.5 * m.translational[i] * s.velocity[i].norm_squared();
+            let w = s.angular_velocity_of(i);
+            translational_kinetic += 0.5 * m.translational[i] * s.velocity_of(i).norm_squared();
             rotational_kinetic +=
                 0.5 * (m.bending[i] * (w.x * w.x + w.y * w.y) + m.twist[i] * w.z * w.z);
         }
@@ -324,57 +330,57 @@ impl SpatialSimulator {
 
     /// The step itself; whether the new state is finite.
     fn advance(&mut self) -> bool {
-        let n = self.state.elements();
         let half = 0.5 * self.parameters.time_step;
+        let n = self.state.elements();
         let s = &mut self.state;
-        for i in 1..=n {
-            s.displacement[i] += s.velocity[i] * half;
-            free_rotation(
-                &mut s.orientation[i],
-                &mut s.angular_velocity[i],
-                self.precession[i],
-                half,
-            );
-        }
-        self.forces.evaluate(&self.energy, &self.activations, &s.displacement, &s.orientation);
-        if let Some(drag) = &self.parameters.drag {
-            let l = self.forces.length;
-            for j in 0..n {
-                let mid = &self.forces.mids[j];
-                let v = mid.inverse_transform_vector(&((s.velocity[j] + s.velocity[j + 1]) * 0.5));
-                let length = l * self.forces.strains[j].nu.norm();
-                self.drag_force[j] =
-                    mid.transform_vector(&drag.material_force(&v, length, self.drag_scale[j]));
+        for i in (1..=n).step_by(L) {
+            let mut d: V3 = std::array::from_fn(|k| simd::load(&s.displacement[k], i));
+            let v: V3 = std::array::from_fn(|k| simd::load(&s.velocity[k], i));
+            for k in 0..3 {
+                d[k] = v[k].mul_add(V::splat(half), d[k]);
+                simd::store(&mut s.displacement[k], i, d[k]);
             }
+            free_rotation_block(s, &self.precession, i, half);
         }
-        let [dt, db, dw] = self.decay;
-        let drag = self.parameters.drag.is_some();
-        let mut finite = true;
-        for i in 1..=n {
-            let (mut f, tau) = self.forces.node(i);
-            if drag {
-                f += self.drag_force[i - 1] * 0.5;
-                if i < n {
-                    f += self.drag_force[i] * 0.5;
+        let drag =
+            self.parameters.drag.as_ref().map(|law| DragLoad { law, scale: &self.drag_scale });
+        self.forces.evaluate(&self.energy, &self.activations, s, drag);
+        let [dt, db, dw] = self.decay.map(V::splat);
+        let f = &self.forces;
+        let mut finite = V::ZERO;
+        for i in (1..=n).step_by(L) {
+            let at = |c: &[Vec<f64>; 3], k: usize, i: usize| simd::load(&c[k], i);
+            let mut force: V3 =
+                std::array::from_fn(|k| at(&f.force, k, i + 1) - at(&f.force, k, i));
+            if drag.is_some() {
+                for (k, fk) in force.iter_mut().enumerate() {
+                    *fk += (at(&f.drag, k, i) + at(&f.drag, k, i + 1)) * V::splat(0.5);
                 }
             }
-            let v = s.velocity[i] * dt + f * self.gain_t[i];
-            let w = &mut s.angular_velocity[i];
-            *w = Vector3::new(
-                db * w.x + self.gain_b[i] * tau.x,
-                db * w.y + self.gain_b[i] * tau.y,
-                dw * w.z + self.gain_w[i] * tau.z,
-            );
-            s.velocity[i] = v;
-            s.displacement[i] += v * half;
-            free_rotation(&mut s.orientation[i], w, self.precession[i], half);
-            finite &= s.displacement[i]
-                .iter()
-                .chain(s.orientation[i].coords.iter())
-                .all(|x| x.is_finite())
-                && v.iter().chain(w.iter()).all(|x| x.is_finite());
+            let torque: V3 = std::array::from_fn(|k| -(at(&f.head, k, i) + at(&f.tail, k, i + 1)));
+            let gain_t = simd::load(&self.gain_t, i);
+            let gain = [
+                simd::load(&self.gain_b, i),
+                simd::load(&self.gain_b, i),
+                simd::load(&self.gain_w, i),
+            ];
+            let decay = [db, db, dw];
+            for k in 0..3 {
+                let v = simd::load(&s.velocity[k], i).mul_add(dt, force[k] * gain_t);
+                let w =
+                    simd::load(&s.angular_velocity[k], i).mul_add(decay[k], gain[k] * torque[k]);
+                let d = v.mul_add(V::splat(half), simd::load(&s.displacement[k], i));
+                simd::store(&mut s.velocity[k], i, v);
+                simd::store(&mut s.angular_velocity[k], i, w);
+                simd::store(&mut s.displacement[k], i, d);
+                finite = d.mul_add(V::ZERO, v.mul_add(V::ZERO, w.mul_add(V::ZERO, finite)));
+            }
+            free_rotation_block(s, &self.precession, i, half);
+            for k in 0..4 {
+                finite = simd::load(&s.orientation[k], i).mul_add(V::ZERO, finite);
+            }
         }
-        finite
+        finite.to_array().iter().all(|x| x.is_finite())
     }
 
     fn diagnose(&self) -> SimError {
@@ -383,13 +389,13 @@ impl SpatialSimulator {
         let bad = |v: &[f64]| !v.iter().all(|x| x.is_finite());
         let (node, quantity) = (1..=n)
             .find_map(|i| {
-                if bad(s.displacement[i].as_slice()) {
+                if bad(s.displacement_of(i).as_slice()) {
                     Some((i, "position"))
-                } else if bad(s.orientation[i].coords.as_slice()) {
+                } else if bad(s.orientation_of(i).coords.as_slice()) {
                     Some((i, "orientation"))
-                } else if bad(s.velocity[i].as_slice()) {
+                } else if bad(s.velocity_of(i).as_slice()) {
                     Some((i, "velocity"))
-                } else if bad(s.angular_velocity[i].as_slice()) {
+                } else if bad(s.angular_velocity_of(i).as_slice()) {
                     Some((i, "angular velocity"))
                 } else {
                     None
@@ -514,6 +520,70 @@ impl SpatialSimulator {
             });
         }
     }
+}
+
+type V = F64x8;
+type V3 = [V; 3];
+
+/// `cos(θ/2)` and `sin(θ/2)/θ` in `y = θ²/4` (to `y⁵`, the next term below 1e-22 for
+/// `θ < 0.1` rad).
+const HALF_COS: [f64; 6] =
+    [1.0, -1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0];
+const HALF_SINC: [f64; 6] =
+    [0.5, -0.5 / 6.0, 0.5 / 120.0, -0.5 / 5040.0, 0.5 / 362880.0, -0.5 / 39916800.0];
+
+/// [`free_rotation`] of the eight nodes `i..i + 8` of `s` over `t` (s), lane-wise by the
+/// half-angle series; by the scalar function when a node turns by 0.1 rad or more.
+#[inline(always)]
+fn free_rotation_block(s: &mut SpatialState, precession: &[f64], i: usize, t: f64) {
+    let w: V3 = std::array::from_fn(|k| simd::load(&s.angular_velocity[k], i));
+    let q: [V; 4] = std::array::from_fn(|k| simd::load(&s.orientation[k], i));
+    let tv = V::splat(t);
+    let b = -simd::load(precession, i) * w[2];
+    let a = [w[0] * tv, w[1] * tv, (w[2] - b) * tv];
+    let theta2 = a[0].mul_add(a[0], a[1].mul_add(a[1], a[2] * a[2]));
+    let angle = tv * b;
+    let spin2 = angle * angle;
+    let limit = V::splat(1e-2);
+    if (theta2.simd_ge(limit) | spin2.simd_ge(limit)).any() {
+        for l in i..i + L {
+            let mut ql = s.orientation_of(l);
+            let mut wl = s.angular_velocity_of(l);
+            free_rotation(&mut ql, &mut wl, precession[l], t);
+            let c = ql.quaternion();
+            for (k, x) in [c.w, c.i, c.j, c.k].into_iter().enumerate() {
+                s.orientation[k][l] = x;
+            }
+            for k in 0..3 {
+                s.angular_velocity[k][l] = wl[k];
+            }
+        }
+        return;
+    }
+    let quarter = V::splat(0.25);
+    let (y, y_spin) = (theta2 * quarter, spin2 * quarter);
+    let sinc = simd::horner(&HALF_SINC, y);
+    let turn = [simd::horner(&HALF_COS, y), sinc * a[0], sinc * a[1], sinc * a[2]];
+    let spin_cos = simd::horner(&HALF_COS, y_spin);
+    let spin_sin = simd::horner(&HALF_SINC, y_spin) * angle;
+    let qt = product(&q, &turn);
+    // qt ⊗ (c, 0, 0, s).
+    let next = [
+        qt[3].mul_neg_add(spin_sin, qt[0] * spin_cos),
+        qt[2].mul_add(spin_sin, qt[1] * spin_cos),
+        qt[1].mul_neg_add(spin_sin, qt[2] * spin_cos),
+        qt[0].mul_add(spin_sin, qt[3] * spin_cos),
+    ];
+    let norm2 = next[0]
+        .mul_add(next[0], next[1].mul_add(next[1], next[2].mul_add(next[2], next[3] * next[3])));
+    let renormalise = (V::splat(3.0) - norm2) * V::splat(0.5);
+    for (k, c) in next.iter().enumerate() {
+        simd::store(&mut s.orientation[k], i, *c * renormalise);
+    }
+    let c = spin_sin.mul_neg_add(spin_sin, spin_cos * spin_cos);
+    let sn = V::splat(-2.0) * spin_cos * spin_sin;
+    simd::store(&mut s.angular_velocity[0], i, sn.mul_neg_add(w[1], c * w[0]));
+    simd::store(&mut s.angular_velocity[1], i, c.mul_add(w[1], sn * w[0]));
 }
 
 /// The exact free rotation over `t` (s) of a body with inertia `(J₁, J₁, J₃)`,

@@ -1,6 +1,6 @@
 //! The element loop of module `forces`, eight elements side by side: the same strains and
-//! loads with every quantity an `[f64; L]`, so that the loop vectorises, and the stress of
-//! muscle-energy's [`SpatialLanes`].
+//! loads with every quantity an [`F64x8`] of eight elements, read from and written to the
+//! state's and the loads' columns, and the stress of muscle-energy's [`SpatialLanes`].
 //!
 //! The rotation functions are evaluated from the relative quaternion
 //! `p = q_j⁻¹ q_{j+1} = (w, v)` (`w ≥ 0`, `s = |v| = sin(θ/2)`, `w = cos(θ/2)`) without
@@ -10,16 +10,20 @@
 //! 1e-16 for `θ ≤ 0.4` rad (`ℓ|κ| ≤ 0.4`); a block holding a larger angle is left to the
 //! exact scalar code.
 
-use super::forces::{ElementFrame, element_frame, element_loads};
+use super::forces::{DragLoad, LoadColumns, element_scalar};
+use super::state::SpatialState;
+use muscle_energy::spatial::simd::{self, F64x8};
 use muscle_energy::spatial::{SpatialEnergy, SpatialLanes};
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use rod_kinematics::spatial::SpatialStrain;
 
 /// Elements per block.
 pub(crate) const L: usize = 8;
 
 /// `t² = tan²(θ/4)` up to which the series are used (`θ ≤ 0.4` rad).
 const SERIES_LIMIT: f64 = 0.010_067_046_422_494_89;
+
+type V = F64x8;
+type V3 = [V; 3];
+type V4 = [V; 4];
 
 /// The lanes of every block of `L` elements, loaded with their activations.
 #[derive(Clone, Debug)]
@@ -28,7 +32,11 @@ pub(crate) struct ElementBlocks {
     elements: usize,
 }
 
-type Lane = [f64; L];
+/// All-ones lanes below `count`, zero lanes from it: a mask for `&` and `select`.
+#[inline(always)]
+pub(crate) fn lanes_below(count: usize) -> V {
+    V::new(std::array::from_fn(|l| if l < count { f64::from_bits(u64::MAX) } else { 0.0 }))
+}
 
 impl ElementBlocks {
     /// Blocks for `energy`, if its fibres fit lanes.
@@ -46,169 +54,127 @@ impl ElementBlocks {
         }
     }
 
-    /// Strains, midpoint frames and loads (`F_j`, `G_j`, `H_j` of module `forces`) of every
-    /// element at displacements `d` and orientations `q`, into the given columns.
-    #[allow(clippy::too_many_arguments)]
+    /// `F_j`, `G_j`, `H_j` of module `forces` (and the drag) of every element at `state`,
+    /// into `out`. A block with a relative rotation beyond the series' range is done by
+    /// the exact scalar code.
     pub(crate) fn evaluate(
         &self,
         energy: &SpatialEnergy,
         u: &[f64],
-        length: f64,
-        d: &[Vector3<f64>],
-        q: &[UnitQuaternion<f64>],
-        strains: &mut [SpatialStrain],
-        mids: &mut [UnitQuaternion<f64>],
-        force: &mut [Vector3<f64>],
-        tail: &mut [Vector3<f64>],
-        head: &mut [Vector3<f64>],
+        state: &SpatialState,
+        drag: Option<DragLoad<'_>>,
+        out: &mut LoadColumns<'_>,
     ) {
         let n = self.elements;
-        let inv_l = 1.0 / length;
-        let g = energy.group_count();
+        let length = state.element_length;
+        let inv_l = V::splat(1.0 / length);
+        let (q, d) = (&state.orientation, &state.displacement);
         for (b, lanes) in self.blocks.iter().enumerate() {
             let first = b * L;
             let count = L.min(n - first);
-            // Gather: unused lanes hold the rest state.
-            let mut q0 = [[0.0; L]; 4];
-            let mut q1 = [[0.0; L]; 4];
-            let mut e = [[0.0; L]; 3];
-            for l in 0..L {
-                let (a, c, de) = if l < count {
-                    let j = first + l;
-                    (q[j].coords, q[j + 1].coords, (d[j + 1] - d[j]) * inv_l)
-                } else {
-                    (q[0].coords, q[0].coords, Vector3::zeros())
-                };
-                // nalgebra stores (i, j, k, w).
+            let q0: V4 = std::array::from_fn(|k| simd::load(&q[k], first));
+            let mut q1: V4 = std::array::from_fn(|k| simd::load(&q[k], first + 1));
+            let mut e: V3 = std::array::from_fn(|k| {
+                (simd::load(&d[k], first + 1) - simd::load(&d[k], first)) * inv_l
+            });
+            e[0] += V::ONE;
+            let used = lanes_below(count);
+            if count < L {
+                // The lanes past the tip: the rest strain of the first node's frame.
                 for k in 0..4 {
-                    q0[k][l] = a[(k + 3) % 4];
-                    q1[k][l] = c[(k + 3) % 4];
+                    q1[k] = used.select(q1[k], q0[k]);
                 }
-                e[0][l] = 1.0 + de.x;
-                e[1][l] = de.y;
-                e[2][l] = de.z;
+                e[0] = used.select(e[0], V::ONE);
+                e[1] &= used;
+                e[2] &= used;
             }
             let Some(frame) = block_frame(&q0, &q1, &e, inv_l) else {
                 for j in first..first + count {
-                    let f = element_frame(&q[j], &q[j + 1], &d[j], &d[j + 1], inv_l);
-                    let p = energy.element(j).stress(&f.strain, &u[j * g..(j + 1) * g]);
-                    let (fj, tj, hj) = element_loads(&f, &p, length);
-                    scatter(j, &f, fj, tj, hj, strains, mids, force, tail, head);
+                    out.set(j, element_scalar(energy, u, state, drag, j));
                 }
                 continue;
             };
-            let p = lanes.stress(&frame.w);
-            let (fl, tl, hl) = block_loads(&frame, &p, length);
-            for l in 0..count {
-                let j = first + l;
-                let f = ElementFrame {
-                    strain: SpatialStrain::new(
-                        Vector3::new(frame.w[0][l], frame.w[1][l], frame.w[2][l]),
-                        Vector3::new(frame.w[3][l], frame.w[4][l], frame.w[5][l]),
-                    ),
-                    phi: Vector3::zeros(),
-                    half: UnitQuaternion::identity(),
-                    mid: UnitQuaternion::new_unchecked(Quaternion::new(
-                        frame.mid[0][l],
-                        frame.mid[1][l],
-                        frame.mid[2][l],
-                        frame.mid[3][l],
-                    )),
-                };
-                let v = |c: &[Lane; 3]| Vector3::new(c[0][l], c[1][l], c[2][l]);
-                scatter(j, &f, v(&fl), v(&tl), v(&hl), strains, mids, force, tail, head);
+            let p = lanes.stress_x8(&frame.w);
+            let (force, tail, head) = block_loads(&frame, &p, V::splat(length));
+            let drag_force = drag.map(|drag| {
+                let v = &state.velocity;
+                let mean: V3 = std::array::from_fn(|k| {
+                    (simd::load(&v[k], first) + simd::load(&v[k], first + 1)) * V::splat(0.5)
+                });
+                let local = rotate(&frame.mid, &mean, true);
+                let nu = [frame.w[0], frame.w[1], frame.w[2]];
+                let nu2 = dot(&nu, &nu);
+                let s =
+                    simd::load(drag.scale, first) * V::splat(length) * nu2 * simd::recip_sqrt(nu2);
+                let c = [drag.law.normal, drag.law.normal, drag.law.tangential];
+                let f: V3 =
+                    std::array::from_fn(|k| -(V::splat(c[k]) * s * local[k].abs() * local[k]));
+                rotate(&frame.mid, &f, false)
+            });
+            let at = first + 1;
+            for k in 0..3 {
+                simd::store(&mut out.force[k], at, force[k] & used);
+                simd::store(&mut out.tail[k], at, tail[k] & used);
+                simd::store(&mut out.head[k], at, head[k] & used);
+                if let Some(f) = &drag_force {
+                    simd::store(&mut out.drag[k], at, f[k] & used);
+                }
             }
         }
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn scatter(
-    j: usize,
-    f: &ElementFrame,
-    fj: Vector3<f64>,
-    tj: Vector3<f64>,
-    hj: Vector3<f64>,
-    strains: &mut [SpatialStrain],
-    mids: &mut [UnitQuaternion<f64>],
-    force: &mut [Vector3<f64>],
-    tail: &mut [Vector3<f64>],
-    head: &mut [Vector3<f64>],
-) {
-    strains[j] = f.strain;
-    mids[j] = f.mid;
-    force[j] = fj;
-    tail[j] = tj;
-    head[j] = hj;
-}
-
 /// A block's strains and frames, lane-wise.
 struct BlockFrame {
     /// `(ν, κ)`.
-    w: [Lane; 6],
+    w: [V; 6],
     /// `φ`.
-    phi: [Lane; 3],
+    phi: V3,
     /// `h = exp(φ/2)` as `(w, x, y, z)`.
-    half: [Lane; 4],
+    half: V4,
     /// `q̄ = q_j h`.
-    mid: [Lane; 4],
+    mid: V4,
     /// `θ²/4 = |φ/2|²`.
-    half_angle2: Lane,
+    half_angle2: V,
 }
 
 /// `a ⊗ b` for quaternions `(w, x, y, z)`, lane-wise.
 #[inline(always)]
-fn product(a: &[Lane; 4], b: &[Lane; 4]) -> [Lane; 4] {
-    let mut o = [[0.0; L]; 4];
-    for l in 0..L {
-        let (aw, ax, ay, az) = (a[0][l], a[1][l], a[2][l], a[3][l]);
-        let (bw, bx, by, bz) = (b[0][l], b[1][l], b[2][l], b[3][l]);
-        o[0][l] = aw * bw - ax * bx - ay * by - az * bz;
-        o[1][l] = aw * bx + ax * bw + ay * bz - az * by;
-        o[2][l] = aw * by - ax * bz + ay * bw + az * bx;
-        o[3][l] = aw * bz + ax * by - ay * bx + az * bw;
-    }
-    o
-}
-
-/// `v` rotated by the unit quaternion `q` (`sign = 1`) or by its inverse (`sign = −1`):
-/// `v + 2w (u × v) + 2 u × (u × v)`.
-#[inline(always)]
-fn rotate(q: &[Lane; 4], v: &[Lane; 3], sign: f64) -> [Lane; 3] {
-    let mut o = [[0.0; L]; 3];
-    for l in 0..L {
-        let w = q[0][l];
-        let u = [sign * q[1][l], sign * q[2][l], sign * q[3][l]];
-        let x = [v[0][l], v[1][l], v[2][l]];
-        let t = [
-            2.0 * (u[1] * x[2] - u[2] * x[1]),
-            2.0 * (u[2] * x[0] - u[0] * x[2]),
-            2.0 * (u[0] * x[1] - u[1] * x[0]),
-        ];
-        o[0][l] = x[0] + w * t[0] + (u[1] * t[2] - u[2] * t[1]);
-        o[1][l] = x[1] + w * t[1] + (u[2] * t[0] - u[0] * t[2]);
-        o[2][l] = x[2] + w * t[2] + (u[0] * t[1] - u[1] * t[0]);
-    }
-    o
+pub(crate) fn product(a: &V4, b: &V4) -> V4 {
+    let [aw, ax, ay, az] = *a;
+    let [bw, bx, by, bz] = *b;
+    [
+        az.mul_neg_add(bz, ay.mul_neg_add(by, ax.mul_neg_add(bx, aw * bw))),
+        az.mul_neg_add(by, ay.mul_add(bz, ax.mul_add(bw, aw * bx))),
+        az.mul_add(bx, ay.mul_add(bw, ax.mul_neg_add(bz, aw * by))),
+        az.mul_add(bw, ay.mul_neg_add(bx, ax.mul_add(by, aw * bz))),
+    ]
 }
 
 /// `a × b`, lane-wise.
 #[inline(always)]
-fn cross(a: &[Lane; 3], b: &[Lane; 3]) -> [Lane; 3] {
-    let mut o = [[0.0; L]; 3];
-    for l in 0..L {
-        o[0][l] = a[1][l] * b[2][l] - a[2][l] * b[1][l];
-        o[1][l] = a[2][l] * b[0][l] - a[0][l] * b[2][l];
-        o[2][l] = a[0][l] * b[1][l] - a[1][l] * b[0][l];
-    }
-    o
+fn cross(a: &V3, b: &V3) -> V3 {
+    [
+        a[2].mul_neg_add(b[1], a[1] * b[2]),
+        a[0].mul_neg_add(b[2], a[2] * b[0]),
+        a[1].mul_neg_add(b[0], a[0] * b[1]),
+    ]
 }
 
-/// `Σ_k c_k x^k` by Horner.
 #[inline(always)]
-fn series(c: &[f64], x: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &k| acc * x + k)
+fn dot(a: &V3, b: &V3) -> V {
+    a[0].mul_add(b[0], a[1].mul_add(b[1], a[2] * b[2]))
+}
+
+/// `v` rotated by the unit quaternion `q`, or by its inverse:
+/// `v + w t + u × t`, `t = 2 u × v`, `u = ±(x, y, z)`.
+#[inline(always)]
+fn rotate(q: &V4, v: &V3, inverse: bool) -> V3 {
+    let u = if inverse { [-q[1], -q[2], -q[3]] } else { [q[1], q[2], q[3]] };
+    let two = V::splat(2.0);
+    let t = cross(&u, v).map(|c| c * two);
+    let ut = cross(&u, &t);
+    std::array::from_fn(|k| q[0].mul_add(t[k], v[k] + ut[k]))
 }
 
 /// `atan(t)/t` in `t²`: `1 − t²/3 + t⁴/5 − …`, to `t¹⁶` (next term below 1e-17 for
@@ -237,96 +203,60 @@ const INVERSE_JACOBIAN: [f64; 6] =
 
 /// The block's frames, or `None` when a lane's relative rotation exceeds the series' range.
 #[inline(always)]
-fn block_frame(q0: &[Lane; 4], q1: &[Lane; 4], e: &[Lane; 3], inv_l: f64) -> Option<BlockFrame> {
-    let conj = [q0[0], q0[1].map(|x| -x), q0[2].map(|x| -x), q0[3].map(|x| -x)];
-    let mut p = product(&conj, q1);
-    let mut t2 = [0.0; L];
-    let mut ratio = [0.0; L];
-    let mut half = [[0.0; L]; 4];
-    let mut phi = [[0.0; L]; 3];
-    let mut half_angle2 = [0.0; L];
-    let mut outside = false;
-    for l in 0..L {
-        let sign = if p[0][l] < 0.0 { -1.0 } else { 1.0 };
-        for k in 0..4 {
-            p[k][l] *= sign;
-        }
-        let (w, x, y, z) = (p[0][l], p[1][l], p[2][l], p[3][l]);
-        let s2 = x * x + y * y + z * z;
-        let one_w = 1.0 + w;
-        t2[l] = s2 / (one_w * one_w);
-        outside |= t2[l] > SERIES_LIMIT;
-        ratio[l] = 4.0 * series(&ATAN_OVER_T, t2[l]) / one_w;
-        let r = 1.0 / (2.0 * one_w).sqrt();
-        half[0][l] = one_w * r;
-        half[1][l] = x * r;
-        half[2][l] = y * r;
-        half[3][l] = z * r;
-        phi[0][l] = ratio[l] * x;
-        phi[1][l] = ratio[l] * y;
-        phi[2][l] = ratio[l] * z;
-        half_angle2[l] =
-            0.25 * (phi[0][l] * phi[0][l] + phi[1][l] * phi[1][l] + phi[2][l] * phi[2][l]);
-    }
-    if outside {
+fn block_frame(q0: &V4, q1: &V4, e: &V3, inv_l: V) -> Option<BlockFrame> {
+    let conj = [q0[0], -q0[1], -q0[2], -q0[3]];
+    let p = product(&conj, q1);
+    // The hemisphere w ≥ 0.
+    let w = p[0].abs();
+    let v = [p[1].flip_signs(p[0]), p[2].flip_signs(p[0]), p[3].flip_signs(p[0])];
+    let s2 = dot(&v, &v);
+    let one_w = V::ONE + w;
+    // r = 1/√(2(1 + w)), so 1/(1 + w) = 2r².
+    let r = simd::recip_sqrt(one_w * V::splat(2.0));
+    let inv_one_w = r * r * V::splat(2.0);
+    let t2 = s2 * inv_one_w * inv_one_w;
+    if t2.simd_gt(V::splat(SERIES_LIMIT)).any() {
         return None;
     }
+    let ratio = V::splat(4.0) * simd::horner(&ATAN_OVER_T, t2) * inv_one_w;
+    let half = [one_w * r, v[0] * r, v[1] * r, v[2] * r];
+    let phi = v.map(|c| c * ratio);
+    let half_angle2 = dot(&phi, &phi) * V::splat(0.25);
     let mid = product(q0, &half);
-    let nu = rotate(&mid, e, -1.0);
-    let mut w = [[0.0; L]; 6];
-    for l in 0..L {
-        for k in 0..3 {
-            w[k][l] = nu[k][l];
-            w[k + 3][l] = phi[k][l] * inv_l;
-        }
-    }
+    let nu = rotate(&mid, e, true);
+    let w = [nu[0], nu[1], nu[2], phi[0] * inv_l, phi[1] * inv_l, phi[2] * inv_l];
     Some(BlockFrame { w, phi, half, mid, half_angle2 })
 }
 
 /// `(F, G, H)` of module `forces`, lane-wise.
 #[inline(always)]
-fn block_loads(f: &BlockFrame, p: &[Lane; 6], l: f64) -> ([Lane; 3], [Lane; 3], [Lane; 3]) {
+fn block_loads(f: &BlockFrame, p: &[V; 6], l: V) -> (V3, V3, V3) {
     let n = [p[0], p[1], p[2]];
     let nu = [f.w[0], f.w[1], f.w[2]];
-    let mut a = cross(&n, &nu);
-    for c in a.iter_mut() {
-        for x in c.iter_mut() {
-            *x *= l;
-        }
-    }
-    let mut psi = f.phi;
-    for c in psi.iter_mut() {
-        for x in c.iter_mut() {
-            *x *= 0.5;
-        }
-    }
+    let a = cross(&n, &nu).map(|c| c * l);
+    let psi = f.phi.map(|c| c * V::splat(0.5));
     // b = m + ½ J_r(−ψ) a = m + ½ (a + α ψ × a + β ψ × (ψ × a)).
     let pa = cross(&psi, &a);
     let ppa = cross(&psi, &pa);
-    let mut b = [[0.0; L]; 3];
-    let mut c_inv = [0.0; L];
-    for k in 0..L {
-        let y = f.half_angle2[k];
-        let alpha = series(&ONE_MINUS_COS, y);
-        let beta = series(&X_MINUS_SIN, y);
-        c_inv[k] = series(&INVERSE_JACOBIAN, 4.0 * y);
-        for i in 0..3 {
-            b[i][k] = p[i + 3][k] + 0.5 * (a[i][k] + alpha * pa[i][k] + beta * ppa[i][k]);
-        }
-    }
+    let y = f.half_angle2;
+    let alpha = simd::horner(&ONE_MINUS_COS, y);
+    let beta = simd::horner(&X_MINUS_SIN, y);
+    let c_inv = simd::horner(&INVERSE_JACOBIAN, y * V::splat(4.0));
+    let half = V::splat(0.5);
+    let b: V3 = std::array::from_fn(|i| {
+        (beta.mul_add(ppa[i], alpha.mul_add(pa[i], a[i]))).mul_add(half, p[i + 3])
+    });
     // J_r⁻¹(φ) b = b + ½ φ × b + c φ × (φ × b); J_l⁻¹(φ) b = b − ½ φ × b + c φ × (φ × b).
     let pb = cross(&f.phi, &b);
     let ppb = cross(&f.phi, &pb);
-    let ha = rotate(&f.half, &a, 1.0);
-    let force = rotate(&f.mid, &n, 1.0);
-    let mut tail = [[0.0; L]; 3];
-    let mut head = [[0.0; L]; 3];
-    for k in 0..L {
-        for i in 0..3 {
-            let even = b[i][k] + c_inv[k] * ppb[i][k];
-            tail[i][k] = ha[i][k] - (even + 0.5 * pb[i][k]);
-            head[i][k] = even - 0.5 * pb[i][k];
-        }
+    let ha = rotate(&f.half, &a, false);
+    let force = rotate(&f.mid, &n, false);
+    let mut tail = [V::ZERO; 3];
+    let mut head = [V::ZERO; 3];
+    for i in 0..3 {
+        let even = c_inv.mul_add(ppb[i], b[i]);
+        tail[i] = ha[i] - half.mul_add(pb[i], even);
+        head[i] = half.mul_neg_add(pb[i], even);
     }
     (force, tail, head)
 }
@@ -334,6 +264,11 @@ fn block_loads(f: &BlockFrame, p: &[Lane; 6], l: f64) -> ([Lane; 3], [Lane; 3], 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `c(x) = Σ c_k x^k` by Horner, one lane.
+    fn series(c: &[f64], x: f64) -> f64 {
+        simd::horner(c, V::splat(x)).to_array()[0]
+    }
 
     #[test]
     fn series_coefficients_reproduce_the_closed_forms() {

@@ -105,10 +105,10 @@ fn element_gradient(
 ) -> Vector12 {
     let l = state.element_length;
     let part = |k: usize| Vector3::new(x[k], x[k + 1], x[k + 2]);
-    let d0 = state.displacement[j] + part(0);
-    let q0 = state.orientation[j] * exp_quaternion(&part(3));
-    let d1 = state.displacement[j + 1] + part(6);
-    let q1 = state.orientation[j + 1] * exp_quaternion(&part(9));
+    let d0 = state.displacement_of(j) + part(0);
+    let q0 = state.orientation_of(j) * exp_quaternion(&part(3));
+    let d1 = state.displacement_of(j + 1) + part(6);
+    let q1 = state.orientation_of(j + 1) * exp_quaternion(&part(9));
     let frame = element_frame(&q0, &q1, &d0, &d1, 1.0 / l);
     let p = energy.element(j).stress(&frame.strain, u);
     let (force, tail, head) = element_loads(&frame, &p, l);

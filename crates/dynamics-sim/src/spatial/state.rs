@@ -1,7 +1,7 @@
 //! The spatial arm's dynamic state and its lumped masses and inertias.
 
 use crate::error::SimError;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rod_kinematics::spatial::{SpatialArm, SpatialPose};
 
 /// Nodal positions, director frames and their rates for nodes `0..=N` (base first). Node 0
@@ -10,17 +10,32 @@ use rod_kinematics::spatial::{SpatialArm, SpatialPose};
 /// Positions are kept as the displacement from the rest position `s_i x̂` (`s_i = iℓ`), so
 /// the straight rest arm is represented exactly (its strains are exactly `(e3, 0)` and it
 /// carries exactly no load), as in the planar state.
+///
+/// Every quantity is stored by component, one column of [`padded_len`] entries per
+/// component, so that the element and node loops read and write eight nodes at once; the
+/// entries past node N hold the rest state and are never moved.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SpatialState {
     pub(crate) element_length: f64,
+    /// N.
+    pub(crate) elements: usize,
     /// `r_i − iℓ x̂`, m (lab components).
-    pub(crate) displacement: Vec<Vector3<f64>>,
-    /// The director frames as unit quaternions, `d_k = q_i e_k` (as the statics store them).
-    pub(crate) orientation: Vec<UnitQuaternion<f64>>,
+    pub(crate) displacement: [Vec<f64>; 3],
+    /// The director frames as unit quaternions `(w, x, y, z)`, `d_k = q_i e_k` (as the
+    /// statics store them).
+    pub(crate) orientation: [Vec<f64>; 4],
     /// `ṙ_i`, m/s (lab components).
-    pub(crate) velocity: Vec<Vector3<f64>>,
+    pub(crate) velocity: [Vec<f64>; 3],
     /// `ω_i`, rad/s, material components (`Q̇ = −[ω]× Q`, i.e. `q̇ = ½ q ω`).
-    pub(crate) angular_velocity: Vec<Vector3<f64>>,
+    pub(crate) angular_velocity: [Vec<f64>; 3],
+}
+
+/// The length of the columns of an arm of `elements` elements: room for the nodes, for the
+/// element loop's blocks of eight elements (nodes up to `8⌈N/8⌉`) and for the node loop's
+/// blocks of eight nodes from node 1 (up to `8⌈N/8⌉`), plus the loads' shift by one.
+#[inline]
+pub(crate) fn padded_len(elements: usize) -> usize {
+    8 * (elements / 8 + 2)
 }
 
 /// The velocity of one node.
@@ -35,13 +50,25 @@ pub struct SpatialVelocity {
 impl SpatialState {
     /// The straight, unstretched arm at rest along `+x`.
     pub fn rest(arm: &SpatialArm) -> Self {
-        let n = arm.elements + 1;
+        let len = padded_len(arm.elements);
+        let base = SpatialPose::BASE.orientation.into_inner();
+        let zeros = || vec![0.0; len];
+        // Past the tip the identity, which the free rotation at rest leaves exactly.
+        let column = |c: f64, identity: f64| {
+            (0..len).map(|i| if i <= arm.elements { c } else { identity }).collect()
+        };
         Self {
             element_length: arm.element_length(),
-            displacement: vec![Vector3::zeros(); n],
-            orientation: vec![SpatialPose::BASE.orientation; n],
-            velocity: vec![Vector3::zeros(); n],
-            angular_velocity: vec![Vector3::zeros(); n],
+            elements: arm.elements,
+            displacement: [zeros(), zeros(), zeros()],
+            orientation: [
+                column(base.w, 1.0),
+                column(base.i, 0.0),
+                column(base.j, 0.0),
+                column(base.k, 0.0),
+            ],
+            velocity: [zeros(), zeros(), zeros()],
+            angular_velocity: [zeros(), zeros(), zeros()],
         }
     }
 
@@ -84,33 +111,71 @@ impl SpatialState {
             });
         }
         let l = arm.element_length();
-        let mut orientation: Vec<UnitQuaternion<f64>> = poses
-            .iter()
-            .map(|p| UnitQuaternion::new_normalize(*p.orientation.quaternion()))
-            .collect();
-        orientation[0] = SpatialPose::BASE.orientation;
-        Ok(Self {
-            element_length: l,
-            displacement: poses
-                .iter()
-                .enumerate()
-                .map(|(i, p)| p.position - Vector3::x() * (i as f64 * l))
-                .collect(),
-            orientation,
-            velocity: velocities.iter().map(|v| v.linear).collect(),
-            angular_velocity: velocities.iter().map(|v| v.angular).collect(),
-        })
+        let mut state = Self::rest(arm);
+        for i in 1..n {
+            let d = poses[i].position - Vector3::x() * (i as f64 * l);
+            let q = UnitQuaternion::new_normalize(*poses[i].orientation.quaternion());
+            state.set_node(i, &d, &q, &velocities[i].linear, &velocities[i].angular);
+        }
+        Ok(state)
+    }
+
+    fn set_node(
+        &mut self,
+        i: usize,
+        d: &Vector3<f64>,
+        q: &UnitQuaternion<f64>,
+        v: &Vector3<f64>,
+        w: &Vector3<f64>,
+    ) {
+        for k in 0..3 {
+            self.displacement[k][i] = d[k];
+            self.velocity[k][i] = v[k];
+            self.angular_velocity[k][i] = w[k];
+        }
+        let q = q.quaternion();
+        for (k, c) in [q.w, q.i, q.j, q.k].into_iter().enumerate() {
+            self.orientation[k][i] = c;
+        }
     }
 
     /// Number of elements N.
     pub fn elements(&self) -> usize {
-        self.displacement.len() - 1
+        self.elements
+    }
+
+    /// `r_i − iℓ x̂` of node `i`, m.
+    #[inline]
+    pub(crate) fn displacement_of(&self, i: usize) -> Vector3<f64> {
+        let d = &self.displacement;
+        Vector3::new(d[0][i], d[1][i], d[2][i])
+    }
+
+    /// The orientation of node `i`.
+    #[inline]
+    pub(crate) fn orientation_of(&self, i: usize) -> UnitQuaternion<f64> {
+        let q = &self.orientation;
+        UnitQuaternion::new_unchecked(Quaternion::new(q[0][i], q[1][i], q[2][i], q[3][i]))
+    }
+
+    /// `ṙ_i`, m/s.
+    #[inline]
+    pub(crate) fn velocity_of(&self, i: usize) -> Vector3<f64> {
+        let v = &self.velocity;
+        Vector3::new(v[0][i], v[1][i], v[2][i])
+    }
+
+    /// `ω_i`, rad/s.
+    #[inline]
+    pub(crate) fn angular_velocity_of(&self, i: usize) -> Vector3<f64> {
+        let w = &self.angular_velocity;
+        Vector3::new(w[0][i], w[1][i], w[2][i])
     }
 
     /// The position of node `i`, m.
     #[inline]
     pub(crate) fn position(&self, i: usize) -> Vector3<f64> {
-        self.displacement[i] + Vector3::x() * (i as f64 * self.element_length)
+        self.displacement_of(i) + Vector3::x() * (i as f64 * self.element_length)
     }
 
     /// The pose of node `i` (0 = base, N = tip); `None` beyond the tip.
@@ -119,7 +184,7 @@ impl SpatialState {
     }
 
     pub(crate) fn node_pose(&self, i: usize) -> SpatialPose {
-        SpatialPose { position: self.position(i), orientation: self.orientation[i] }
+        SpatialPose { position: self.position(i), orientation: self.orientation_of(i) }
     }
 
     /// The tip pose.
@@ -135,8 +200,8 @@ impl SpatialState {
     /// The velocity of node `i`; `None` beyond the tip.
     pub fn velocity(&self, i: usize) -> Option<SpatialVelocity> {
         (i <= self.elements()).then(|| SpatialVelocity {
-            linear: self.velocity[i],
-            angular: self.angular_velocity[i],
+            linear: self.velocity_of(i),
+            angular: self.angular_velocity_of(i),
         })
     }
 

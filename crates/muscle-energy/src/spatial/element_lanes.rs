@@ -10,6 +10,7 @@
 
 use super::fibre::{Fibre, FibreGeometry};
 use super::groups::{FibreLaw, TransverseLaw};
+use super::simd::{self, F64x8};
 use super::stored_energy::{SpatialElement, SpatialEnergy};
 use crate::force_length::ForceLength;
 
@@ -223,6 +224,64 @@ impl<const L: usize> SpatialLanes<L> {
         }
         p
     }
+}
+
+impl SpatialLanes<8> {
+    /// [`SpatialLanes::stress`] at AVX-512 width: `P` of the eight lanes at their strains
+    /// `w`, with the fibres' `1/|g|` from [`simd::recip_sqrt`] instead of a square root
+    /// and a division (equal to [`SpatialLanes::stress`] to a few ulp).
+    #[inline]
+    pub fn stress_x8(&self, w: &[F64x8; 6]) -> [F64x8; 6] {
+        let e = &self.elastic;
+        let one = F64x8::ONE;
+        let mut p = [
+            w[0] * F64x8::new(e[0]),
+            w[1] * F64x8::new(e[1]),
+            (w[2] - one) * F64x8::new(e[2]),
+            w[3] * F64x8::new(e[3]),
+            w[4] * F64x8::new(e[4]),
+            w[5] * F64x8::new(e[5]),
+        ];
+        if let Some((drive, curve)) = &self.transverse {
+            let r2 = w[0].mul_add(w[0], w[1].mul_add(w[1], w[2] * w[2]));
+            let inv_r = simd::recip_sqrt(r2);
+            let z = simd::recip_sqrt(r2 * inv_r);
+            let tension = F64x8::new(*drive) * force_x8(curve, z) * inv_r;
+            for i in 0..3 {
+                p[i] = tension.mul_neg_add(w[i], p[i]);
+            }
+        }
+        for slot in &self.offsets {
+            let x = slot.x.map(F64x8::new);
+            let dx = slot.dx.map(F64x8::new);
+            let g = [
+                w[4].mul_add(x[2], w[5].mul_neg_add(x[1], w[0] + dx[0])),
+                w[5].mul_add(x[0], w[3].mul_neg_add(x[2], w[1] + dx[1])),
+                w[3].mul_add(x[1], w[4].mul_neg_add(x[0], w[2] + dx[2])),
+            ];
+            let r2 = g[0].mul_add(g[0], g[1].mul_add(g[1], g[2] * g[2]));
+            let inv_r = simd::recip_sqrt(r2);
+            let z = r2 * inv_r * F64x8::new(slot.inverse_rest);
+            let scale = F64x8::new(slot.drive) * force_x8(&slot.curve, z) * inv_r;
+            let n = [g[0] * scale, g[1] * scale, g[2] * scale];
+            for k in 0..3 {
+                p[k] += n[k];
+            }
+            p[3] = x[1].mul_add(n[2], x[2].mul_neg_add(n[1], p[3]));
+            p[4] = x[2].mul_add(n[0], x[0].mul_neg_add(n[2], p[4]));
+            p[5] = x[0].mul_add(n[1], x[1].mul_neg_add(n[0], p[5]));
+        }
+        p
+    }
+}
+
+/// `f_l(z)` lane-wise (zero outside the active range).
+#[inline(always)]
+fn force_x8(curve: &ForceLength, z: F64x8) -> F64x8 {
+    let [lower, upper] = curve.kinks();
+    let f = simd::horner(curve.coefficients(), z);
+    let inside = z.simd_ge(F64x8::splat(lower)) & z.simd_le(F64x8::splat(upper));
+    f & inside
 }
 
 /// TM: `n = −c f_l(z) t`, `z = |ν|^(−1/2)`, `K = ½ c z³ f_l' t tᵀ − c f_l/|ν| (I − t tᵀ)`.

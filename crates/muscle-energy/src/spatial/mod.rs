@@ -20,6 +20,7 @@ pub mod curve;
 pub mod element_lanes;
 pub mod fibre;
 pub mod groups;
+pub mod simd;
 pub mod stored_energy;
 
 pub use chunk::FibreChunk;
