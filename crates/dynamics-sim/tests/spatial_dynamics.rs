@@ -192,7 +192,8 @@ fn quarter_turn_about_the_base_axis_commutes_with_the_simulation() {
         moved = moved.max((pa.position - start.tip().position).norm());
     }
     println!("turned runs differ by {worst:.3e} m");
-    // Observed 3.7e-16 to 5e-16 m.
+    // Observed 1.4e-15 m (3.7e-16 to 5e-16 m before the SIMD blocks rounded their
+    // reciprocal square roots and products otherwise).
     assert!(moved > 1e-3 && worst <= 5e-15, "{worst:e}");
 }
 
@@ -226,7 +227,7 @@ fn planar_arm_embedded_in_3d_reproduces_the_planar_trajectory() {
     }
     println!("3D vs planar: {worst:.3e} m over 0.4 s; tip at {:?}", sim3.state().tip().position);
     assert!(sim3.state().tip().position.y.abs() > 0.01);
-    // The issue asks for 1e-9 m; observed 1.2e-15 m.
+    // Asked: 1e-9 m; observed 1.5e-15 m.
     assert!(worst <= 2e-14, "{worst:e}");
 }
 

@@ -171,6 +171,19 @@ proptest! {
         }
         let (p, q) = lanes.stress_and_upper_stiffness(&w);
         let p_alone = lanes.stress(&w);
+        // The AVX-512 stress: its reciprocal square roots and fused products round otherwise,
+        // by an ulp of each fibre's stretch, which the curve's slope (up to 5) turns into
+        // force, and the fibre loads cancel in some components; so it is compared on the
+        // fibres' activated capacities `Σ u c` and the elastic load.
+        let p_x8 = lanes.stress_x8(&w.map(muscle_energy::spatial::simd::F64x8::new)).map(|c| c.to_array());
+        let magnitude = |l: usize| {
+            let el = energy.element(first + l);
+            el.fibres
+                .iter()
+                .map(|f| us[l][f.group] * f.capacity)
+                .sum::<f64>()
+                + el.stress(&ws[l], &[0.0; 7]).amax()
+        };
         for l in 0..8 {
             let (ps, qs) = energy.element(first + l).stress_and_stiffness(&ws[l], &us[l]);
             for i in 0..6 {
@@ -178,6 +191,8 @@ proptest! {
                 // fibres in another order.
                 prop_assert!((p[i][l] - ps[i]).abs() <= 1e-14 * ps.amax().max(1e-6), "lane {l} P[{i}]");
                 prop_assert!((p_alone[i][l] - ps[i]).abs() <= 1e-14 * ps.amax().max(1e-6), "lane {l} P[{i}] alone");
+                // Observed up to 9e-16 of the magnitude (a few ulp).
+                prop_assert!((p_x8[i][l] - ps[i]).abs() <= 2e-15 * magnitude(l), "lane {l} P[{i}] x8 {} vs {} of {}", p_x8[i][l], ps[i], magnitude(l));
                 for k in i..6 {
                     prop_assert!(
                         (q[upper_index(i, k)][l] - qs[(i, k)]).abs() <= 5e-15 * qs.amax(),

@@ -12,7 +12,7 @@ use super::fibre::{Fibre, FibreGeometry};
 use super::groups::{FibreLaw, TransverseLaw};
 use super::simd::{self, F64x8};
 use super::stored_energy::{SpatialElement, SpatialEnergy};
-use crate::force_length::ForceLength;
+use crate::force_length::{ForceLength, MAX_DEGREE};
 
 /// `L` strains `[ν1, ν2, ν3, κ1, κ2, κ3]`, each an `[f64; L]` (κ in 1/m).
 pub type SpatialStrainLanes<const L: usize> = [[f64; L]; 6];
@@ -39,6 +39,37 @@ struct OffsetLanes<const L: usize> {
     /// `u c`, N.
     drive: [f64; L],
     curve: ForceLength,
+    polynomial: Polynomial,
+}
+
+/// A force–length curve's polynomial, zero-padded to [`MAX_DEGREE`], and its active range.
+#[derive(Clone, Copy, Debug)]
+struct Polynomial {
+    coefficients: [f64; MAX_DEGREE + 1],
+    lower: f64,
+    upper: f64,
+}
+
+impl Polynomial {
+    fn of(curve: &ForceLength) -> Self {
+        let mut coefficients = [0.0; MAX_DEGREE + 1];
+        coefficients[..=curve.degree()].copy_from_slice(curve.coefficients());
+        let [lower, upper] = curve.kinks();
+        Self { coefficients, lower, upper }
+    }
+
+    /// `f_l(z)` lane-wise (zero outside the active range), by Horner from degree `D`
+    /// (at least the curve's).
+    #[inline(always)]
+    fn force_x8<const D: usize>(&self, z: F64x8) -> F64x8 {
+        let c = &self.coefficients;
+        let mut f = F64x8::splat(c[D]);
+        for k in (0..D).rev() {
+            f = f.mul_add(z, F64x8::splat(c[k]));
+        }
+        let inside = z.simd_ge(F64x8::splat(self.lower)) & z.simd_le(F64x8::splat(self.upper));
+        f & inside
+    }
 }
 
 /// `L` elements' stored energies with their activations, lane-major.
@@ -48,6 +79,9 @@ pub struct SpatialLanes<const L: usize> {
     offsets: Vec<OffsetLanes<L>>,
     /// The transverse fibre's `u c` (N) and curve.
     transverse: Option<([f64; L], ForceLength)>,
+    /// Per lane: whether a fibre of its element lies off the section plane (`x₃ ≠ 0` or
+    /// `∂s x₃ ≠ 0`); the fibres of the presets all lie in it.
+    off_plane: [bool; L],
 }
 
 fn offset_fibres<'a>(el: &'a SpatialElement<'_>) -> impl Iterator<Item = &'a Fibre> {
@@ -87,10 +121,11 @@ impl<const L: usize> SpatialLanes<L> {
                 inverse_rest: [1.0; L],
                 drive: [0.0; L],
                 curve: f.curve.force_length,
+                polynomial: Polynomial::of(&f.curve.force_length),
             })
             .collect();
         let transverse = transverse_fibre(&template).map(|f| ([0.0; L], f.curve.force_length));
-        Some(Self { elastic: [[1.0; L]; 6], offsets, transverse })
+        Some(Self { elastic: [[1.0; L]; 6], offsets, transverse, off_plane: [false; L] })
     }
 
     /// Puts element `el` (one of the energy's) with activations `u` (one per group) into
@@ -100,10 +135,12 @@ impl<const L: usize> SpatialLanes<L> {
         for k in 0..6 {
             self.elastic[k][lane] = d[k];
         }
+        self.off_plane[lane] = false;
         for (slot, f) in self.offsets.iter_mut().zip(offset_fibres(el)) {
             let FibreGeometry::Offset { x, dx, rest, .. } = f.geometry else {
                 unreachable!("offset_fibres yields offset fibres")
             };
+            self.off_plane[lane] |= x[2] != 0.0 || dx[2] != 0.0;
             for k in 0..3 {
                 slot.x[k][lane] = x[k];
                 slot.dx[k][lane] = dx[k];
@@ -232,6 +269,21 @@ impl SpatialLanes<8> {
     /// and a division (equal to [`SpatialLanes::stress`] to a few ulp).
     #[inline]
     pub fn stress_x8(&self, w: &[F64x8; 6]) -> [F64x8; 6] {
+        let degree = self.offsets.iter().map(|s| s.curve.degree()).max().unwrap_or(0);
+        // The polynomials are zero-padded, so any D at least the largest degree is exact.
+        let in_plane = !self.off_plane.iter().any(|&b| b);
+        match (degree <= 3, in_plane) {
+            (true, true) => self.stress_x8_of::<3, true>(w),
+            (true, false) => self.stress_x8_of::<3, false>(w),
+            (false, true) => self.stress_x8_of::<MAX_DEGREE, true>(w),
+            (false, false) => self.stress_x8_of::<MAX_DEGREE, false>(w),
+        }
+    }
+
+    /// [`SpatialLanes::stress_x8`] for fibre curves of degree at most `D`, and with
+    /// `IN_PLANE` for fibres whose `x₃` and `∂s x₃` are zero (the terms in them dropped).
+    #[inline(always)]
+    fn stress_x8_of<const D: usize, const IN_PLANE: bool>(&self, w: &[F64x8; 6]) -> [F64x8; 6] {
         let e = &self.elastic;
         let one = F64x8::ONE;
         let mut p = [
@@ -246,42 +298,76 @@ impl SpatialLanes<8> {
             let r2 = w[0].mul_add(w[0], w[1].mul_add(w[1], w[2] * w[2]));
             let inv_r = simd::recip_sqrt(r2);
             let z = simd::recip_sqrt(r2 * inv_r);
-            let tension = F64x8::new(*drive) * force_x8(curve, z) * inv_r;
+            let tension =
+                F64x8::new(*drive) * Polynomial::of(curve).force_x8::<MAX_DEGREE>(z) * inv_r;
             for i in 0..3 {
                 p[i] = tension.mul_neg_add(w[i], p[i]);
             }
         }
-        for slot in &self.offsets {
-            let x = slot.x.map(F64x8::new);
-            let dx = slot.dx.map(F64x8::new);
-            let g = [
-                w[4].mul_add(x[2], w[5].mul_neg_add(x[1], w[0] + dx[0])),
-                w[5].mul_add(x[0], w[3].mul_neg_add(x[2], w[1] + dx[1])),
-                w[3].mul_add(x[1], w[4].mul_neg_add(x[0], w[2] + dx[2])),
-            ];
-            let r2 = g[0].mul_add(g[0], g[1].mul_add(g[1], g[2] * g[2]));
-            let inv_r = simd::recip_sqrt(r2);
-            let z = r2 * inv_r * F64x8::new(slot.inverse_rest);
-            let scale = F64x8::new(slot.drive) * force_x8(&slot.curve, z) * inv_r;
-            let n = [g[0] * scale, g[1] * scale, g[2] * scale];
-            for k in 0..3 {
-                p[k] += n[k];
-            }
-            p[3] = x[1].mul_add(n[2], x[2].mul_neg_add(n[1], p[3]));
-            p[4] = x[2].mul_add(n[0], x[0].mul_neg_add(n[2], p[4]));
-            p[5] = x[0].mul_add(n[1], x[1].mul_neg_add(n[0], p[5]));
+        let mut groups = self.offsets.chunks_exact(FIBRE_GROUP);
+        for group in &mut groups {
+            offset_x8::<D, IN_PLANE, FIBRE_GROUP>(group, w, &mut p);
+        }
+        for slot in groups.remainder() {
+            offset_x8::<D, IN_PLANE, 1>(std::slice::from_ref(slot), w, &mut p);
         }
         p
     }
 }
 
-/// `f_l(z)` lane-wise (zero outside the active range).
+/// Off-centre fibres evaluated side by side in [`SpatialLanes::stress_x8`], so that the
+/// long dependent chain of one fibre (strain, norm, reciprocal square root, curve, load)
+/// overlaps with the others'.
+const FIBRE_GROUP: usize = 3;
+
+/// The loads of the `G` fibre slots `slots` added to `p`, stage by stage across the slots.
 #[inline(always)]
-fn force_x8(curve: &ForceLength, z: F64x8) -> F64x8 {
-    let [lower, upper] = curve.kinks();
-    let f = simd::horner(curve.coefficients(), z);
-    let inside = z.simd_ge(F64x8::splat(lower)) & z.simd_le(F64x8::splat(upper));
-    f & inside
+fn offset_x8<const D: usize, const IN_PLANE: bool, const G: usize>(
+    slots: &[OffsetLanes<8>],
+    w: &[F64x8; 6],
+    p: &mut [F64x8; 6],
+) {
+    let x: [[F64x8; 3]; G] = std::array::from_fn(|f| slots[f].x.map(F64x8::new));
+    let g: [[F64x8; 3]; G] = std::array::from_fn(|f| {
+        let (x, dx) = (&x[f], slots[f].dx.map(F64x8::new));
+        if IN_PLANE {
+            [
+                w[5].mul_neg_add(x[1], w[0] + dx[0]),
+                w[5].mul_add(x[0], w[1] + dx[1]),
+                w[3].mul_add(x[1], w[4].mul_neg_add(x[0], w[2])),
+            ]
+        } else {
+            [
+                w[4].mul_add(x[2], w[5].mul_neg_add(x[1], w[0] + dx[0])),
+                w[5].mul_add(x[0], w[3].mul_neg_add(x[2], w[1] + dx[1])),
+                w[3].mul_add(x[1], w[4].mul_neg_add(x[0], w[2] + dx[2])),
+            ]
+        }
+    });
+    let r2: [F64x8; G] = std::array::from_fn(|f| {
+        g[f][0].mul_add(g[f][0], g[f][1].mul_add(g[f][1], g[f][2] * g[f][2]))
+    });
+    let inv_r: [F64x8; G] = std::array::from_fn(|f| simd::recip_sqrt(r2[f]));
+    let scale: [F64x8; G] = std::array::from_fn(|f| {
+        let slot = &slots[f];
+        let z = r2[f] * F64x8::new(slot.inverse_rest) * inv_r[f];
+        slot.polynomial.force_x8::<D>(z) * (F64x8::new(slot.drive) * inv_r[f])
+    });
+    for f in 0..G {
+        let (x, s) = (&x[f], scale[f]);
+        let n = [g[f][0] * s, g[f][1] * s, g[f][2] * s];
+        for k in 0..3 {
+            p[k] += n[k];
+        }
+        if IN_PLANE {
+            p[3] = x[1].mul_add(n[2], p[3]);
+            p[4] = x[0].mul_neg_add(n[2], p[4]);
+        } else {
+            p[3] = x[1].mul_add(n[2], x[2].mul_neg_add(n[1], p[3]));
+            p[4] = x[2].mul_add(n[0], x[0].mul_neg_add(n[2], p[4]));
+        }
+        p[5] = x[0].mul_add(n[1], x[1].mul_neg_add(n[0], p[5]));
+    }
 }
 
 /// TM: `n = −c f_l(z) t`, `z = |ν|^(−1/2)`, `K = ½ c z³ f_l' t tᵀ − c f_l/|ν| (I − t tᵀ)`.
@@ -375,5 +461,47 @@ fn offset<const L: usize>(
         m[7][l] += beta * xs[0] * xs[1];
         m[8][l] += beta * xs[0] * xs[2];
         m[9][l] += beta * xs[1] * xs[2];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spatial::Preset;
+
+    /// `stress_x8` equals the lane arrays' `stress`, for fibres in the section plane (the
+    /// presets') and, with `x₃` and `∂s x₃` moved off it, for the general fibre.
+    #[test]
+    fn stress_x8_is_the_lanes_stress_in_and_off_the_section_plane() {
+        let energy = SpatialEnergy::preset(Preset::Coomm);
+        let mut lanes = SpatialLanes::<8>::new(&energy).unwrap();
+        for l in 0..8 {
+            let u: Vec<f64> = (0..7).map(|g| 0.1 + 0.1 * ((g + l) % 7) as f64).collect();
+            lanes.load(l, &energy.element(10 * l + 3), &u);
+        }
+        let w: [[f64; 8]; 6] = std::array::from_fn(|k| {
+            std::array::from_fn(|l| {
+                let t = (k * 8 + l) as f64;
+                if k == 2 { 1.0 + 0.05 * (0.7 * t).sin() } else { [0.04, 8.0][k / 3] * t.cos() }
+            })
+        });
+        let compare = |lanes: &SpatialLanes<8>| {
+            let exact = lanes.stress(&w);
+            let fast = lanes.stress_x8(&w.map(F64x8::new));
+            let scale = exact.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+            let worst = (0..6)
+                .flat_map(|k| (0..8).map(move |l| (k, l)))
+                .map(|(k, l)| (fast[k].to_array()[l] - exact[k][l]).abs())
+                .fold(0.0f64, f64::max);
+            worst / scale
+        };
+        // Observed 1.5e-16 and 2e-16 of the largest entry.
+        assert!(compare(&lanes) <= 2e-15);
+        for slot in &mut lanes.offsets {
+            slot.x[2] = std::array::from_fn(|l| 1e-3 * (l as f64 - 3.5));
+            slot.dx[2] = [0.01; 8];
+        }
+        lanes.off_plane = [true; 8];
+        assert!(compare(&lanes) <= 2e-15);
     }
 }

@@ -4,26 +4,48 @@
 //! The element loops written over `[f64; 8]` arrays vectorise only at the width the
 //! compiler prefers (256 bits on most AVX-512 cores); [`F64x8`] keeps every operation at
 //! eight lanes, and [`recip_sqrt`] replaces a square root and a division, which do not
-//! pipeline, by multiplications and fused multiply-adds that do.
+//! pipeline, by multiplications and fused multiply-adds that do. The one `unsafe` call of
+//! the workspace is here: AVX-512's reciprocal square root estimate, which `wide` does not
+//! wrap.
 
 /// Eight `f64` lanes.
 pub type F64x8 = wide::f64x8;
 
-/// Lane-wise `1/√x` for normal `x > 0`, to within 2 ulp of the correctly rounded value:
-/// the exponent-halving first guess (relative error ≤ 3.5e-2) and four Newton steps
-/// `y ← y (3/2 − x/2 · y²)`, each squaring the relative error (≤ 1.8e-3, 5e-6, 4e-11,
-/// then round-off).
+/// Lane-wise `1/√x` for normal `x > 0`, to within 2 ulp of the correctly rounded value: a
+/// first guess refined by Newton steps `y ← y (3/2 − x/2 · y²)`, each squaring the
+/// relative error. With AVX-512 the guess is `vrsqrt14pd` (relative error below 2⁻¹⁴,
+/// two steps); otherwise the exponent-halving guess (below 3.5e-2, four steps).
 #[inline(always)]
 pub fn recip_sqrt(x: F64x8) -> F64x8 {
-    let bits = x.to_bits();
-    let guess = wide::u64x8::splat(0x5fe6_eb50_c7b5_37a9) - (bits >> 1);
-    let mut y = F64x8::from_bits(guess);
+    let (mut y, steps) = first_guess(x);
     let half_x = x * F64x8::splat(0.5);
     let three_halves = F64x8::splat(1.5);
-    for _ in 0..4 {
+    for _ in 0..steps {
         y *= (half_x * y).mul_neg_add(y, three_halves);
     }
     y
+}
+
+#[cfg(all(target_arch = "x86_64", target_feature = "avx512f"))]
+#[allow(unsafe_code)]
+#[inline(always)]
+fn first_guess(x: F64x8) -> (F64x8, usize) {
+    use std::arch::x86_64::{_mm512_loadu_pd, _mm512_rsqrt14_pd, _mm512_storeu_pd};
+    let lanes = x.to_array();
+    let mut guess = [0.0; 8];
+    // SAFETY: this function exists only when the build enables AVX-512F, and both
+    // pointers address the eight f64 of a live array.
+    unsafe {
+        _mm512_storeu_pd(guess.as_mut_ptr(), _mm512_rsqrt14_pd(_mm512_loadu_pd(lanes.as_ptr())))
+    };
+    (F64x8::new(guess), 2)
+}
+
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx512f")))]
+#[inline(always)]
+fn first_guess(x: F64x8) -> (F64x8, usize) {
+    let bits = wide::u64x8::splat(0x5fe6_eb50_c7b5_37a9) - (x.to_bits() >> 1);
+    (F64x8::from_bits(bits), 4)
 }
 
 /// Lanes `at..at + 8` of `column`.
