@@ -307,3 +307,27 @@ fn unstable_time_step_is_refused_and_divergence_names_the_node() {
         other => panic!("expected divergence, got {other:?}"),
     }
 }
+
+/// Reading the state, the loads and `H` between steps does not change the trajectory (the
+/// simulator holds each step's closing half drift over to the next step and makes the
+/// state at the step's time on demand): bit-identical to a run read only at its end.
+#[test]
+fn reading_the_state_between_steps_leaves_the_trajectory_unchanged() {
+    let energy = coomm(20);
+    let schedule = Schedule::constant(uniform(&energy, &ALL_SEVEN));
+    let params = SpatialParameters { drag: Some(Drag::COOMM), ..Default::default() };
+    let mut read = SpatialSimulator::new(&energy, schedule.clone(), params).unwrap();
+    let mut unread = read.clone();
+    let mut tips = Vec::new();
+    for _ in 0..500 {
+        read.step().unwrap();
+        tips.push(read.state().tip().position);
+        read.energy();
+        read.forces();
+        unread.step().unwrap();
+    }
+    assert_eq!(read.state(), unread.state());
+    // It did move, and the state read after each step is the step's own.
+    assert!((tips[499] - tips[0]).norm() > 1e-5);
+    assert_eq!(tips[499], unread.state().tip().position);
+}

@@ -9,7 +9,9 @@
 //! 2. kick with the loads `f = −∂V_h/∂r`, `τ = −∂V_h/∂θ` (and the drag) at the drifted
 //!    state and `u(t_n + h/2)`, exact for loads held over the step and damping rate `λ`:
 //!    `v ← e^(−λh) v + (1 − e^(−λh))/λ · f/m`, per component of `ω` with `J_k`;
-//! 3. the second half drift.
+//! 3. the second half drift, which is held over and taken together with the next step's
+//!    first as one drift over `h` (the state at the step's time is made on demand from the
+//!    held state, without changing the trajectory).
 //!
 //! Each part is the exact flow of a piece of `H = T + V_h` (the free rotation of `T`,
 //! the kick of `V_h`), so without damping and drag the composition is symplectic and
@@ -29,6 +31,7 @@ use muscle_energy::Activations;
 use muscle_energy::spatial::SpatialEnergy;
 use muscle_energy::spatial::simd::{self, F64x8};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use std::sync::OnceLock;
 
 /// Everything about a spatial run that is not the arm or the activations.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -82,6 +85,47 @@ pub struct SpatialSimulator {
     steps: u64,
     stability: SpatialStability,
     failure: Option<SimError>,
+    /// Whether `state` lacks the last step's closing half drift: consecutive steps' two
+    /// half drifts are taken as one drift over the whole step (they are the flow of the
+    /// same Hamiltonian piece), and the state at the step's time is made on demand.
+    closing_drift_pending: bool,
+    /// The state at the current time when `closing_drift_pending` (made on demand).
+    current: OnceLock<SpatialState>,
+}
+
+/// The state at the simulator's time: `state`, or `state` after the pending half drift
+/// over `half` (s), made once into `current`.
+fn current_state<'a>(
+    state: &'a SpatialState,
+    current: &'a OnceLock<SpatialState>,
+    pending: bool,
+    precession: &[f64],
+    half: f64,
+) -> &'a SpatialState {
+    if !pending {
+        return state;
+    }
+    current.get_or_init(|| {
+        let mut s = state.clone();
+        drift(&mut s, precession, half);
+        s
+    })
+}
+
+/// The drift over `t` (s): `r ← r + t v` and each node's free rotation.
+fn drift(state: &mut SpatialState, precession: &[f64], t: f64) {
+    let blocks = state.elements().div_ceil(L);
+    let precession = &precession[..node_len(blocks)];
+    let mut nodes = NodeColumns::of(state, blocks);
+    for b in 0..blocks {
+        let i = 1 + b * L;
+        for k in 0..3 {
+            let v = simd::load(nodes.v[k], i);
+            let d = v.mul_add(V::splat(t), simd::load(nodes.d[k], i));
+            simd::store(nodes.d[k], i, d);
+        }
+        free_rotation_block(&mut nodes, precession, i, t);
+    }
 }
 
 impl SpatialSimulator {
@@ -155,6 +199,8 @@ impl SpatialSimulator {
                 max_time_step: 0.0,
             },
             failure: None,
+            closing_drift_pending: false,
+            current: OnceLock::new(),
         };
         sim.follow_schedule();
         sim.estimate_and_check()?;
@@ -174,6 +220,8 @@ impl SpatialSimulator {
             });
         }
         self.state = state;
+        self.closing_drift_pending = false;
+        self.current = OnceLock::new();
         self.steps = 0;
         self.failure = None;
         self.interval = None;
@@ -272,7 +320,9 @@ impl SpatialSimulator {
 
     /// The current state.
     pub fn state(&self) -> &SpatialState {
-        &self.state
+        let half = 0.5 * self.parameters.time_step;
+        let pending = self.closing_drift_pending;
+        current_state(&self.state, &self.current, pending, &self.precession, half)
     }
 
     /// Element-major activations of the last step (or the first, before any).
@@ -284,13 +334,18 @@ impl SpatialSimulator {
     /// node `1..=N` at the current state, `−∂V_h/∂(r, θ)` with the current activations
     /// (no drag).
     pub fn forces(&mut self) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-        self.forces.evaluate(&self.energy, &self.activations, &self.state, None);
-        (1..=self.state.elements()).map(|i| self.forces.node(i)).collect()
+        let half = 0.5 * self.parameters.time_step;
+        let pending = self.closing_drift_pending;
+        let s = current_state(&self.state, &self.current, pending, &self.precession, half);
+        self.forces.evaluate(&self.energy, &self.activations, s, None);
+        (1..=s.elements()).map(|i| self.forces.node(i)).collect()
     }
 
     /// `H = T + V_h(α)` and its parts at the current state, with the current activations.
     pub fn energy(&mut self) -> Energy {
-        let s = &self.state;
+        let half = 0.5 * self.parameters.time_step;
+        let pending = self.closing_drift_pending;
+        let s = current_state(&self.state, &self.current, pending, &self.precession, half);
         self.forces.strains_of(s);
         let (potential, elastic_potential) = self.forces.potential(&self.energy, &self.activations);
         let m = &self.mass;
@@ -331,53 +386,54 @@ impl SpatialSimulator {
     /// The step itself; whether the new state is finite.
     fn advance(&mut self) -> bool {
         let half = 0.5 * self.parameters.time_step;
-        let n = self.state.elements();
-        let s = &mut self.state;
-        for i in (1..=n).step_by(L) {
-            let mut d: V3 = std::array::from_fn(|k| simd::load(&s.displacement[k], i));
-            let v: V3 = std::array::from_fn(|k| simd::load(&s.velocity[k], i));
-            for k in 0..3 {
-                d[k] = v[k].mul_add(V::splat(half), d[k]);
-                simd::store(&mut s.displacement[k], i, d[k]);
-            }
-            free_rotation_block(s, &self.precession, i, half);
-        }
+        let blocks = self.state.elements().div_ceil(L);
+        // The last step's closing half drift and this step's opening one, or the opening
+        // one alone.
+        let opening = if self.closing_drift_pending { 2.0 * half } else { half };
+        drift(&mut self.state, &self.precession, opening);
+        self.closing_drift_pending = true;
+        self.current = OnceLock::new();
         let drag =
             self.parameters.drag.as_ref().map(|law| DragLoad { law, scale: &self.drag_scale });
-        self.forces.evaluate(&self.energy, &self.activations, s, drag);
+        self.forces.evaluate(&self.energy, &self.activations, &self.state, drag);
         let [dt, db, dw] = self.decay.map(V::splat);
         let f = &self.forces;
+        let loads = node_len(blocks) + 1;
+        fn column(c: &[Vec<f64>; 3], len: usize) -> [&[f64]; 3] {
+            [&c[0][..len], &c[1][..len], &c[2][..len]]
+        }
+        let (force, tail, head, drag_force) = (
+            column(&f.force, loads),
+            column(&f.tail, loads),
+            column(&f.head, loads),
+            column(&f.drag, loads),
+        );
+        let len = node_len(blocks);
+        let (gain_t, gain_b, gain_w) =
+            (&self.gain_t[..len], &self.gain_b[..len], &self.gain_w[..len]);
+        let nodes = NodeColumns::of(&mut self.state, blocks);
         let mut finite = V::ZERO;
-        for i in (1..=n).step_by(L) {
-            let at = |c: &[Vec<f64>; 3], k: usize, i: usize| simd::load(&c[k], i);
-            let mut force: V3 =
-                std::array::from_fn(|k| at(&f.force, k, i + 1) - at(&f.force, k, i));
-            if drag.is_some() {
-                for (k, fk) in force.iter_mut().enumerate() {
-                    *fk += (at(&f.drag, k, i) + at(&f.drag, k, i + 1)) * V::splat(0.5);
-                }
-            }
-            let torque: V3 = std::array::from_fn(|k| -(at(&f.head, k, i) + at(&f.tail, k, i + 1)));
-            let gain_t = simd::load(&self.gain_t, i);
-            let gain = [
-                simd::load(&self.gain_b, i),
-                simd::load(&self.gain_b, i),
-                simd::load(&self.gain_w, i),
-            ];
+        for b in 0..blocks {
+            let i = 1 + b * L;
+            let gain = [simd::load(gain_b, i), simd::load(gain_b, i), simd::load(gain_w, i)];
+            let gain_t = simd::load(gain_t, i);
             let decay = [db, db, dw];
             for k in 0..3 {
-                let v = simd::load(&s.velocity[k], i).mul_add(dt, force[k] * gain_t);
-                let w =
-                    simd::load(&s.angular_velocity[k], i).mul_add(decay[k], gain[k] * torque[k]);
-                let d = v.mul_add(V::splat(half), simd::load(&s.displacement[k], i));
-                simd::store(&mut s.velocity[k], i, v);
-                simd::store(&mut s.angular_velocity[k], i, w);
-                simd::store(&mut s.displacement[k], i, d);
+                let mut f = simd::load(force[k], i + 1) - simd::load(force[k], i);
+                if drag.is_some() {
+                    let d = simd::load(drag_force[k], i) + simd::load(drag_force[k], i + 1);
+                    f = d.mul_add(V::splat(0.5), f);
+                }
+                let torque = -(simd::load(head[k], i) + simd::load(tail[k], i + 1));
+                let v = simd::load(nodes.v[k], i).mul_add(dt, f * gain_t);
+                let w = simd::load(nodes.w[k], i).mul_add(decay[k], gain[k] * torque);
+                let d = simd::load(nodes.d[k], i);
+                simd::store(nodes.v[k], i, v);
+                simd::store(nodes.w[k], i, w);
                 finite = d.mul_add(V::ZERO, v.mul_add(V::ZERO, w.mul_add(V::ZERO, finite)));
             }
-            free_rotation_block(s, &self.precession, i, half);
             for k in 0..4 {
-                finite = simd::load(&s.orientation[k], i).mul_add(V::ZERO, finite);
+                finite = simd::load(nodes.q[k], i).mul_add(V::ZERO, finite);
             }
         }
         finite.to_array().iter().all(|x| x.is_finite())
@@ -496,7 +552,7 @@ impl SpatialSimulator {
             return;
         }
         let energy = self.energy();
-        let tip = self.state.tip();
+        let tip = self.state().tip();
         if sample_due {
             recording.samples.push(SpatialSample {
                 step,
@@ -506,7 +562,7 @@ impl SpatialSimulator {
                 tip,
             });
             if recording.options.shape {
-                recording.shapes.extend(self.state.poses());
+                recording.shapes.extend(self.state().poses());
             }
         }
         while let Some(&(t, _)) = recording.pending.last().filter(|p| p.1 == step) {
@@ -516,7 +572,7 @@ impl SpatialSimulator {
                 step,
                 time: self.time(),
                 energy,
-                poses: self.state.poses(),
+                poses: self.state().poses(),
             });
         }
     }
@@ -532,12 +588,42 @@ const HALF_COS: [f64; 6] =
 const HALF_SINC: [f64; 6] =
     [0.5, -0.5 / 6.0, 0.5 / 120.0, -0.5 / 5040.0, 0.5 / 362880.0, -0.5 / 39916800.0];
 
-/// [`free_rotation`] of the eight nodes `i..i + 8` of `s` over `t` (s), lane-wise by the
+/// The node columns of the free nodes' blocks, `0..node_len(blocks)` of each.
+struct NodeColumns<'a> {
+    d: [&'a mut [f64]; 3],
+    q: [&'a mut [f64]; 4],
+    v: [&'a mut [f64]; 3],
+    w: [&'a mut [f64]; 3],
+}
+
+/// The columns' length the node loop's `blocks` blocks of [`L`] nodes from node 1 use.
+#[inline(always)]
+fn node_len(blocks: usize) -> usize {
+    1 + blocks * L
+}
+
+impl<'a> NodeColumns<'a> {
+    fn of(s: &'a mut SpatialState, blocks: usize) -> Self {
+        let len = node_len(blocks);
+        let [d0, d1, d2] = &mut s.displacement;
+        let [q0, q1, q2, q3] = &mut s.orientation;
+        let [v0, v1, v2] = &mut s.velocity;
+        let [w0, w1, w2] = &mut s.angular_velocity;
+        Self {
+            d: [&mut d0[..len], &mut d1[..len], &mut d2[..len]],
+            q: [&mut q0[..len], &mut q1[..len], &mut q2[..len], &mut q3[..len]],
+            v: [&mut v0[..len], &mut v1[..len], &mut v2[..len]],
+            w: [&mut w0[..len], &mut w1[..len], &mut w2[..len]],
+        }
+    }
+}
+
+/// [`free_rotation`] of the eight nodes `i..i + 8` over `t` (s), lane-wise by the
 /// half-angle series; by the scalar function when a node turns by 0.1 rad or more.
 #[inline(always)]
-fn free_rotation_block(s: &mut SpatialState, precession: &[f64], i: usize, t: f64) {
-    let w: V3 = std::array::from_fn(|k| simd::load(&s.angular_velocity[k], i));
-    let q: [V; 4] = std::array::from_fn(|k| simd::load(&s.orientation[k], i));
+fn free_rotation_block(s: &mut NodeColumns<'_>, precession: &[f64], i: usize, t: f64) {
+    let w: V3 = std::array::from_fn(|k| simd::load(s.w[k], i));
+    let q: [V; 4] = std::array::from_fn(|k| simd::load(s.q[k], i));
     let tv = V::splat(t);
     let b = -simd::load(precession, i) * w[2];
     let a = [w[0] * tv, w[1] * tv, (w[2] - b) * tv];
@@ -547,15 +633,17 @@ fn free_rotation_block(s: &mut SpatialState, precession: &[f64], i: usize, t: f6
     let limit = V::splat(1e-2);
     if (theta2.simd_ge(limit) | spin2.simd_ge(limit)).any() {
         for l in i..i + L {
-            let mut ql = s.orientation_of(l);
-            let mut wl = s.angular_velocity_of(l);
+            let mut ql = UnitQuaternion::new_unchecked(Quaternion::new(
+                s.q[0][l], s.q[1][l], s.q[2][l], s.q[3][l],
+            ));
+            let mut wl = Vector3::new(s.w[0][l], s.w[1][l], s.w[2][l]);
             free_rotation(&mut ql, &mut wl, precession[l], t);
             let c = ql.quaternion();
             for (k, x) in [c.w, c.i, c.j, c.k].into_iter().enumerate() {
-                s.orientation[k][l] = x;
+                s.q[k][l] = x;
             }
             for k in 0..3 {
-                s.angular_velocity[k][l] = wl[k];
+                s.w[k][l] = wl[k];
             }
         }
         return;
@@ -578,12 +666,12 @@ fn free_rotation_block(s: &mut SpatialState, precession: &[f64], i: usize, t: f6
         .mul_add(next[0], next[1].mul_add(next[1], next[2].mul_add(next[2], next[3] * next[3])));
     let renormalise = (V::splat(3.0) - norm2) * V::splat(0.5);
     for (k, c) in next.iter().enumerate() {
-        simd::store(&mut s.orientation[k], i, *c * renormalise);
+        simd::store(s.q[k], i, *c * renormalise);
     }
     let c = spin_sin.mul_neg_add(spin_sin, spin_cos * spin_cos);
     let sn = V::splat(-2.0) * spin_cos * spin_sin;
-    simd::store(&mut s.angular_velocity[0], i, sn.mul_neg_add(w[1], c * w[0]));
-    simd::store(&mut s.angular_velocity[1], i, c.mul_add(w[1], sn * w[0]));
+    simd::store(s.w[0], i, sn.mul_neg_add(w[1], c * w[0]));
+    simd::store(s.w[1], i, c.mul_add(w[1], sn * w[0]));
 }
 
 /// The exact free rotation over `t` (s) of a body with inertia `(J₁, J₁, J₃)`,
