@@ -192,7 +192,8 @@ fn quarter_turn_about_the_base_axis_commutes_with_the_simulation() {
         moved = moved.max((pa.position - start.tip().position).norm());
     }
     println!("turned runs differ by {worst:.3e} m");
-    // Observed 3.7e-16 to 5e-16 m.
+    // Observed 1.4e-15 m (3.7e-16 to 5e-16 m before the SIMD blocks rounded their
+    // reciprocal square roots and products otherwise).
     assert!(moved > 1e-3 && worst <= 5e-15, "{worst:e}");
 }
 
@@ -226,7 +227,7 @@ fn planar_arm_embedded_in_3d_reproduces_the_planar_trajectory() {
     }
     println!("3D vs planar: {worst:.3e} m over 0.4 s; tip at {:?}", sim3.state().tip().position);
     assert!(sim3.state().tip().position.y.abs() > 0.01);
-    // The issue asks for 1e-9 m; observed 1.2e-15 m.
+    // Asked: 1e-9 m; observed 1.5e-15 m.
     assert!(worst <= 2e-14, "{worst:e}");
 }
 
@@ -305,4 +306,28 @@ fn unstable_time_step_is_refused_and_divergence_names_the_node() {
         }
         other => panic!("expected divergence, got {other:?}"),
     }
+}
+
+/// Reading the state, the loads and `H` between steps does not change the trajectory (the
+/// simulator holds each step's closing half drift over to the next step and makes the
+/// state at the step's time on demand): bit-identical to a run read only at its end.
+#[test]
+fn reading_the_state_between_steps_leaves_the_trajectory_unchanged() {
+    let energy = coomm(20);
+    let schedule = Schedule::constant(uniform(&energy, &ALL_SEVEN));
+    let params = SpatialParameters { drag: Some(Drag::COOMM), ..Default::default() };
+    let mut read = SpatialSimulator::new(&energy, schedule.clone(), params).unwrap();
+    let mut unread = read.clone();
+    let mut tips = Vec::new();
+    for _ in 0..500 {
+        read.step().unwrap();
+        tips.push(read.state().tip().position);
+        read.energy();
+        read.forces();
+        unread.step().unwrap();
+    }
+    assert_eq!(read.state(), unread.state());
+    // It did move, and the state read after each step is the step's own.
+    assert!((tips[499] - tips[0]).norm() > 1e-5);
+    assert_eq!(tips[499], unread.state().tip().position);
 }

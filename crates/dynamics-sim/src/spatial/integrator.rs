@@ -9,24 +9,29 @@
 //! 2. kick with the loads `f = −∂V_h/∂r`, `τ = −∂V_h/∂θ` (and the drag) at the drifted
 //!    state and `u(t_n + h/2)`, exact for loads held over the step and damping rate `λ`:
 //!    `v ← e^(−λh) v + (1 − e^(−λh))/λ · f/m`, per component of `ω` with `J_k`;
-//! 3. the second half drift.
+//! 3. the second half drift, which is held over and taken together with the next step's
+//!    first as one drift over `h` (the state at the step's time is made on demand from the
+//!    held state, without changing the trajectory).
 //!
 //! Each part is the exact flow of a piece of `H = T + V_h` (the free rotation of `T`,
 //! the kick of `V_h`), so without damping and drag the composition is symplectic and
 //! `H` is conserved to O(`h²`).
 
 use super::environment::{Drag, SpatialDamping};
-use super::forces::SpatialForces;
+use super::forces::{DragLoad, SpatialForces};
+use super::lanes::{L, product};
 use super::recorder::{SpatialProbe, SpatialRecording, SpatialSample};
 use super::stability::{self, SpatialStability};
-use super::state::{SpatialMass, SpatialState};
+use super::state::{SpatialMass, SpatialState, padded_len};
 use crate::damping::Kick;
 use crate::error::SimError;
 use crate::recorder::{Energy, Sampling};
 use crate::schedule::{Schedule, Segment};
 use muscle_energy::Activations;
 use muscle_energy::spatial::SpatialEnergy;
+use muscle_energy::spatial::simd::{self, F64x8};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use std::sync::OnceLock;
 
 /// Everything about a spatial run that is not the arm or the activations.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,15 +68,15 @@ pub struct SpatialSimulator {
     forces: SpatialForces,
     /// Velocity decays over a step: translational, bending, twist.
     decay: [f64; 3],
-    /// Per node: the kicks' gains, s/kg (translational) and s/(kg·m²).
+    /// Per node: the kicks' gains, s/kg (translational) and s/(kg·m²), zero at the
+    /// clamped base and past the tip (padded to the state's columns).
     gain_t: Vec<f64>,
     gain_b: Vec<f64>,
     gain_w: Vec<f64>,
-    /// Per node `J₃/J₁ − 1`.
+    /// Per node `J₃/J₁ − 1` (padded likewise).
     precession: Vec<f64>,
-    /// Per element the drag's `φ_j/(φ_ref ℓ)`, and its lab-frame force, N.
+    /// Per element the drag's `φ_j/(φ_ref ℓ)`, 1/m (padded with zeros).
     drag_scale: Vec<f64>,
-    drag_force: Vec<Vector3<f64>>,
     /// Element-major activations in use.
     activations: Vec<f64>,
     interval: Option<usize>,
@@ -80,6 +85,47 @@ pub struct SpatialSimulator {
     steps: u64,
     stability: SpatialStability,
     failure: Option<SimError>,
+    /// Whether `state` lacks the last step's closing half drift: consecutive steps' two
+    /// half drifts are taken as one drift over the whole step (they are the flow of the
+    /// same Hamiltonian piece), and the state at the step's time is made on demand.
+    closing_drift_pending: bool,
+    /// The state at the current time when `closing_drift_pending` (made on demand).
+    current: OnceLock<SpatialState>,
+}
+
+/// The state at the simulator's time: `state`, or `state` after the pending half drift
+/// over `half` (s), made once into `current`.
+fn current_state<'a>(
+    state: &'a SpatialState,
+    current: &'a OnceLock<SpatialState>,
+    pending: bool,
+    precession: &[f64],
+    half: f64,
+) -> &'a SpatialState {
+    if !pending {
+        return state;
+    }
+    current.get_or_init(|| {
+        let mut s = state.clone();
+        drift(&mut s, precession, half);
+        s
+    })
+}
+
+/// The drift over `t` (s): `r ← r + t v` and each node's free rotation.
+fn drift(state: &mut SpatialState, precession: &[f64], t: f64) {
+    let blocks = state.elements().div_ceil(L);
+    let precession = &precession[..node_len(blocks)];
+    let mut nodes = NodeColumns::of(state, blocks);
+    for b in 0..blocks {
+        let i = 1 + b * L;
+        for k in 0..3 {
+            let v = simd::load(nodes.v[k], i);
+            let d = v.mul_add(V::splat(t), simd::load(nodes.d[k], i));
+            simd::store(nodes.d[k], i, d);
+        }
+        free_rotation_block(&mut nodes, precession, i, t);
+    }
 }
 
 impl SpatialSimulator {
@@ -114,22 +160,27 @@ impl SpatialSimulator {
         }
         let mass = SpatialMass::of(&arm);
         let d = parameters.damping;
-        let gains = |rate: f64, m: &[f64]| -> Vec<f64> {
-            m.iter().map(|&m| if m > 0.0 { Kick::new(h, rate, m).gain } else { 0.0 }).collect()
+        let n = arm.elements;
+        let len = padded_len(n);
+        let padded = |node: &dyn Fn(usize) -> f64| -> Vec<f64> {
+            (0..len).map(|i| if (1..=n).contains(&i) { node(i) } else { 0.0 }).collect()
+        };
+        let gains = |rate: f64, m: &[f64]| {
+            padded(&|i| if m[i] > 0.0 { Kick::new(h, rate, m[i]).gain } else { 0.0 })
         };
         let decay = [d.translational, d.bending, d.twist].map(|rate| Kick::new(h, rate, 1.0).decay);
-        let n = arm.elements;
         let mut sim = Self {
             gain_t: gains(d.translational, &mass.translational),
             gain_b: gains(d.bending, &mass.bending),
             gain_w: gains(d.twist, &mass.twist),
-            precession: (0..=n)
-                .map(|i| {
-                    if mass.bending[i] > 0.0 { mass.twist[i] / mass.bending[i] - 1.0 } else { 0.0 }
-                })
-                .collect(),
-            drag_scale: parameters.drag.map_or(Vec::new(), |drag| drag.element_scales(&arm)),
-            drag_force: vec![Vector3::zeros(); n],
+            precession: padded(&|i| {
+                if mass.bending[i] > 0.0 { mass.twist[i] / mass.bending[i] - 1.0 } else { 0.0 }
+            }),
+            drag_scale: parameters.drag.map_or(Vec::new(), |drag| {
+                let mut scale = drag.element_scales(&arm);
+                scale.resize(len, 0.0);
+                scale
+            }),
             decay,
             energy: energy.clone(),
             schedule,
@@ -148,6 +199,8 @@ impl SpatialSimulator {
                 max_time_step: 0.0,
             },
             failure: None,
+            closing_drift_pending: false,
+            current: OnceLock::new(),
         };
         sim.follow_schedule();
         sim.estimate_and_check()?;
@@ -167,6 +220,8 @@ impl SpatialSimulator {
             });
         }
         self.state = state;
+        self.closing_drift_pending = false;
+        self.current = OnceLock::new();
         self.steps = 0;
         self.failure = None;
         self.interval = None;
@@ -265,7 +320,9 @@ impl SpatialSimulator {
 
     /// The current state.
     pub fn state(&self) -> &SpatialState {
-        &self.state
+        let half = 0.5 * self.parameters.time_step;
+        let pending = self.closing_drift_pending;
+        current_state(&self.state, &self.current, pending, &self.precession, half)
     }
 
     /// Element-major activations of the last step (or the first, before any).
@@ -277,21 +334,25 @@ impl SpatialSimulator {
     /// node `1..=N` at the current state, `−∂V_h/∂(r, θ)` with the current activations
     /// (no drag).
     pub fn forces(&mut self) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-        let s = &self.state;
-        self.forces.evaluate(&self.energy, &self.activations, &s.displacement, &s.orientation);
+        let half = 0.5 * self.parameters.time_step;
+        let pending = self.closing_drift_pending;
+        let s = current_state(&self.state, &self.current, pending, &self.precession, half);
+        self.forces.evaluate(&self.energy, &self.activations, s, None);
         (1..=s.elements()).map(|i| self.forces.node(i)).collect()
     }
 
     /// `H = T + V_h(α)` and its parts at the current state, with the current activations.
     pub fn energy(&mut self) -> Energy {
-        let s = &self.state;
-        self.forces.strains_of(&s.displacement, &s.orientation);
+        let half = 0.5 * self.parameters.time_step;
+        let pending = self.closing_drift_pending;
+        let s = current_state(&self.state, &self.current, pending, &self.precession, half);
+        self.forces.strains_of(s);
         let (potential, elastic_potential) = self.forces.potential(&self.energy, &self.activations);
         let m = &self.mass;
         let (mut translational_kinetic, mut rotational_kinetic) = (0.0, 0.0);
         for i in 1..=s.elements() {
-            let w = &s.angular_velocity[i];
-            translational_kinetic += 0.5 * m.translational[i] * s.velocity[i].norm_squared();
+            let w = s.angular_velocity_of(i);
+            translational_kinetic += 0.5 * m.translational[i] * s.velocity_of(i).norm_squared();
             rotational_kinetic +=
                 0.5 * (m.bending[i] * (w.x * w.x + w.y * w.y) + m.twist[i] * w.z * w.z);
         }
@@ -324,57 +385,58 @@ impl SpatialSimulator {
 
     /// The step itself; whether the new state is finite.
     fn advance(&mut self) -> bool {
-        let n = self.state.elements();
         let half = 0.5 * self.parameters.time_step;
-        let s = &mut self.state;
-        for i in 1..=n {
-            s.displacement[i] += s.velocity[i] * half;
-            free_rotation(
-                &mut s.orientation[i],
-                &mut s.angular_velocity[i],
-                self.precession[i],
-                half,
-            );
+        let blocks = self.state.elements().div_ceil(L);
+        // The last step's closing half drift and this step's opening one, or the opening
+        // one alone.
+        let opening = if self.closing_drift_pending { 2.0 * half } else { half };
+        drift(&mut self.state, &self.precession, opening);
+        self.closing_drift_pending = true;
+        self.current = OnceLock::new();
+        let drag =
+            self.parameters.drag.as_ref().map(|law| DragLoad { law, scale: &self.drag_scale });
+        self.forces.evaluate(&self.energy, &self.activations, &self.state, drag);
+        let [dt, db, dw] = self.decay.map(V::splat);
+        let f = &self.forces;
+        let loads = node_len(blocks) + 1;
+        fn column(c: &[Vec<f64>; 3], len: usize) -> [&[f64]; 3] {
+            [&c[0][..len], &c[1][..len], &c[2][..len]]
         }
-        self.forces.evaluate(&self.energy, &self.activations, &s.displacement, &s.orientation);
-        if let Some(drag) = &self.parameters.drag {
-            let l = self.forces.length;
-            for j in 0..n {
-                let mid = &self.forces.mids[j];
-                let v = mid.inverse_transform_vector(&((s.velocity[j] + s.velocity[j + 1]) * 0.5));
-                let length = l * self.forces.strains[j].nu.norm();
-                self.drag_force[j] =
-                    mid.transform_vector(&drag.material_force(&v, length, self.drag_scale[j]));
-            }
-        }
-        let [dt, db, dw] = self.decay;
-        let drag = self.parameters.drag.is_some();
-        let mut finite = true;
-        for i in 1..=n {
-            let (mut f, tau) = self.forces.node(i);
-            if drag {
-                f += self.drag_force[i - 1] * 0.5;
-                if i < n {
-                    f += self.drag_force[i] * 0.5;
+        let (force, tail, head, drag_force) = (
+            column(&f.force, loads),
+            column(&f.tail, loads),
+            column(&f.head, loads),
+            column(&f.drag, loads),
+        );
+        let len = node_len(blocks);
+        let (gain_t, gain_b, gain_w) =
+            (&self.gain_t[..len], &self.gain_b[..len], &self.gain_w[..len]);
+        let nodes = NodeColumns::of(&mut self.state, blocks);
+        let mut finite = V::ZERO;
+        for b in 0..blocks {
+            let i = 1 + b * L;
+            let gain = [simd::load(gain_b, i), simd::load(gain_b, i), simd::load(gain_w, i)];
+            let gain_t = simd::load(gain_t, i);
+            let decay = [db, db, dw];
+            for k in 0..3 {
+                let mut f = simd::load(force[k], i + 1) - simd::load(force[k], i);
+                if drag.is_some() {
+                    let d = simd::load(drag_force[k], i) + simd::load(drag_force[k], i + 1);
+                    f = d.mul_add(V::splat(0.5), f);
                 }
+                let torque = -(simd::load(head[k], i) + simd::load(tail[k], i + 1));
+                let v = simd::load(nodes.v[k], i).mul_add(dt, f * gain_t);
+                let w = simd::load(nodes.w[k], i).mul_add(decay[k], gain[k] * torque);
+                let d = simd::load(nodes.d[k], i);
+                simd::store(nodes.v[k], i, v);
+                simd::store(nodes.w[k], i, w);
+                finite = d.mul_add(V::ZERO, v.mul_add(V::ZERO, w.mul_add(V::ZERO, finite)));
             }
-            let v = s.velocity[i] * dt + f * self.gain_t[i];
-            let w = &mut s.angular_velocity[i];
-            *w = Vector3::new(
-                db * w.x + self.gain_b[i] * tau.x,
-                db * w.y + self.gain_b[i] * tau.y,
-                dw * w.z + self.gain_w[i] * tau.z,
-            );
-            s.velocity[i] = v;
-            s.displacement[i] += v * half;
-            free_rotation(&mut s.orientation[i], w, self.precession[i], half);
-            finite &= s.displacement[i]
-                .iter()
-                .chain(s.orientation[i].coords.iter())
-                .all(|x| x.is_finite())
-                && v.iter().chain(w.iter()).all(|x| x.is_finite());
+            for k in 0..4 {
+                finite = simd::load(nodes.q[k], i).mul_add(V::ZERO, finite);
+            }
         }
-        finite
+        finite.to_array().iter().all(|x| x.is_finite())
     }
 
     fn diagnose(&self) -> SimError {
@@ -383,13 +445,13 @@ impl SpatialSimulator {
         let bad = |v: &[f64]| !v.iter().all(|x| x.is_finite());
         let (node, quantity) = (1..=n)
             .find_map(|i| {
-                if bad(s.displacement[i].as_slice()) {
+                if bad(s.displacement_of(i).as_slice()) {
                     Some((i, "position"))
-                } else if bad(s.orientation[i].coords.as_slice()) {
+                } else if bad(s.orientation_of(i).coords.as_slice()) {
                     Some((i, "orientation"))
-                } else if bad(s.velocity[i].as_slice()) {
+                } else if bad(s.velocity_of(i).as_slice()) {
                     Some((i, "velocity"))
-                } else if bad(s.angular_velocity[i].as_slice()) {
+                } else if bad(s.angular_velocity_of(i).as_slice()) {
                     Some((i, "angular velocity"))
                 } else {
                     None
@@ -490,7 +552,7 @@ impl SpatialSimulator {
             return;
         }
         let energy = self.energy();
-        let tip = self.state.tip();
+        let tip = self.state().tip();
         if sample_due {
             recording.samples.push(SpatialSample {
                 step,
@@ -500,7 +562,7 @@ impl SpatialSimulator {
                 tip,
             });
             if recording.options.shape {
-                recording.shapes.extend(self.state.poses());
+                recording.shapes.extend(self.state().poses());
             }
         }
         while let Some(&(t, _)) = recording.pending.last().filter(|p| p.1 == step) {
@@ -510,10 +572,106 @@ impl SpatialSimulator {
                 step,
                 time: self.time(),
                 energy,
-                poses: self.state.poses(),
+                poses: self.state().poses(),
             });
         }
     }
+}
+
+type V = F64x8;
+type V3 = [V; 3];
+
+/// `cos(θ/2)` and `sin(θ/2)/θ` in `y = θ²/4` (to `y⁵`, the next term below 1e-22 for
+/// `θ < 0.1` rad).
+const HALF_COS: [f64; 6] =
+    [1.0, -1.0 / 2.0, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0];
+const HALF_SINC: [f64; 6] =
+    [0.5, -0.5 / 6.0, 0.5 / 120.0, -0.5 / 5040.0, 0.5 / 362880.0, -0.5 / 39916800.0];
+
+/// The node columns of the free nodes' blocks, `0..node_len(blocks)` of each.
+struct NodeColumns<'a> {
+    d: [&'a mut [f64]; 3],
+    q: [&'a mut [f64]; 4],
+    v: [&'a mut [f64]; 3],
+    w: [&'a mut [f64]; 3],
+}
+
+/// The columns' length the node loop's `blocks` blocks of [`L`] nodes from node 1 use.
+#[inline(always)]
+fn node_len(blocks: usize) -> usize {
+    1 + blocks * L
+}
+
+impl<'a> NodeColumns<'a> {
+    fn of(s: &'a mut SpatialState, blocks: usize) -> Self {
+        let len = node_len(blocks);
+        let [d0, d1, d2] = &mut s.displacement;
+        let [q0, q1, q2, q3] = &mut s.orientation;
+        let [v0, v1, v2] = &mut s.velocity;
+        let [w0, w1, w2] = &mut s.angular_velocity;
+        Self {
+            d: [&mut d0[..len], &mut d1[..len], &mut d2[..len]],
+            q: [&mut q0[..len], &mut q1[..len], &mut q2[..len], &mut q3[..len]],
+            v: [&mut v0[..len], &mut v1[..len], &mut v2[..len]],
+            w: [&mut w0[..len], &mut w1[..len], &mut w2[..len]],
+        }
+    }
+}
+
+/// [`free_rotation`] of the eight nodes `i..i + 8` over `t` (s), lane-wise by the
+/// half-angle series; by the scalar function when a node turns by 0.1 rad or more.
+#[inline(always)]
+fn free_rotation_block(s: &mut NodeColumns<'_>, precession: &[f64], i: usize, t: f64) {
+    let w: V3 = std::array::from_fn(|k| simd::load(s.w[k], i));
+    let q: [V; 4] = std::array::from_fn(|k| simd::load(s.q[k], i));
+    let tv = V::splat(t);
+    let b = -simd::load(precession, i) * w[2];
+    let a = [w[0] * tv, w[1] * tv, (w[2] - b) * tv];
+    let theta2 = a[0].mul_add(a[0], a[1].mul_add(a[1], a[2] * a[2]));
+    let angle = tv * b;
+    let spin2 = angle * angle;
+    let limit = V::splat(1e-2);
+    if (theta2.simd_ge(limit) | spin2.simd_ge(limit)).any() {
+        for l in i..i + L {
+            let mut ql = UnitQuaternion::new_unchecked(Quaternion::new(
+                s.q[0][l], s.q[1][l], s.q[2][l], s.q[3][l],
+            ));
+            let mut wl = Vector3::new(s.w[0][l], s.w[1][l], s.w[2][l]);
+            free_rotation(&mut ql, &mut wl, precession[l], t);
+            let c = ql.quaternion();
+            for (k, x) in [c.w, c.i, c.j, c.k].into_iter().enumerate() {
+                s.q[k][l] = x;
+            }
+            for k in 0..3 {
+                s.w[k][l] = wl[k];
+            }
+        }
+        return;
+    }
+    let quarter = V::splat(0.25);
+    let (y, y_spin) = (theta2 * quarter, spin2 * quarter);
+    let sinc = simd::horner(&HALF_SINC, y);
+    let turn = [simd::horner(&HALF_COS, y), sinc * a[0], sinc * a[1], sinc * a[2]];
+    let spin_cos = simd::horner(&HALF_COS, y_spin);
+    let spin_sin = simd::horner(&HALF_SINC, y_spin) * angle;
+    let qt = product(&q, &turn);
+    // qt ⊗ (c, 0, 0, s).
+    let next = [
+        qt[3].mul_neg_add(spin_sin, qt[0] * spin_cos),
+        qt[2].mul_add(spin_sin, qt[1] * spin_cos),
+        qt[1].mul_neg_add(spin_sin, qt[2] * spin_cos),
+        qt[0].mul_add(spin_sin, qt[3] * spin_cos),
+    ];
+    let norm2 = next[0]
+        .mul_add(next[0], next[1].mul_add(next[1], next[2].mul_add(next[2], next[3] * next[3])));
+    let renormalise = (V::splat(3.0) - norm2) * V::splat(0.5);
+    for (k, c) in next.iter().enumerate() {
+        simd::store(s.q[k], i, *c * renormalise);
+    }
+    let c = spin_sin.mul_neg_add(spin_sin, spin_cos * spin_cos);
+    let sn = V::splat(-2.0) * spin_cos * spin_sin;
+    simd::store(s.w[0], i, sn.mul_neg_add(w[1], c * w[0]));
+    simd::store(s.w[1], i, c.mul_add(w[1], sn * w[0]));
 }
 
 /// The exact free rotation over `t` (s) of a body with inertia `(J₁, J₁, J₃)`,
