@@ -14,7 +14,7 @@ import urllib.request
 
 import pytest
 
-from conftest import REPO, xtask_binary
+from conftest import REPO, SCENARIOS, xtask_binary
 
 ARTIFACTS = REPO / "target" / "viewer-screenshots"
 
@@ -100,6 +100,67 @@ def test_viewer_html_of_the_default_reach_draws_and_plays(browser, xtask, tmp_pa
     after = browser.execute_script("return window.octoarm.state.drawnTipPx")
     assert abs(after[0] - before[0]) + abs(after[1] - before[1]) > 20, "the drawn tip did not move"
     browser.save_screenshot(str(ARTIFACTS / "viewer-reach.png"))
+
+
+# How many pixels of the arm canvas's quadrant (0-3: top, side, end, orbit) differ from
+# the copy of it kept by the last call for that quadrant (from transparent pixels on the
+# first call, so the drawn ones); the copy is renewed.
+QUADRANT_CHANGED = """
+const c = document.getElementById('arm'), q = arguments[0];
+const w = c.width / 2, h = c.height / 2;
+const d = c.getContext('2d').getImageData((q % 2) * w, Math.floor(q / 2) * h, w, h).data;
+window.__quadrants = window.__quadrants || {};
+const before = window.__quadrants[q] || new Uint8ClampedArray(d.length);
+let n = 0;
+for (let i = 0; i < d.length; i += 4) if (d[i] !== before[i] || d[i + 1] !== before[i + 1] || d[i + 2] !== before[i + 2] || d[i + 3] !== before[i + 3]) n++;
+window.__quadrants[q] = d.slice();
+return n;
+"""
+
+
+def test_viewer_html_of_the_default_3d_simulation_draws_plays_and_orbits(browser, xtask, tmp_path):
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    out = tmp_path / "simulate3d"
+    xtask("simulate", "--quiet", "--scenario", str(SCENARIOS / "simulate-3d.toml"), "--out", str(out))
+    assert (out / "motion.gif").stat().st_size > 10_000
+    browser.get((out / "viewer.html").as_uri())
+    assert browser.find_element("id", "title").text.startswith("octoarm 3D simulation")
+    frames = browser.execute_script("return window.octoarm.state.frames.length")
+    assert frames == 101  # 4 s at 25 frames per simulated second, both ends
+    assert browser.find_element("id", "frame-count").text == f"frame 1 / {frames}"
+    for quadrant in range(4):
+        drawn = browser.execute_script(QUADRANT_CHANGED, quadrant)
+        assert drawn > 2000, f"view {quadrant} is blank ({drawn} pixels drawn)"
+    assert browser.execute_script(INKED, "curves") > 500, "the curves are blank"
+    before = browser.execute_script("return window.octoarm.state.drawnTipPx3")
+    browser.find_element("id", "speed").send_keys("4×")
+    browser.find_element("id", "play").click()
+    wait_for(lambda: browser.execute_script("return window.octoarm.state.index") >= 40, 10, "40 frames played")
+    wait_for(lambda: not browser.execute_script("return window.octoarm.state.playing"), 10, "the end")
+    assert browser.find_element("id", "frame-count").text == f"frame {frames} / {frames}"
+    after = browser.execute_script("return window.octoarm.state.drawnTipPx3")
+    moved = [abs(a[0] - b[0]) + abs(a[1] - b[1]) for a, b in zip(after, before)]
+    assert min(moved) > 5 and max(moved) > 20, f"the drawn tip did not move: {moved}"
+    browser.save_screenshot(str(ARTIFACTS / "viewer-3d.png"))
+
+    # Dragging in the orbit view turns it, and only it.
+    for quadrant in range(4):
+        browser.execute_script(QUADRANT_CHANGED, quadrant)
+    canvas = browser.find_element("id", "arm")
+    (
+        ActionChains(browser)
+        .move_to_element_with_offset(canvas, 190, 140)
+        .click_and_hold()
+        .move_by_offset(-90, 10)
+        .move_by_offset(-30, 25)
+        .release()
+        .perform()
+    )
+    assert browser.execute_script("return window.octoarm.orbit.drags") >= 2
+    changed = [browser.execute_script(QUADRANT_CHANGED, quadrant) for quadrant in range(4)]
+    assert changed[3] > 1000 and changed[:3] == [0, 0, 0], changed
+    browser.save_screenshot(str(ARTIFACTS / "viewer-3d-orbited.png"))
 
 
 def free_port():

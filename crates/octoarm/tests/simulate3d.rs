@@ -52,7 +52,7 @@ fn a_3d_simulation_writes_its_summary_and_pyelastica_shapes() {
     let out = common::fresh_dir("simulate3d");
     let (report, files) =
         octoarm::io::write_simulate3d(&scenario, &RunOptions::default(), &out).unwrap();
-    assert_eq!(files.len(), 2);
+    assert_eq!(files.len(), 4, "summary, shapes, viewer.html, motion.gif: {files:?}");
     let s = &report.summary;
     assert_eq!((s.status, s.steps, s.switch_times.clone()), ("finished", 20_000, vec![0.0, 0.2]));
     assert_eq!(s.tip_before_switch.len(), 2);

@@ -188,3 +188,211 @@ fn motion_gif_plays_the_viewer_frames_in_real_time_and_the_arm_moves() {
     assert!(differ(&composed[half], composed.last().unwrap()) > 500);
     drop(report);
 }
+
+const SIMULATE_3D: &str = r#"
+[arm]
+dimension = 3
+elements = 20
+[task]
+kind = "simulate"
+[simulation]
+dt = 2e-5
+final_time = 0.4
+record_fps = 100
+[activations]
+lm2 = 0.4
+om_right = 0.3
+tm = 0.2
+[[switch]]
+at = 0.2
+ramp = 0.05
+lm1 = 0.5
+"#;
+
+fn xyz(v: &serde_json::Value) -> [f64; 3] {
+    [v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap()]
+}
+
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
+}
+
+/// The 3D simulation of [`SIMULATE_3D`], run.
+fn simulated_3d() -> octoarm::run::SpatialSimulationReport {
+    let scenario =
+        match octoarm::scenario::StaticsScenario::parse(SIMULATE_3D, Path::new("viewer-3d.toml"))
+            .unwrap()
+        {
+            octoarm::scenario::StaticsScenario::Spatial(s) => s,
+            octoarm::scenario::StaticsScenario::Planar(_) => panic!("read as planar"),
+        };
+    let options = octoarm::run::RunOptions::default();
+    octoarm::run::simulate3d(&scenario, &options, &mut octoarm::run::Silent).unwrap()
+}
+
+#[test]
+fn viewer_page_of_a_3d_run_holds_its_positions_director_frames_fibres_and_schedule() {
+    use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+    let report = simulated_3d();
+    let out = common::fresh_dir("viewer-3d");
+    let files =
+        octoarm::io::write_simulation3d_files(&report, report.energy.arm().clone(), &out).unwrap();
+    assert!(files.contains(&out.join("viewer.html")) && files.contains(&out.join("motion.gif")));
+    let html = std::fs::read_to_string(out.join("viewer.html")).unwrap();
+    for outside in ["http:", "https:", " src=", "<link", "import ", "@import", "url("] {
+        assert!(!html.contains(outside), "viewer.html refers outside itself: {outside:?}");
+    }
+    let scene = inlined_scene(&html);
+    assert_eq!((scene["dimension"].as_u64(), scene["task"].as_str()), (Some(3), Some("simulate")));
+    // The seven groups: TM on the centreline, LM1–LM4 one fibre each, OM right and left four.
+    let arm = &scene["arm"];
+    let groups: Vec<&str> =
+        arm["muscles"].as_array().unwrap().iter().map(|g| g.as_str().unwrap()).collect();
+    assert_eq!(groups, ["tm", "lm1", "lm2", "lm3", "lm4", "om_right", "om_left"]);
+    assert_eq!(arm["transverse"], 0);
+    assert_eq!(arm["fibres"].as_array().unwrap().len(), 4 + 2 * 4);
+
+    let rec = &report.recording;
+    let times: Vec<f64> = rec.samples.iter().map(|s| s.time).collect();
+    let frames = scene["frames"].as_array().unwrap();
+    let span = times.last().unwrap() - times[0];
+    assert_eq!(frames.len(), (span * FRAME_RATE).round() as usize + 1);
+    let drawn_s: Vec<f64> =
+        arm["nodes_s_m"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let ell = report.energy.arm().element_length();
+    for frame in frames {
+        let t = frame["t_s"].as_f64().unwrap();
+        let k = times.iter().position(|&x| (x - t).abs() < 1e-6).expect("a frame is a sample");
+        let poses = rec.shape(k).unwrap();
+        let drawn = &frame["arms"][0];
+        let (points, frames_q) = (
+            drawn["centerline_m"].as_array().unwrap(),
+            drawn["orientations_wxyz"].as_array().unwrap(),
+        );
+        assert_eq!((points.len(), frames_q.len()), (drawn_s.len(), drawn_s.len()));
+        for ((p, q), s) in points.iter().zip(frames_q).zip(&drawn_s) {
+            let pose = &poses[(s / ell).round() as usize];
+            let r = xyz(p);
+            for c in 0..3 {
+                assert!((r[c] - pose.position[c]).abs() <= POSITION_RESOLUTION, "t = {t}");
+            }
+            // The page's directors d1, d2 from the quaternion, against the simulator's.
+            let q = q.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<_>>();
+            let q = UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]));
+            for d in 1..=2 {
+                let drawn_d = q * Vector3::ith(d - 1, 1.0);
+                assert!((drawn_d - pose.director(d)).norm() <= 3e-3, "t = {t}, d{d}");
+            }
+        }
+        let tip = poses.last().unwrap().position;
+        let drawn_tip = xyz(&drawn["tip_m"]);
+        assert!(distance(drawn_tip, tip.into()) <= 2.0 * POSITION_RESOLUTION);
+    }
+
+    // The schedule: the activations held from 0, then the switch's, ramped.
+    let schedule = scene["schedule"].as_array().unwrap();
+    let pieces = report.schedule.pieces();
+    assert_eq!(schedule.len(), 2);
+    for (drawn, piece) in schedule.iter().zip(pieces) {
+        assert_eq!(drawn["start_s"].as_f64().unwrap(), piece.start);
+        assert_eq!(drawn["ramp_s"].as_f64().unwrap(), piece.ramp);
+        for g in 0..7 {
+            let row = drawn["activations"][g].as_array().unwrap();
+            for (a, b) in row.iter().zip(piece.activations.profile(g)) {
+                assert!((a.as_f64().unwrap() - b).abs() <= 5e-5);
+            }
+        }
+    }
+    assert_eq!(schedule[1]["activations"][1][0].as_f64(), Some(0.5), "lm1 after the switch");
+
+    // The tip curve: the recorded tip against the statics of the interval in force.
+    let statics: Vec<[f64; 3]> = report.summary.static_tip.iter().map(|t| t.unwrap()).collect();
+    let curve = scene["curves"]["tip_error_m"].as_array().unwrap();
+    assert_eq!(curve.len(), times.len());
+    for (k, e) in curve.iter().enumerate() {
+        let aim = if times[k] < 0.2 - 1e-9 { statics[0] } else { statics[1] };
+        let expected = distance(rec.samples[k].tip.position.into(), aim);
+        assert!((e.as_f64().unwrap() - expected).abs() <= 1e-3 * expected, "{k}");
+    }
+    let intervals = scene["intervals"].as_array().unwrap();
+    for (iv, tip) in intervals.iter().zip(&statics) {
+        assert!(distance(xyz(&iv["static_tip_m"]), *tip) <= POSITION_RESOLUTION);
+    }
+}
+
+#[test]
+fn viewer_of_a_3d_reach_marks_its_targets_and_measures_the_tip_against_them() {
+    let report = simulated_3d();
+    let targets = [[0.15, 0.02, -0.05], [0.16, -0.01, 0.02]];
+    let solutions: Vec<octoarm::run::SpatialSolutionSummary> = targets
+        .iter()
+        .zip(&report.summary.static_tip)
+        .map(|(&target, tip)| {
+            let tip = tip.unwrap();
+            octoarm::run::SpatialSolutionSummary {
+                target,
+                activations: Default::default(),
+                static_tip: tip,
+                static_tip_error: distance(tip, target),
+                cost: octoarm::run::CostSummary { total: 1e-3, activation: 5e-4, task: 5e-4 },
+                optimizer: octoarm::run::OptimizerSummary {
+                    method: "projected-newton",
+                    iterations: 7,
+                    evaluations: 9,
+                    starts: 1,
+                    converged: true,
+                    kkt_residual: 1e-9,
+                    seconds: 2e-3,
+                },
+                indefinite_elements: Vec::new(),
+            }
+        })
+        .collect();
+    let out = common::fresh_dir("viewer-3d-reach");
+    octoarm::io::viewer::spatial::write_spatial_viewer(&out, &report, &solutions).unwrap();
+    let scene = inlined_scene(&std::fs::read_to_string(out.join("viewer.html")).unwrap());
+    assert_eq!(scene["task"], "reach");
+    let drawn: Vec<[f64; 3]> = scene["targets_m"].as_array().unwrap().iter().map(xyz).collect();
+    assert_eq!(drawn, targets);
+    assert_eq!(scene["solutions"][1]["iterations"], 7);
+    let times: Vec<f64> = report.recording.samples.iter().map(|s| s.time).collect();
+    for (k, e) in scene["curves"]["tip_error_m"].as_array().unwrap().iter().enumerate() {
+        let aim = if times[k] < 0.2 - 1e-9 { targets[0] } else { targets[1] };
+        let expected = distance(report.recording.samples[k].tip.position.into(), aim);
+        assert!((e.as_f64().unwrap() - expected).abs() <= 1e-3 * expected, "{k}");
+    }
+}
+
+#[test]
+fn motion_gif_of_a_3d_run_plays_its_frames_in_real_time_and_the_arm_moves() {
+    let report = simulated_3d();
+    let out = common::fresh_dir("viewer-3d-gif");
+    octoarm::io::viewer::spatial::write_spatial_viewer(&out, &report, &[]).unwrap();
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::Indexed);
+    let mut decoder =
+        options.read_info(std::fs::File::open(out.join("motion.gif")).unwrap()).unwrap();
+    let (w, h) = (decoder.width() as usize, decoder.height() as usize);
+    assert_eq!((w as u32, h as u32), octoarm::figures::motion::spatial::SPATIAL_SIZE);
+    let mut canvas = vec![0u8; w * h];
+    let mut composed: Vec<Vec<u8>> = Vec::new();
+    let mut delays = Vec::new();
+    while let Some(frame) = decoder.read_next_frame().unwrap() {
+        delays.push(f64::from(frame.delay) / 100.0);
+        for y in 0..frame.height as usize {
+            for x in 0..frame.width as usize {
+                let v = frame.buffer[y * frame.width as usize + x];
+                if Some(v) != frame.transparent {
+                    canvas[(y + frame.top as usize) * w + x + frame.left as usize] = v;
+                }
+            }
+        }
+        composed.push(canvas.clone());
+    }
+    let rate = octoarm::figures::motion::FRAME_RATE;
+    assert_eq!(delays.len(), (0.4 * rate).round() as usize + 1);
+    let played: f64 = delays.iter().sum();
+    assert!((played - 1.4).abs() <= 0.01 * delays.len() as f64, "{played} s");
+    let differ = |a: &[u8], b: &[u8]| a.iter().zip(b).filter(|(x, y)| x != y).count();
+    assert!(differ(&composed[0], composed.last().unwrap()) > 500, "the arm does not move");
+}

@@ -4,11 +4,14 @@
 //! or the object), rasterised by plotters, mapped onto one fixed 256-colour palette (ramps
 //! of the colours drawn and a small colour cube: no per-frame quantiser to run) and encoded by
 //! the `gif` crate; each frame after the first stores only the rectangle that changed,
-//! its unchanged pixels transparent.
+//! its unchanged pixels transparent. [`spatial`]: the 3D arm's motion in four views.
+
+pub mod spatial;
 
 use super::{ArmShape, BOTTOM, TARGET, TOP, TRANSVERSE, draw_shape, fonts_ready, style_for};
 use crate::Error;
 use crate::io::viewer::Scene;
+use crate::io::viewer::spatial::SpatialScene;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -26,12 +29,6 @@ const TRANSPARENT_INDEX: u8 = 255;
 /// colour cube for the rest, then the transparent slot.
 fn palette() -> Vec<u8> {
     let mut p: Vec<u8> = Vec::with_capacity(256 * 3);
-    let ramp = |p: &mut Vec<u8>, c: RGBColor, levels: u32| {
-        for k in 1..=levels {
-            let mix = |v: u8| (255 - (255 - u32::from(v)) * k / levels) as u8;
-            p.extend([mix(c.0), mix(c.1), mix(c.2)]);
-        }
-    };
     p.extend([255, 255, 255]);
     ramp(&mut p, TOP, 44);
     ramp(&mut p, BOTTOM, 44);
@@ -48,6 +45,14 @@ fn palette() -> Vec<u8> {
     p.truncate(255 * 3);
     p.extend([255, 255, 255]);
     p
+}
+
+/// Appends to the palette `p` `levels` colours from white (excluded) to `c`.
+fn ramp(p: &mut Vec<u8>, c: RGBColor, levels: u32) {
+    for k in 1..=levels {
+        let mix = |v: u8| (255 - (255 - u32::from(v)) * k / levels) as u8;
+        p.extend([mix(c.0), mix(c.1), mix(c.2)]);
+    }
 }
 
 /// Nearest palette entries of the colours met so far (a frame holds a few thousand).
@@ -184,17 +189,17 @@ fn render(
     root.present().map_err(|e| e.to_string())
 }
 
-/// The frames of `scene` the animation shows: at most [`FRAME_RATE`] per simulated
-/// second, the last kept.
-fn shown(scene: &Scene) -> Vec<usize> {
+/// The frames the animation shows of frames at `times` (s): at most [`FRAME_RATE`] per
+/// simulated second, the last kept.
+fn shown(times: &[f64]) -> Vec<usize> {
     let mut kept: Vec<usize> = Vec::new();
-    for (k, f) in scene.frames.iter().enumerate() {
+    for (k, &t) in times.iter().enumerate() {
         match kept.last() {
-            Some(&j) if f.t_s - scene.frames[j].t_s < (1.0 - 1e-9) / FRAME_RATE => {}
+            Some(&j) if t - times[j] < (1.0 - 1e-9) / FRAME_RATE => {}
             _ => kept.push(k),
         }
     }
-    if let (Some(&last), n) = (kept.last(), scene.frames.len())
+    if let (Some(&last), n) = (kept.last(), times.len())
         && n > 0
         && last != n - 1
     {
@@ -205,28 +210,41 @@ fn shown(scene: &Scene) -> Vec<usize> {
 
 /// Encodes `scene` as a GIF into `out`.
 pub fn encode(scene: &Scene, out: impl std::io::Write) -> Result<(), String> {
-    let (w, h) = (SIZE.0 as usize, SIZE.1 as usize);
-    let palette = palette();
-    let mut quantizer = Quantizer::new(&palette);
-    let mut encoder = gif::Encoder::new(out, SIZE.0 as u16, SIZE.1 as u16, &palette)
-        .map_err(|e| e.to_string())?;
-    encoder.set_repeat(gif::Repeat::Infinite).map_err(|e| e.to_string())?;
     let box_m = bounds(scene);
-    let frames = shown(scene);
+    let times: Vec<f64> = scene.frames.iter().map(|f| f.t_s).collect();
+    encode_frames(out, SIZE, &palette(), &times, |k, rgb| render(scene, k, box_m, rgb))
+}
+
+/// Encodes as a GIF of `size` px on `palette` (255 colours and the transparent slot) the
+/// frames at `times` (s) that [`shown`] keeps, frame `k` drawn by `render(k, rgb)` into a
+/// buffer of 3 bytes a pixel.
+fn encode_frames(
+    out: impl std::io::Write,
+    size: (u32, u32),
+    palette: &[u8],
+    times: &[f64],
+    mut render: impl FnMut(usize, &mut [u8]) -> Result<(), String>,
+) -> Result<(), String> {
+    let (w, h) = (size.0 as usize, size.1 as usize);
+    let mut quantizer = Quantizer::new(palette);
+    let mut encoder =
+        gif::Encoder::new(out, size.0 as u16, size.1 as u16, palette).map_err(|e| e.to_string())?;
+    encoder.set_repeat(gif::Repeat::Infinite).map_err(|e| e.to_string())?;
+    let frames = shown(times);
     let mut rgb = vec![0u8; w * h * 3];
     let mut previous: Option<Vec<u8>> = None;
     for (n, &k) in frames.iter().enumerate() {
-        render(scene, k, box_m, &mut rgb)?;
+        render(k, &mut rgb)?;
         let indexed: Vec<u8> =
             rgb.chunks_exact(3).map(|p| quantizer.index([p[0], p[1], p[2]])).collect();
         // Shown until the next frame's time (the last one for a second).
-        let until = frames.get(n + 1).map_or(scene.frames[k].t_s + 1.0, |&j| scene.frames[j].t_s);
-        let delay = ((until - scene.frames[k].t_s) * 100.0).round().clamp(2.0, 6000.0) as u16;
+        let until = frames.get(n + 1).map_or(times[k] + 1.0, |&j| times[j]);
+        let delay = ((until - times[k]) * 100.0).round().clamp(2.0, 6000.0) as u16;
         let mut frame = gif::Frame {
             delay,
             dispose: gif::DisposalMethod::Keep,
-            width: SIZE.0 as u16,
-            height: SIZE.1 as u16,
+            width: size.0 as u16,
+            height: size.1 as u16,
             ..gif::Frame::default()
         };
         match &previous {
@@ -267,9 +285,21 @@ pub fn encode(scene: &Scene, out: impl std::io::Write) -> Result<(), String> {
 
 /// Writes `dir/motion.gif` of `scene` (atomically).
 pub fn write_motion_gif(dir: &Path, scene: &Scene) -> Result<PathBuf, Error> {
+    write_gif(dir, |bytes| encode(scene, bytes))
+}
+
+/// Writes `dir/motion.gif` of the 3D `scene` (atomically).
+pub fn write_spatial_motion_gif(dir: &Path, scene: &SpatialScene) -> Result<PathBuf, Error> {
+    write_gif(dir, |bytes| spatial::encode(scene, bytes))
+}
+
+fn write_gif(
+    dir: &Path,
+    encode: impl FnOnce(&mut Vec<u8>) -> Result<(), String>,
+) -> Result<PathBuf, Error> {
     let path = dir.join("motion.gif");
     let mut bytes = Vec::new();
-    encode(scene, &mut bytes)
+    encode(&mut bytes)
         .map_err(|e| Error::Output { path: path.clone(), source: std::io::Error::other(e) })?;
     crate::io::write_atomic(dir, "motion.gif", &bytes)
 }

@@ -36,7 +36,7 @@ pub struct SpatialArmFigure {
 }
 
 /// One colour per group: TM green, LM1–LM4, OM right and left.
-const GROUP_COLOURS: [RGBColor; 7] = [
+pub(super) const GROUP_COLOURS: [RGBColor; 7] = [
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(214, 39, 40),

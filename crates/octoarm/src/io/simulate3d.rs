@@ -3,7 +3,7 @@
 //! `director_collection` (1, n_t, 3, 3, N) per element, rows `d1, d2, d3` of the element's
 //! midpoint frame (`director_collection[0, t, i, :, j]` is `d_{i+1}` of element `j`), as
 //! PyElastica stores its directors; `radius_collection` (1, n_t, N) per element, m; and
-//! `time` (n_t,), s.
+//! `time` (n_t,), s. Then `viewer.html` and `motion.gif` of the motion ([`super::viewer::spatial`]).
 
 use super::{NpyArray, write_npz};
 use crate::Error;
@@ -25,7 +25,8 @@ pub fn write_simulate3d(
     Ok((report, files))
 }
 
-/// Writes `summary.json` and `shapes.npz` of `report` (arm `arm`) into `out_dir`.
+/// Writes `summary.json`, `shapes.npz`, `viewer.html` and (with the `figures` feature)
+/// `motion.gif` of `report` (arm `arm`) into `out_dir`.
 pub fn write_simulation3d_files(
     report: &SpatialSimulationReport,
     arm: SpatialArm,
@@ -33,7 +34,9 @@ pub fn write_simulation3d_files(
 ) -> Result<Vec<PathBuf>, Error> {
     let shapes = write_spatial_shapes(out_dir, "shapes.npz", &arm, &report.recording)?;
     let summary = super::write_json(out_dir, "summary.json", &report.summary)?;
-    Ok(vec![summary, shapes])
+    let mut files = vec![summary, shapes];
+    files.extend(super::viewer::spatial::write_spatial_viewer(out_dir, report, &[])?);
+    Ok(files)
 }
 
 /// Writes `dir/name` from the shapes of `recording` (arm `arm`).

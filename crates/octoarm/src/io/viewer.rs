@@ -18,6 +18,8 @@ use rod_kinematics::{Arm, Pose};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
+pub mod spatial;
+
 /// The page, with `/*OCTOARM_SCENE*/null` where the scene's JSON goes.
 pub const VIEWER_PAGE: &str = include_str!("../../assets/viewer.html");
 
@@ -138,6 +140,10 @@ pub struct ArmFrame {
     pub centerline_m: Vec<Vec<f64>>,
     /// The tip `[x, y]` or `[x, y, z]`, m.
     pub tip_m: Vec<f64>,
+    /// The 3D arm: each drawn node's director frame, a unit quaternion `[w, x, y, z]`
+    /// (`d_k = q e_k`); absent for the planar arm, whose frame its centreline gives.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub orientations_wxyz: Option<Vec<[f64; 4]>>,
 }
 
 /// Curves over time.
@@ -198,7 +204,10 @@ impl Frame {
         let centerline_m: Vec<Vec<f64>> =
             nodes.iter().map(|&i| vec![round(poses[i].x), round(poses[i].y)]).collect();
         let tip = poses.last().map_or(vec![0.0; 2], |p| vec![round(p.x), round(p.y)]);
-        Self { t_s: decimals(t_s, 6), arms: vec![ArmFrame { centerline_m, tip_m: tip }] }
+        Self {
+            t_s: decimals(t_s, 6),
+            arms: vec![ArmFrame { centerline_m, tip_m: tip, orientations_wxyz: None }],
+        }
     }
 }
 

@@ -78,6 +78,8 @@ pub struct SpatialSimulationReport {
     pub recording: SpatialRecording,
     /// The stored energy simulated.
     pub energy: SpatialEnergy,
+    /// The activations it ran under.
+    pub schedule: Schedule,
     /// The divergence that ended the run, if any (the recording holds what came before).
     pub failure: Option<SimError>,
 }
@@ -243,5 +245,5 @@ pub fn simulate_spatial(
         },
         failure: failure.as_ref().map(|e: &SimError| e.to_string()),
     };
-    Ok(SpatialSimulationReport { summary, recording, energy: energy.clone(), failure })
+    Ok(SpatialSimulationReport { summary, recording, energy: energy.clone(), schedule, failure })
 }
