@@ -48,8 +48,8 @@ pub use grasp::{Disc, Grasp, GraspDiagnostics, Obstacle};
 pub use grasp_plan::{GraspPlan, PlanError, PlanOptions, Stage};
 pub use hessian::HessianOperator;
 pub use optimizer::{
-    Method, OptimizeError, OptimizerOptions, Report, Solution, UnknownMethod, default_starts,
-    kkt_residual, optimize, optimize_from, optimize_from_starts, optimize_near,
+    CancelFlag, Method, OptimizeError, OptimizerOptions, Report, Solution, UnknownMethod,
+    default_starts, kkt_residual, optimize, optimize_from, optimize_from_starts, optimize_near,
 };
 pub use problem::{Cost, Evaluation, Problem};
 pub use reach::Reach;

@@ -5,7 +5,9 @@
 //! away, or a newer plan of the same client cancels it.
 
 use crate::request::{Aim, PlanRequest};
-use octoarm::bilevel_opt::{Grasp, OptimizerOptions, Problem, Reach, Solution, optimize};
+use octoarm::bilevel_opt::{
+    CancelFlag, Grasp, OptimizeError, OptimizerOptions, Problem, Reach, Solution, optimize,
+};
 use octoarm::dynamics_sim::{
     Damping, Parameters, RecordOptions, Recording, Sampling, Schedule, Simulator, State,
 };
@@ -14,7 +16,6 @@ use octoarm::muscle_energy::{MuscleParameters, StoredEnergy};
 use octoarm::rod_kinematics::Arm;
 use serde_json::json;
 use std::io::Write;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// A tip within this distance (m) of the target counts as reached.
@@ -78,32 +79,44 @@ fn event(out: &mut dyn Write, name: &str, data: &serde_json::Value) -> std::io::
     out.flush()
 }
 
-/// The optimum for `aim` on `energy`.
-fn solve(model: &Model, energy: &StoredEnergy, aim: Aim) -> Result<Solution, String> {
-    match aim {
+/// The optimum for `aim` on `energy`; `None` when `cancel` stopped the optimiser.
+fn solve(
+    model: &Model,
+    energy: &StoredEnergy,
+    aim: Aim,
+    cancel: &CancelFlag,
+) -> Result<Option<Solution>, String> {
+    let (problem, options) = match aim {
         Aim::Reach { target_m } => {
             let reach = Reach::new(target_m, model.mu_tip).map_err(|e| format!("target_m: {e}"))?;
             let problem =
                 Problem::new(energy.clone(), reach).map_err(|e| format!("target_m: {e}"))?;
-            optimize(&problem, &model.optimizer).map_err(|e| format!("optimiser: {e}"))
+            (problem, model.optimizer.clone())
         }
         Aim::Grasp { center_m, radius_m } => {
             let grasp = Grasp::paper(center_m, radius_m).map_err(|e| format!("object: {e}"))?;
             let problem =
                 Problem::new(energy.clone(), grasp).map_err(|e| format!("object: {e}"))?;
-            optimize(&problem, &Grasp::optimizer_options()).map_err(|e| format!("optimiser: {e}"))
+            (problem, Grasp::optimizer_options())
         }
+    };
+    let options = OptimizerOptions { cancel: Some(cancel.clone()), ..options };
+    match optimize(&problem, &options) {
+        Ok(solution) => Ok(Some(solution)),
+        Err(OptimizeError::Cancelled) => Ok(None),
+        Err(e) => Err(format!("optimiser: {e}")),
     }
 }
 
 /// Runs `request` from `arm` (its state is updated to where the arm is left), writing
-/// Server-Sent Events to `out`. `cancel` is checked between frames and while waiting.
+/// Server-Sent Events to `out`. `cancel` is checked between the optimiser's iterations,
+/// between frames and while waiting.
 pub fn run(
     model: &Model,
     request: &PlanRequest,
     arm_state: &mut Option<ArmState>,
     out: &mut dyn Write,
-    cancel: &AtomicBool,
+    cancel: &CancelFlag,
 ) -> End {
     match stream(model, request, arm_state, out, cancel) {
         Ok(end) => end,
@@ -131,12 +144,23 @@ fn stream(
     request: &PlanRequest,
     arm_state: &mut Option<ArmState>,
     out: &mut dyn Write,
-    cancel: &AtomicBool,
+    cancel: &CancelFlag,
 ) -> Result<End, Failure> {
     let arm = Arm { elements: request.elements, ..model.arm.clone() };
     let energy = StoredEnergy::octopus(arm.clone(), &model.muscles)
         .map_err(|e| Failure::Refused(format!("elements: {e}")))?;
-    let solution = solve(model, &energy, request.aim).map_err(Failure::Refused)?;
+    let asked = Instant::now();
+    let Some(solution) = solve(model, &energy, request.aim, cancel).map_err(Failure::Refused)?
+    else {
+        // A newer plan came while this one was optimising: no plan, no frame, the arm as it was.
+        let wall = asked.elapsed().as_secs_f64();
+        event(
+            out,
+            "end",
+            &json!({ "reason": End::Cancelled.name(), "simulated_s": 0.0, "wall_seconds": wall }),
+        )?;
+        return Ok(End::Cancelled);
+    };
     let tip = solution.static_tip();
     let (task, aim_point) = match request.aim {
         Aim::Reach { target_m } => ("reach", target_m),
@@ -212,7 +236,7 @@ fn stream(
     let mut end = End::Finished;
     let mut failure = None;
     for k in 1..=frames {
-        if cancel.load(Ordering::Relaxed) {
+        if cancel.is_cancelled() {
             end = End::Cancelled;
             break;
         }
@@ -229,7 +253,7 @@ fn stream(
         // while waiting still sends the frame, so the next plan starts where the arm was shown.
         if let Some(first) = first_sent {
             let due = first + Duration::from_secs_f64((t - 1.0 / FRAME_RATE) / request.speed);
-            while Instant::now() < due && !cancel.load(Ordering::Relaxed) {
+            while Instant::now() < due && !cancel.is_cancelled() {
                 std::thread::sleep((due - Instant::now()).min(Duration::from_millis(2)));
             }
         }

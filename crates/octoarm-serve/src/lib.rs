@@ -19,6 +19,7 @@ pub mod request;
 
 use job::{ArmState, End, Model};
 use octoarm::Scenario;
+use octoarm::bilevel_opt::CancelFlag;
 use octoarm::io::viewer::{ArmView, FORMAT, Frame, PieceView, Scene, drawn_nodes};
 use octoarm::muscle_energy::Activations;
 use octoarm::run::Point;
@@ -193,7 +194,7 @@ impl std::error::Error for StartError {}
 /// One page's arm and its streaming job.
 struct Client {
     /// Set to stop the job streaming now.
-    cancel: Arc<AtomicBool>,
+    cancel: CancelFlag,
     /// The arm the last job left; a job holds the lock while it streams.
     arm: Arc<Mutex<Option<ArmState>>>,
     last_used: Instant,
@@ -406,7 +407,7 @@ impl Server {
     fn shutdown(&mut self) {
         self.shared.stopping.store(true, Ordering::SeqCst);
         for client in lock(&self.shared.clients).values() {
-            client.cancel.store(true, Ordering::SeqCst);
+            client.cancel.cancel();
         }
         self.http.unblock();
         if let Some(t) = self.thread.take() {
@@ -574,18 +575,19 @@ fn start_plan(request: tiny_http::Request, plan: request::PlanRequest, shared: &
             }
         }
         let client = clients.entry(plan.client.clone()).or_insert_with(|| Client {
-            cancel: Arc::new(AtomicBool::new(false)),
+            cancel: CancelFlag::default(),
             arm: Arc::new(Mutex::new(None)),
             last_used: Instant::now(),
         });
-        client.cancel.store(true, Ordering::SeqCst);
-        client.cancel = Arc::new(AtomicBool::new(false));
+        client.cancel.cancel();
+        client.cancel = CancelFlag::default();
         client.last_used = Instant::now();
         (client.cancel.clone(), client.arm.clone())
     };
-    // Waits for the cancelled job (it stops within a frame) and takes the arm it left.
+    // Waits for the cancelled job (it stops within an optimiser iteration or a frame) and
+    // takes the arm it left.
     let mut arm = lock(&arm);
-    if cancel.load(Ordering::SeqCst) || shared.stopping.load(Ordering::SeqCst) {
+    if cancel.is_cancelled() || shared.stopping.load(Ordering::SeqCst) {
         // An even newer plan of this client came in while this one waited.
         shared.cancelled.fetch_add(1, Ordering::SeqCst);
         let refusal = Refusal {

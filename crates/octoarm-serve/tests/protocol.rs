@@ -22,7 +22,11 @@ dt = 5.0e-5
 "#;
 
 fn server(limits: Limits) -> Server {
-    let scenario = Scenario::parse(SCENARIO, Path::new("serve-test.toml")).unwrap();
+    server_of(SCENARIO, limits)
+}
+
+fn server_of(scenario: &str, limits: Limits) -> Server {
+    let scenario = Scenario::parse(scenario, Path::new("serve-test.toml")).unwrap();
     let config = Config { presets: presets(&scenario), scenario, limits, map: None };
     Server::start("127.0.0.1:0", config).unwrap()
 }
@@ -301,6 +305,52 @@ fn a_newer_plan_cancels_the_streaming_one_and_starts_where_the_arm_was_shown() {
     );
     let from_rest = centreline(&third.iter().find(|(e, _)| e == "frame").unwrap().1);
     assert!(farthest(&from_rest, &rest) < 0.2 * farthest(&last_shown, &rest));
+    assert!(s.stats().cancelled >= 1);
+    s.stop();
+}
+
+/// [`SCENARIO`] with the paper's forward–backward and a budget that would take minutes.
+const SLOW_OPTIMISER: &str = r#"
+[arm]
+elements = 40
+[task]
+kind = "reach"
+targets = [[0.12, 0.14]]
+[simulation]
+dt = 5.0e-5
+[optimizer]
+method = "forward-backward"
+max_iterations = 50000000
+"#;
+
+#[test]
+fn a_newer_plan_cancels_one_still_optimising_between_its_iterations() {
+    let s = server_of(SLOW_OPTIMISER, Limits::default());
+    let addr = s.addr();
+    let first = std::thread::spawn(move || {
+        plan(addr, serde_json::json!({"client": "o", "target_m": [0.12, 0.14], "duration_s": 0.2}))
+    });
+    std::thread::sleep(Duration::from_millis(300));
+    // A grasp: its own optimiser (projected Newton), done in a fraction of a second.
+    let (center, radius) = octoarm::bilevel_opt::Grasp::PAPER_OBJECT;
+    let sent = Instant::now();
+    let (status, second) = plan(
+        addr,
+        serde_json::json!({"client": "o", "task": "grasp", "duration_s": 0.08,
+                           "object": {"center_m": center, "radius_m": radius}}),
+    );
+    let replaced_after = sent.elapsed();
+    let (first_status, first) = first.join().unwrap();
+    assert_eq!((first_status, status), (200, 200));
+    // Stopped while optimising: no plan and no frame, only the end.
+    let names: Vec<&str> = first.iter().map(|(e, _)| e.as_str()).collect();
+    assert_eq!(names, ["end"], "{first:?}");
+    assert_eq!(first[0].1["reason"], "cancelled");
+    assert_eq!(first[0].1["simulated_s"], 0.0);
+    let names: Vec<&str> = second.iter().map(|(e, _)| e.as_str()).collect();
+    assert_eq!((names[0], names[1], *names.last().unwrap()), ("plan", "frame", "end"));
+    assert_eq!(second.last().unwrap().1["reason"], "finished");
+    assert!(replaced_after < Duration::from_secs(5), "{replaced_after:?}");
     assert!(s.stats().cancelled >= 1);
     s.stop();
 }

@@ -17,6 +17,9 @@ pub(super) fn run(
     let mut iterations = 0;
     let mut residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
     while residual > options.tolerance && iterations < options.max_iterations {
+        if options.cancelled() {
+            return Err(OptimizeError::Cancelled);
+        }
         let next: Vec<f64> = eval
             .activations
             .as_slice()

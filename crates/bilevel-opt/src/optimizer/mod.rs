@@ -16,6 +16,8 @@ use rod_kinematics::Pose;
 use statics_solver::{Equilibrium, StaticsError};
 use std::fmt;
 use std::str::FromStr;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Which optimiser.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -78,6 +80,32 @@ pub struct OptimizerOptions {
     /// Extra starting points tried by [`optimize`] after `α = 0` (see
     /// [`default_starts`]); the lowest `J` wins. 0 = only `α = 0`.
     pub extra_starts: usize,
+    /// Checked between iterations of [`optimize`]'s methods: once raised, the optimisation
+    /// stops with [`OptimizeError::Cancelled`] (e.g. a newer target replaced this one).
+    pub cancel: Option<CancelFlag>,
+}
+
+/// A flag another thread raises to stop an optimisation; clones share it.
+#[derive(Clone, Debug, Default)]
+pub struct CancelFlag(Arc<AtomicBool>);
+
+impl CancelFlag {
+    /// Raises the flag.
+    pub fn cancel(&self) {
+        self.0.store(true, Ordering::SeqCst);
+    }
+
+    /// Whether it was raised.
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::SeqCst)
+    }
+}
+
+/// Two flags are equal when they are the same flag.
+impl PartialEq for CancelFlag {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
 }
 
 impl OptimizerOptions {
@@ -88,7 +116,12 @@ impl OptimizerOptions {
             Method::ProjectedNewton => 200,
             Method::ForwardBackward => 100_000,
         };
-        Self { method, tolerance: 1e-8, max_iterations, step: 1e-8, extra_starts: 0 }
+        Self { method, tolerance: 1e-8, max_iterations, step: 1e-8, extra_starts: 0, cancel: None }
+    }
+
+    /// Whether [`OptimizerOptions::cancel`] was raised.
+    pub(crate) fn cancelled(&self) -> bool {
+        self.cancel.as_ref().is_some_and(CancelFlag::is_cancelled)
     }
 }
 
@@ -115,6 +148,9 @@ pub enum OptimizeError {
         /// What is allowed.
         allowed: &'static str,
     },
+    /// [`OptimizerOptions::cancel`] was raised.
+    #[error("the optimisation was cancelled")]
+    Cancelled,
     /// The starting activations do not fit the arm.
     #[error("start activations are {got} values; the problem has {expected}")]
     StartShape {

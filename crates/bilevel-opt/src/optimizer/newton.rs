@@ -65,7 +65,7 @@ pub(super) fn run(
                 Err(_) => break,
             },
         };
-        let stage = minimise(&relaxed, eval, tol, options.max_iterations);
+        let stage = minimise(&relaxed, eval, tol, options);
         iterations += stage.iterations;
         evaluations += stage.evaluations;
         reached = Some(stage.eval);
@@ -74,7 +74,10 @@ pub(super) fn run(
         Some(e) => problem.reevaluate(e),
         None => problem.evaluate(start)?,
     };
-    let stage = minimise(problem, eval, options.tolerance, options.max_iterations);
+    let stage = minimise(problem, eval, options.tolerance, options);
+    if options.cancelled() {
+        return Err(OptimizeError::Cancelled);
+    }
     iterations += stage.iterations;
     evaluations += stage.evaluations;
     let residual = kkt_residual(stage.eval.activations.as_slice(), &stage.eval.gradient, l);
@@ -87,9 +90,15 @@ struct Stage {
     evaluations: usize,
 }
 
-/// Newton iterations on the `J` of `problem` from `eval`, until the KKT
-/// residual is at most `tol` or `budget` iterations are spent.
-fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) -> Stage {
+/// Newton iterations on the `J` of `problem` from `eval`, until the KKT residual is at
+/// most `tol`, `options.max_iterations` are spent or `options.cancel` is raised.
+fn minimise(
+    problem: &Problem,
+    mut eval: Evaluation,
+    tol: f64,
+    options: &OptimizerOptions,
+) -> Stage {
+    let budget = options.max_iterations;
     let l = problem.arm().element_length();
     let mut evaluations = 0;
     let mut iterations = 0;
@@ -97,7 +106,7 @@ fn minimise(problem: &Problem, mut eval: Evaluation, tol: f64, budget: usize) ->
     let mut growth = 2.0;
     let mut residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
     let scratch = RefCell::new(Scratch::default());
-    'outer: while residual > tol && iterations < budget {
+    'outer: while residual > tol && iterations < budget && !options.cancelled() {
         let h = problem.hessian_operator(&eval);
         scratch.borrow_mut().grams.clear();
         let forcing = residual.powf(1.5).clamp(CG_TOLERANCE, CG_LOOSEST);

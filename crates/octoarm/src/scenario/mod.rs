@@ -493,6 +493,7 @@ fn read_optimizer(s: &mut Section<'_>, p: &mut Problems) -> (OptimizerOptions, b
             as usize,
         extra_starts: s.integer("extra_starts", d.extra_starts as i64, 0, 4, p) as usize,
         step: s.number("step", d.step, POSITIVE, |x| x > 0.0, p),
+        cancel: None,
     };
     (options, given)
 }

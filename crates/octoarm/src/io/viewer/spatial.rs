@@ -263,9 +263,10 @@ pub fn write_spatial_viewer(
     solutions: &[SpatialSolutionSummary],
 ) -> Result<Vec<PathBuf>, Error> {
     let scene = spatial_scene(run, solutions);
-    let mut files =
-        vec![super::write_atomic(dir, "viewer.html", spatial_viewer_html(&scene).as_bytes())?];
+    let page = super::write_atomic(dir, "viewer.html", spatial_viewer_html(&scene).as_bytes())?;
     #[cfg(feature = "figures")]
-    files.push(crate::figures::motion::write_spatial_motion_gif(dir, &scene)?);
+    let files = vec![page, crate::figures::motion::write_spatial_motion_gif(dir, &scene)?];
+    #[cfg(not(feature = "figures"))]
+    let files = vec![page];
     Ok(files)
 }
