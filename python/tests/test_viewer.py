@@ -206,12 +206,15 @@ def test_serve_a_clicked_target_is_reached_by_the_drawn_tip_and_the_optimiser_nu
 
     def click_and_settle(target, plans):
         px = browser.execute_script("return window.octoarm.worldToPx(arguments[0], arguments[1])", *target)
+        requests = browser.execute_script("return window.octoarm.state.requests")
         # Offsets from the canvas element's centre (its 1 px border included in its size).
         ActionChains(browser).move_to_element_with_offset(
             canvas, round(px[0] + 1 - w / 2), round(px[1] + 1 - h / 2)
         ).click().perform()
         wait_for(lambda: browser.execute_script("return window.octoarm.state.plans") >= plans, 10, "the plan")
         wait_for(lambda: browser.execute_script("return window.octoarm.state.ended"), 30, "the motion to end")
+        # A click asks for one plan (on pointerdown), not a second one on release.
+        assert browser.execute_script("return window.octoarm.state.requests") == requests + 1
         tip_px, target_px, aimed, frames = browser.execute_script(
             "const s = window.octoarm.state;"
             "return [s.drawnTipPx, window.octoarm.worldToPx(...s.targets[0]), s.targets[0], s.frames.length]"
@@ -225,14 +228,18 @@ def test_serve_a_clicked_target_is_reached_by_the_drawn_tip_and_the_optimiser_nu
         latency_ms = float(browser.find_element("id", "latency").text)
         cost = float(browser.find_element("id", "cost").text)
         assert 0 < optimiser_ms < 1000 and 0 < latency_ms < 5000 and cost > 0
+        parts = browser.execute_script("return window.octoarm.state.latencyParts")
         print(
-            f"page: target {target}: optimiser {optimiser_ms:.2f} ms, request to first frame "
-            f"{latency_ms:.1f} ms, drawn tip {distance:.2f} px from the target"
+            f"page: target {target}: optimiser {optimiser_ms:.2f} ms, click to first frame drawn "
+            f"{latency_ms:.1f} ms (answer {parts['answer_ms']:.1f} ms, first bytes "
+            f"{parts['first_bytes_ms']:.1f} ms), drawn tip {distance:.2f} px from the target"
         )
         return latency_ms
 
     click_and_settle([0.12, 0.14], 1)
     browser.save_screenshot(str(ARTIFACTS / "serve-reach.png"))
-    # A re-plan from where the arm is: the page's request to its first frame.
-    click_and_settle([0.16, 0.06], 2)
+    # Re-plans from where the arm is: the page's click to its first frame drawn.
+    replans = [click_and_settle(t, k + 2) for k, t in enumerate([[0.16, 0.06], [0.1, 0.12], [0.15, 0.02]])]
     browser.save_screenshot(str(ARTIFACTS / "serve-replan.png"))
+    load = os.getloadavg()[0]
+    print(f"page: re-plan latency median {sorted(replans)[1]:.1f} ms of {replans} (load {load:.1f})")
