@@ -396,3 +396,38 @@ fn motion_gif_of_a_3d_run_plays_its_frames_in_real_time_and_the_arm_moves() {
     let differ = |a: &[u8], b: &[u8]| a.iter().zip(b).filter(|(x, y)| x != y).count();
     assert!(differ(&composed[0], composed.last().unwrap()) > 500, "the arm does not move");
 }
+
+#[test]
+fn viewer_page_of_a_tracking_run_moves_the_target_with_the_recorded_arm() {
+    let text = "[arm]\nelements = 30\n[task]\nkind = \"track\"\nperiod = 1.0\n[simulation]\ndt = 1e-4\nfinal_time = 1.5\nrecord_fps = 100.0\n";
+    let scenario = Scenario::parse(text, Path::new("viewer-track.toml")).unwrap();
+    let options = octoarm::run::RunOptions::default();
+    let mut report = octoarm::run::track(&scenario, &options, &mut octoarm::run::Silent).unwrap();
+    let out = common::fresh_dir("viewer-track");
+    let files = octoarm::io::write_track(&out, &mut report).unwrap();
+    assert!(files.contains(&out.join("viewer.html")));
+    let scene = inlined_scene(&std::fs::read_to_string(out.join("viewer.html")).unwrap());
+    assert_eq!(scene["task"], "track");
+    let (rec, path) = (&report.recording, report.summary.path);
+    let times = rec.times();
+    let frames = scene["frames"].as_array().unwrap();
+    let span = times.last().unwrap() - times[0];
+    assert_eq!(frames.len(), (span * FRAME_RATE).round() as usize + 1);
+    for frame in frames {
+        let t = frame["t_s"].as_f64().unwrap();
+        let k = times.iter().position(|&x| (x - t).abs() < 1e-6).expect("a frame is a sample");
+        let [x, y] = xy(&frame["target_m"]);
+        let q = path.at(t);
+        assert!((x - q[0]).abs() <= POSITION_RESOLUTION && (y - q[1]).abs() <= POSITION_RESOLUTION);
+        let tip = rec.shape(k).last().unwrap();
+        let [x, y] = xy(&frame["arms"][0]["tip_m"]);
+        assert!(
+            (x - tip.x).abs() <= POSITION_RESOLUTION && (y - tip.y).abs() <= POSITION_RESOLUTION
+        );
+    }
+    for (k, e) in scene["curves"]["tip_error_m"].as_array().unwrap().iter().enumerate() {
+        let (tip, q) = (rec.samples[k].tip, path.at(times[k]));
+        let expected = (tip.x - q[0]).hypot(tip.y - q[1]);
+        assert!((e.as_f64().unwrap() - expected).abs() <= 1e-3 * expected, "{k}");
+    }
+}

@@ -1,4 +1,4 @@
-//! The files of a tracking run: `tracking.csv`, `shapes.npz`, the figures and
+//! The files of a tracking run: `tracking.csv`, `shapes.npz`, `viewer.html`, the figures and
 //! `summary.json` (written last).
 
 use super::task::write_csv;
@@ -44,6 +44,7 @@ pub fn write_track(dir: &Path, report: &mut TrackReport) -> Result<Vec<PathBuf>,
     files.push(write_csv(dir, "tracking.csv", &header, rows)?);
     let (time, positions) = (moving.times(), moving.position_collection());
     files.push(super::write_shapes(dir, "shapes.npz", report.energy.arm(), &time, &positions)?);
+    files.push(super::viewer::write_scene(dir, &super::viewer::track_scene(report))?);
     #[cfg(feature = "figures")]
     {
         use crate::figures::{EnergyFigure, Figure, TrackingFigure};

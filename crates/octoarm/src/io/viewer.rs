@@ -11,7 +11,7 @@
 
 use super::write_atomic;
 use crate::Error;
-use crate::run::TaskReport;
+use crate::run::{TaskReport, TrackReport};
 use dynamics_sim::Recording;
 use muscle_energy::MUSCLE_NAMES;
 use rod_kinematics::{Arm, Pose};
@@ -49,7 +49,7 @@ pub const POSITION_RESOLUTION: f64 = 1e-5;
 pub struct Scene {
     /// [`FORMAT`].
     pub format: &'static str,
-    /// `"reach"` or `"grasp"`.
+    /// `"reach"`, `"grasp"` or `"track"`.
     pub task: &'static str,
     /// Shown above the arm.
     pub title: String,
@@ -131,6 +131,9 @@ pub struct Frame {
     pub t_s: f64,
     /// One entry per arm (one planar arm today).
     pub arms: Vec<ArmFrame>,
+    /// A moving target's position at `t_s` `[x, y]`, m (a tracking run); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_m: Option<[f64; 2]>,
 }
 
 /// One arm in a frame.
@@ -207,6 +210,7 @@ impl Frame {
         Self {
             t_s: decimals(t_s, 6),
             arms: vec![ArmFrame { centerline_m, tip_m: tip, orientations_wxyz: None }],
+            target_m: None,
         }
     }
 }
@@ -326,6 +330,55 @@ pub fn scene(report: &TaskReport) -> Scene {
             .map(|o| ObjectView { center_m: o.center, radius_m: o.radius }),
         schedule,
         solutions,
+        frames,
+        curves,
+    }
+}
+
+/// The scene of a tracking run: the moving-target motion, each frame with the target
+/// where it was then, and the tip's distance to it. The re-planned activations are not
+/// recorded, so the arm is drawn uncoloured.
+pub fn track_scene(report: &TrackReport) -> Scene {
+    let arm = report.energy.arm();
+    let nodes = drawn_nodes(arm.elements + 1);
+    let (rec, path) = (&report.recording, report.summary.path);
+    let times = rec.times();
+    let frames = decimate(&times, FRAME_RATE, MAX_FRAMES)
+        .into_iter()
+        .filter(|&k| !rec.shape(k).is_empty())
+        .map(|k| Frame {
+            target_m: Some(path.at(times[k]).map(round)),
+            ..Frame::of(times[k], rec.shape(k), &nodes)
+        })
+        .collect();
+    let curve_points = decimate(&times, f64::INFINITY, MAX_CURVE_POINTS);
+    let curves = Curves {
+        t_s: curve_points.iter().map(|&k| decimals(times[k], 6)).collect(),
+        energy_j: curve_points
+            .iter()
+            .map(|&k| significant(rec.samples[k].energy.total()))
+            .collect(),
+        tip_error_m: curve_points
+            .iter()
+            .map(|&k| {
+                let (tip, q) = (rec.samples[k].tip, path.at(times[k]));
+                significant((tip.x - q[0]).hypot(tip.y - q[1]))
+            })
+            .collect(),
+    };
+    Scene {
+        format: FORMAT,
+        task: "track",
+        title: format!(
+            "octoarm track: a target on a {:.0} mm circle, {} s per lap",
+            1e3 * path.radius,
+            path.period
+        ),
+        arm: ArmView::of(arm, &nodes),
+        targets_m: Vec::new(),
+        object: None,
+        schedule: Vec::new(),
+        solutions: Vec::new(),
         frames,
         curves,
     }

@@ -157,6 +157,7 @@ pub fn spatial_frame(t_s: f64, poses: &[SpatialPose], nodes: &[usize]) -> Frame 
             tip_m: poses.last().map_or(vec![0.0; 3], point),
             orientations_wxyz: Some(nodes.iter().map(|&i| quaternion(&poses[i])).collect()),
         }],
+        target_m: None,
     }
 }
 
