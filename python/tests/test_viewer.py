@@ -232,7 +232,8 @@ def test_serve_a_clicked_target_is_reached_by_the_drawn_tip_and_the_optimiser_nu
         print(
             f"page: target {target}: optimiser {optimiser_ms:.2f} ms, click to first frame drawn "
             f"{latency_ms:.1f} ms (answer {parts['answer_ms']:.1f} ms, first bytes "
-            f"{parts['first_bytes_ms']:.1f} ms), drawn tip {distance:.2f} px from the target"
+            f"{parts['first_bytes_ms']:.1f} ms, server {parts['server_ms']:.1f} ms), "
+            f"drawn tip {distance:.2f} px from the target"
         )
         return latency_ms
 

@@ -110,15 +110,16 @@ fn solve(
 
 /// Runs `request` from `arm` (its state is updated to where the arm is left), writing
 /// Server-Sent Events to `out`. `cancel` is checked between the optimiser's iterations,
-/// between frames and while waiting.
+/// between frames and while waiting. `received`: when the request's head came in.
 pub fn run(
     model: &Model,
     request: &PlanRequest,
     arm_state: &mut Option<ArmState>,
     out: &mut dyn Write,
     cancel: &CancelFlag,
+    received: Instant,
 ) -> End {
-    match stream(model, request, arm_state, out, cancel) {
+    match stream(model, request, arm_state, out, cancel, received) {
         Ok(end) => end,
         Err(Failure::Io) => End::Disconnected,
         Err(Failure::Refused(message)) => {
@@ -145,11 +146,12 @@ fn stream(
     arm_state: &mut Option<ArmState>,
     out: &mut dyn Write,
     cancel: &CancelFlag,
+    received: Instant,
 ) -> Result<End, Failure> {
+    let asked = Instant::now();
     let arm = Arm { elements: request.elements, ..model.arm.clone() };
     let energy = StoredEnergy::octopus(arm.clone(), &model.muscles)
         .map_err(|e| Failure::Refused(format!("elements: {e}")))?;
-    let asked = Instant::now();
     let Some(solution) = solve(model, &energy, request.aim, cancel).map_err(Failure::Refused)?
     else {
         // A newer plan came while this one was optimising: no plan, no frame, the arm as it was.
@@ -257,15 +259,16 @@ fn stream(
                 std::thread::sleep((due - Instant::now()).min(Duration::from_millis(2)));
             }
         }
-        let sent = event(
-            out,
-            "frame",
-            &json!({
-                "frame": Frame::of(t, &poses, &nodes),
-                "energy_J": energy_j,
-                "tip_error_m": (now_tip.x - aim_point[0]).hypot(now_tip.y - aim_point[1]),
-            }),
-        );
+        let mut frame = json!({
+            "frame": Frame::of(t, &poses, &nodes),
+            "energy_J": energy_j,
+            "tip_error_m": (now_tip.x - aim_point[0]).hypot(now_tip.y - aim_point[1]),
+        });
+        if first_sent.is_none() {
+            // The server's share of the re-plan latency: request to the first frame.
+            frame["job_s"] = json!(received.elapsed().as_secs_f64());
+        }
+        let sent = event(out, "frame", &frame);
         if sent.is_err() {
             end = End::Disconnected;
             break;

@@ -494,6 +494,7 @@ const ROUTES: &str = "GET /, GET /api/scene, GET /api/stats, POST /api/plan";
 
 fn handle(mut request: tiny_http::Request, shared: &Shared) {
     use tiny_http::Method;
+    let received = Instant::now();
     let path = request.url().split('?').next().unwrap_or("").to_string();
     let method = request.method().clone();
     let response = match (&method, path.as_str()) {
@@ -510,7 +511,7 @@ fn handle(mut request: tiny_http::Request, shared: &Shared) {
             match read_body(&mut request, shared.limits.max_body_bytes)
                 .and_then(|body| parse_plan(&body, &shared.defaults, &shared.limits))
             {
-                Ok(plan) => return start_plan(request, plan, shared),
+                Ok(plan) => return start_plan(request, plan, shared, received),
                 Err(refusal) => json_response(refusal.status, refusal.body()),
             }
         }
@@ -559,8 +560,14 @@ fn read_body(request: &mut tiny_http::Request, limit: usize) -> Result<Vec<u8>, 
     Ok(body)
 }
 
-/// Cancels the client's streaming job, takes its arm, and streams the new plan.
-fn start_plan(request: tiny_http::Request, plan: request::PlanRequest, shared: &Shared) {
+/// Cancels the client's streaming job, takes its arm, and streams the new plan (its
+/// headers `received` then).
+fn start_plan(
+    request: tiny_http::Request,
+    plan: request::PlanRequest,
+    shared: &Shared,
+    received: Instant,
+) {
     let (cancel, arm) = {
         let mut clients = lock(&shared.clients);
         if !clients.contains_key(&plan.client) && clients.len() >= shared.limits.max_clients {
@@ -621,7 +628,7 @@ fn start_plan(request: tiny_http::Request, plan: request::PlanRequest, shared: &
         pending: head.as_bytes().to_vec(),
         held: 1,
     };
-    if job::run(&shared.model, &plan, &mut arm, &mut out, &cancel) == End::Cancelled {
+    if job::run(&shared.model, &plan, &mut arm, &mut out, &cancel, received) == End::Cancelled {
         shared.cancelled.fetch_add(1, Ordering::SeqCst);
     }
     let _ = out.finish();
