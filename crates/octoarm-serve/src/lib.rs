@@ -19,6 +19,7 @@ pub mod request;
 
 use job::{ArmState, End, Model};
 use octoarm::Scenario;
+use octoarm::bilevel_opt::CancelFlag;
 use octoarm::io::viewer::{ArmView, FORMAT, Frame, PieceView, Scene, drawn_nodes};
 use octoarm::muscle_energy::Activations;
 use octoarm::run::Point;
@@ -193,7 +194,7 @@ impl std::error::Error for StartError {}
 /// One page's arm and its streaming job.
 struct Client {
     /// Set to stop the job streaming now.
-    cancel: Arc<AtomicBool>,
+    cancel: CancelFlag,
     /// The arm the last job left; a job holds the lock while it streams.
     arm: Arc<Mutex<Option<ArmState>>>,
     last_used: Instant,
@@ -406,7 +407,7 @@ impl Server {
     fn shutdown(&mut self) {
         self.shared.stopping.store(true, Ordering::SeqCst);
         for client in lock(&self.shared.clients).values() {
-            client.cancel.store(true, Ordering::SeqCst);
+            client.cancel.cancel();
         }
         self.http.unblock();
         if let Some(t) = self.thread.take() {
@@ -493,6 +494,7 @@ const ROUTES: &str = "GET /, GET /api/scene, GET /api/stats, POST /api/plan";
 
 fn handle(mut request: tiny_http::Request, shared: &Shared) {
     use tiny_http::Method;
+    let received = Instant::now();
     let path = request.url().split('?').next().unwrap_or("").to_string();
     let method = request.method().clone();
     let response = match (&method, path.as_str()) {
@@ -509,7 +511,7 @@ fn handle(mut request: tiny_http::Request, shared: &Shared) {
             match read_body(&mut request, shared.limits.max_body_bytes)
                 .and_then(|body| parse_plan(&body, &shared.defaults, &shared.limits))
             {
-                Ok(plan) => return start_plan(request, plan, shared),
+                Ok(plan) => return start_plan(request, plan, shared, received),
                 Err(refusal) => json_response(refusal.status, refusal.body()),
             }
         }
@@ -558,8 +560,14 @@ fn read_body(request: &mut tiny_http::Request, limit: usize) -> Result<Vec<u8>, 
     Ok(body)
 }
 
-/// Cancels the client's streaming job, takes its arm, and streams the new plan.
-fn start_plan(request: tiny_http::Request, plan: request::PlanRequest, shared: &Shared) {
+/// Cancels the client's streaming job, takes its arm, and streams the new plan (its
+/// headers `received` then).
+fn start_plan(
+    request: tiny_http::Request,
+    plan: request::PlanRequest,
+    shared: &Shared,
+    received: Instant,
+) {
     let (cancel, arm) = {
         let mut clients = lock(&shared.clients);
         if !clients.contains_key(&plan.client) && clients.len() >= shared.limits.max_clients {
@@ -574,18 +582,19 @@ fn start_plan(request: tiny_http::Request, plan: request::PlanRequest, shared: &
             }
         }
         let client = clients.entry(plan.client.clone()).or_insert_with(|| Client {
-            cancel: Arc::new(AtomicBool::new(false)),
+            cancel: CancelFlag::default(),
             arm: Arc::new(Mutex::new(None)),
             last_used: Instant::now(),
         });
-        client.cancel.store(true, Ordering::SeqCst);
-        client.cancel = Arc::new(AtomicBool::new(false));
+        client.cancel.cancel();
+        client.cancel = CancelFlag::default();
         client.last_used = Instant::now();
         (client.cancel.clone(), client.arm.clone())
     };
-    // Waits for the cancelled job (it stops within a frame) and takes the arm it left.
+    // Waits for the cancelled job (it stops within an optimiser iteration or a frame) and
+    // takes the arm it left.
     let mut arm = lock(&arm);
-    if cancel.load(Ordering::SeqCst) || shared.stopping.load(Ordering::SeqCst) {
+    if cancel.is_cancelled() || shared.stopping.load(Ordering::SeqCst) {
         // An even newer plan of this client came in while this one waited.
         shared.cancelled.fetch_add(1, Ordering::SeqCst);
         let refusal = Refusal {
@@ -619,7 +628,7 @@ fn start_plan(request: tiny_http::Request, plan: request::PlanRequest, shared: &
         pending: head.as_bytes().to_vec(),
         held: 1,
     };
-    if job::run(&shared.model, &plan, &mut arm, &mut out, &cancel) == End::Cancelled {
+    if job::run(&shared.model, &plan, &mut arm, &mut out, &cancel, received) == End::Cancelled {
         shared.cancelled.fetch_add(1, Ordering::SeqCst);
     }
     let _ = out.finish();
