@@ -350,7 +350,8 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
     if kind == "reach"
         && let Some(mut scenario) = SpatialReachScenario::load_if_spatial(&path)?
     {
-        return reach3d(&mut scenario, args.method, args.statics_only, quiet, &path, &out);
+        let options = run_options(args.statics_only, args.max_recording_gib);
+        return reach3d(&mut scenario, args.method, &options, quiet, &path, &out);
     }
     let mut scenario = match StaticsScenario::load(&path)? {
         StaticsScenario::Planar(_) if kind == "simulate" => {
@@ -379,11 +380,12 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
     exit_code(report.failure, &bars, out)
 }
 
-/// Runs a 3D reach scenario (the optimisation; the 3D simulation is not yet available).
+/// Runs a 3D reach scenario: the optimisation, then (without `--statics-only`) the
+/// simulation of the optima.
 fn reach3d(
     scenario: &mut SpatialReachScenario,
     method: Option<Method>,
-    statics_only: bool,
+    options: &RunOptions,
     quiet: bool,
     path: &Path,
     out: &Path,
@@ -391,8 +393,8 @@ fn reach3d(
     if let Some(method) = method {
         scenario.set_method(method);
     }
-    let options = RunOptions { statics_only, ..RunOptions::default() };
-    let (s, files) = io::write_reach3d(scenario, &options, out)?;
+    let mut bars = interruptible_bars(quiet);
+    let (s, files) = io::write_reach3d(scenario, options, &mut bars, out)?;
     if !quiet {
         println!("scenario {} (3D, preset {})", path.display(), scenario.preset.name());
         println!("reach: {}", s.status);
@@ -415,10 +417,41 @@ fn reach3d(
                 if x.optimizer.converged { "" } else { "  (not converged)" }
             );
         }
-        println!("wall time: optimisation {:.3} s", s.optimization_seconds);
+        if let Some(sim) = &s.simulation {
+            println!(
+                "simulation: {} steps of {:.0e} s to t = {:.3} s in {:.2} s, ramp {} s",
+                sim.steps, sim.dt, sim.time_reached, sim.seconds, sim.ramp
+            );
+            for (k, tip) in sim.tip_before_switch.iter().enumerate() {
+                println!(
+                    "  target {} from t = {:.2} s: tip before the next switch ({:.5}, {:.5}, {:.5}) m, {:.3} mm from the target, {:.3} mm from its statics; settled (1 mm) after {}; H non-increasing: {}",
+                    k + 1,
+                    sim.switch_times[k],
+                    tip[0],
+                    tip[1],
+                    tip[2],
+                    sim.tip_error[k] * 1e3,
+                    sim.settled_tip_error[k] * 1e3,
+                    sim.settling_time[k].map_or("never".into(), |t| format!("{t:.2} s")),
+                    sim.energy_monotone[k]
+                );
+            }
+        }
+        println!(
+            "wall time: optimisation {:.3} s, simulation {:.3} s",
+            s.optimization_seconds,
+            s.simulation.as_ref().map_or(0.0, |sim| sim.seconds)
+        );
         println!("wrote {} files to {}", files.len(), out.display());
     }
-    Ok(ExitCode::SUCCESS)
+    match s.simulation.as_ref().and_then(|sim| sim.failure.as_ref()) {
+        Some(failure) => {
+            eprintln!("the simulation failed (files in {}): {failure}", out.display());
+            Ok(ExitCode::FAILURE)
+        }
+        None if bars.stop_requested() => Ok(ExitCode::from(130)),
+        None => Ok(ExitCode::SUCCESS),
+    }
 }
 
 /// Runs a tracking scenario.

@@ -66,14 +66,6 @@ pub enum Error {
         /// Why.
         source: bilevel_opt::spatial::SpatialOptimizeError,
     },
-    /// A 3D reach asked for its simulation, which does not exist yet.
-    #[error(
-        "scenario {file}: the 3D reach can only optimise for now: the simulation of the 3D arm (dynamics_sim's spatial arm) is not yet available; run with --statics-only"
-    )]
-    SpatialSimulationUnavailable {
-        /// The scenario file.
-        file: PathBuf,
-    },
     /// The grasp's reach-then-wrap plan could not be built.
     #[error("grasp plan: {0}")]
     Plan(#[from] bilevel_opt::PlanError),

@@ -1,10 +1,10 @@
-//! 3D reach scenarios: the files `cargo xtask reach --statics-only` writes for
-//! `[arm] dimension = 3`, the missing simulation said as an error, and bad input refused
-//! with its file, field, value and what is allowed.
+//! 3D reach scenarios: the files `cargo xtask reach` writes for `[arm] dimension = 3`
+//! (with and without `--statics-only`), COOMM's journal reach simulated onto its target,
+//! and bad input refused with its file, field, value and what is allowed.
 
 mod common;
 
-use octoarm::run::RunOptions;
+use octoarm::run::{RunOptions, Silent};
 use octoarm::scenario::SpatialReachScenario;
 use std::path::Path;
 
@@ -22,7 +22,8 @@ fn the_shipped_scenario_reaches_coomms_targets_in_turn_and_writes_summary_and_fi
     let scenario = SpatialReachScenario::load_if_spatial(&path).unwrap().unwrap();
     assert_eq!(scenario.targets, vec![[0.01, 0.15, 0.06], [0.02, 0.02, 0.02]]);
     let out = common::fresh_dir("reach3d-shipped");
-    let (summary, files) = octoarm::io::write_reach3d(&scenario, &STATICS_ONLY, &out).unwrap();
+    let (summary, files) =
+        octoarm::io::write_reach3d(&scenario, &STATICS_ONLY, &mut Silent, &out).unwrap();
     assert_eq!(files.len(), 5, "{files:?}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -49,19 +50,65 @@ fn the_shipped_scenario_reaches_coomms_targets_in_turn_and_writes_summary_and_fi
     assert_eq!(summary.solutions.len(), 2);
 }
 
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
 #[test]
-fn without_statics_only_the_missing_3d_simulation_is_an_error_and_nothing_is_written() {
-    let scenario = parse("[arm]\ndimension = 3\nelements = 10\n[task]\nkind = \"reach\"\ntargets = [[0.1, 0.1, 0.0]]\n").unwrap();
-    let out = common::fresh_dir("reach3d-no-simulation");
-    let err = octoarm::io::write_reach3d(&scenario, &RunOptions::default(), &out).unwrap_err();
-    let text = err.to_string();
-    assert!(
-        text.contains("reach3d.toml")
-            && text.contains("simulation")
-            && text.contains("--statics-only"),
-        "{text}"
-    );
-    assert!(std::fs::read_dir(&out).map_or(true, |mut d| d.next().is_none()));
+fn coomms_journal_reach_simulated_settles_within_1_mm_of_each_target_before_the_next_switch() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/reach-3d.toml");
+    let scenario = SpatialReachScenario::load_if_spatial(&path).unwrap().unwrap();
+    assert_eq!((scenario.switch_times.clone(), scenario.ramp), (vec![0.0, 4.0], 1.0));
+    let report = octoarm::run::reach3d(&scenario, &RunOptions::default(), &mut Silent).unwrap();
+    let recording = report.recording.as_ref().unwrap();
+    let sim = report.summary.simulation.as_ref().unwrap();
+    assert_eq!((sim.status, sim.steps), ("finished", 80_000));
+    let ends = [4.0, 8.0];
+    for (k, target) in scenario.targets.iter().enumerate() {
+        // Statically: the optimum's tip, from its own poses.
+        let static_tip: [f64; 3] =
+            report.solutions[k].equilibrium.poses.last().unwrap().position.into();
+        assert!(distance(static_tip, *target) < 1e-3, "target {k}: static tip {static_tip:?}");
+        // In the motion: the last recorded tip before the next switch, from the samples.
+        let before: Vec<_> = recording.samples.iter().filter(|x| x.time < ends[k]).collect();
+        let tip: [f64; 3] = before.last().unwrap().tip.position.into();
+        let off = distance(tip, *target);
+        assert!(off < 1e-3, "target {k}: simulated tip {tip:?} is {off} m off");
+        assert!((sim.tip_error[k] - distance(sim.tip_before_switch[k], *target)).abs() < 1e-15);
+        assert!(sim.tip_error[k] < 1e-3, "target {k}: {} m at the switch", sim.tip_error[k]);
+        // Settling reported, and from then on every sample is within 1 mm of the statics.
+        let from = scenario.switch_times[k];
+        let settled = sim.settling_time[k].unwrap_or_else(|| panic!("target {k} not settled"));
+        assert!(settled > scenario.ramp && from + settled < ends[k], "target {k}: {settled} s");
+        for x in recording.samples.iter().filter(|x| x.time >= from + settled && x.time < ends[k]) {
+            assert!(distance(x.tip.position.into(), static_tip) <= 1e-3, "t = {}", x.time);
+        }
+        assert!(sim.energy_monotone[k]);
+    }
+    assert_eq!(report.summary.solutions.len(), 2);
+}
+
+#[test]
+fn without_statics_only_the_3d_reach_is_simulated_and_its_shapes_written() {
+    let scenario = parse(
+        "[arm]\ndimension = 3\nelements = 10\n[task]\nkind = \"reach\"\ntargets = [[0.1, 0.1, 0.0], [0.12, 0.0, 0.1]]\nramp = 0.1\n[simulation]\ndt = 1e-4\nfinal_time = 0.4\nrecord_fps = 100\n[damping]\nmodel = \"coomm\"\n[environment]\ndrag = \"coomm\"\n",
+    )
+    .unwrap();
+    assert_eq!(scenario.switch_times, vec![0.0, 0.2]);
+    let out = common::fresh_dir("reach3d-simulated");
+    let (summary, files) =
+        octoarm::io::write_reach3d(&scenario, &RunOptions::default(), &mut Silent, &out).unwrap();
+    assert!(files.iter().any(|f| f.ends_with("shapes.npz")), "{files:?}");
+    let sim = summary.simulation.as_ref().unwrap();
+    assert_eq!((sim.status, sim.steps, sim.drag), ("finished", 4_000, true));
+    assert_eq!((sim.tip_before_switch.len(), sim.energy_monotone.len()), (2, 2));
+    let npz = std::fs::read(out.join("shapes.npz")).unwrap();
+    let text = String::from_utf8_lossy(&npz);
+    assert!(text.contains("'shape': (1, 41, 3, 11)"), "41 samples of 11 nodes");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(json["simulation"]["switch_times"], serde_json::json!([0.0, 0.2]));
+    assert_eq!(json["parameters"]["simulation"]["dt"], 1e-4);
 }
 
 #[test]
@@ -99,10 +146,28 @@ fn bad_3d_reach_input_names_file_field_value_and_what_is_allowed() {
             "statics scenario",
         ),
         (
-            "targets = [[0.1, 0.1, 0.0]]\n[simulation]\ndt = 1e-5",
-            "simulation",
+            "targets = [[0.1, 0.1, 0.0]]\n[[switch]]\nat = 1.0",
+            "switch",
             "(a table)",
-            "not yet available",
+            "task.switch_times",
+        ),
+        (
+            "targets = [[0.1, 0.1, 0.0], [0.1, 0.0, 0.1]]\nswitch_times = [0.0, 1.0]\nramp = 2.0\n[simulation]\nfinal_time = 5.0",
+            "task.ramp",
+            "2",
+            "shortest interval between switches",
+        ),
+        (
+            "targets = [[0.1, 0.1, 0.0]]\nswitch_times = [1.0]",
+            "task.switch_times",
+            "[1.0]",
+            "starting at 0 s",
+        ),
+        (
+            "targets = [[0.1, 0.1, 0.0]]\n[damping]\nmodel = \"coomm\"\nrate = 2.0",
+            "damping.rate",
+            "2",
+            "mass-proportional",
         ),
     ] {
         let err = parse(&format!("{base}{extra}\n")).unwrap_err();

@@ -1,20 +1,27 @@
-//! The files of a 3D reach: `summary.json` and (feature `figures`) the optimal arm of
-//! each target in three views, `arm3d-target1.svg`/`.png`, ….
+//! The files of a 3D reach: `summary.json`, `shapes.npz` of the simulation (as a 3D
+//! simulation writes it; not with `--statics-only`) and (feature `figures`) the optimal
+//! arm of each target in three views, `arm3d-target1.svg`/`.png`, ….
 
+use super::write_spatial_shapes;
 use crate::Error;
-use crate::run::{RunOptions, SpatialReachSummary, reach3d};
+use crate::run::{Observer, RunOptions, SpatialReachSummary, reach3d};
 use crate::scenario::SpatialReachScenario;
 use std::path::{Path, PathBuf};
 
-/// Optimises the 3D reach scenario `scenario` and writes its files into `out_dir`
-/// (nothing is written if any target fails).
+/// Optimises (and simulates) the 3D reach scenario `scenario`, reporting the simulation's
+/// progress to `observer`, and writes its files into `out_dir` (nothing is written if any
+/// target fails).
 pub fn write_reach3d(
     scenario: &SpatialReachScenario,
     options: &RunOptions,
+    observer: &mut dyn Observer,
     out_dir: &Path,
 ) -> Result<(SpatialReachSummary, Vec<PathBuf>), Error> {
-    let report = reach3d(scenario, options)?;
+    let report = reach3d(scenario, options, observer)?;
     let mut files = vec![super::write_json(out_dir, "summary.json", &report.summary)?];
+    if let Some(recording) = &report.recording {
+        files.push(write_spatial_shapes(out_dir, "shapes.npz", &scenario.arm, recording)?);
+    }
     #[cfg(feature = "figures")]
     {
         use crate::figures::{Figure, save, spatial::SpatialArmFigure};

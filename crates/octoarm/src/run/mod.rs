@@ -1,7 +1,8 @@
 //! Running a scenario: typed reports, no files and no printing.
 //!
 //! - [`statics`]: the equilibrium for given activations (Proposition 3);
-//!   [`statics3d`] the same for the spatial arm, [`reach3d`] its optimal reach, and
+//!   [`statics3d`] the same for the spatial arm, [`reach3d`] its optimal reach (then
+//!   simulated), and
 //!   [`simulate3d`] the damped spatial arm under given activations (Proposition 2 in 3D).
 //! - [`reach`], [`grasp`] ([`task`] with options and progress): optimise each target
 //!   (eq. (14)), then simulate the energy-shaping control (Proposition 2); a grasp with
@@ -20,8 +21,8 @@ mod workspace;
 
 pub use grasp::{PlanSummary, StageSummary};
 pub use reach3d::{
-    SpatialReachParameters, SpatialReachReport, SpatialReachSummary, SpatialSolutionSummary,
-    reach3d,
+    SpatialReachParameters, SpatialReachReport, SpatialReachSimulationSummary, SpatialReachSummary,
+    SpatialSolutionSummary, reach3d,
 };
 pub use simulate3d::{
     SpatialSimulationReport, SpatialSimulationSummary, simulate_spatial, simulate3d,

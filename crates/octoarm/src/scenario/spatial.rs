@@ -139,8 +139,9 @@ pub(super) fn from_table(
 }
 
 /// A 3D reach scenario: `[arm] dimension = 3` with `[task] kind = "reach"`, `targets` an
-/// array of points `[x, y, z]` (m) reached in turn, `mu_tip` (1/m), and the planar
-/// `[optimizer]` keys (`extra_starts` aside).
+/// array of points `[x, y, z]` (m) reached in turn, `mu_tip` (1/m), `switch_times` (s) and
+/// `ramp` (s), the planar `[optimizer]` keys (`extra_starts` aside), and the simulation's
+/// `[simulation]`, `[damping]` and `[environment]` as a `kind = "simulate"` scenario has them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SpatialReachScenario {
     /// The file it was read from (for messages).
@@ -153,8 +154,16 @@ pub struct SpatialReachScenario {
     pub targets: Vec<[f64; 3]>,
     /// `[task] mu_tip`, 1/m.
     pub mu_tip: f64,
+    /// `[task] switch_times`, s: when each target's activations begin to act (the first
+    /// at 0; default: `final_time` divided evenly among the targets).
+    pub switch_times: Vec<f64>,
+    /// `[task] ramp`, s: each target's activations are ramped in linearly over this time
+    /// from the previous ones (from rest for the first; COOMM ramps over 1 s), 0 a jump.
+    pub ramp: f64,
     /// `[optimizer]`.
     pub optimizer: OptimizerOptions,
+    /// `[simulation]`, `[damping]`, `[environment]`: how the optima are simulated.
+    pub dynamics: SpatialDynamics,
 }
 
 impl SpatialReachScenario {
@@ -219,14 +228,15 @@ fn reach_from_table(
 
     for (name, why) in [
         ("muscles", "only with [arm] dimension = 2 (the 3D arm's preset fixes the muscles)"),
-        ("damping", "only with [arm] dimension = 2 (the 3D simulation is not yet available)"),
-        ("simulation", "only with [arm] dimension = 2 (the 3D simulation is not yet available)"),
         ("activations", "only in a statics scenario (a reach optimises the activations)"),
+        ("switch", "only with [task] kind = \"simulate\" (a reach switches at task.switch_times)"),
     ] {
         if root.raw(name).is_some() {
             p.push(name, "(a table)", why);
         }
     }
+    let dynamics = read_spatial_dynamics(&mut root, &arm, p);
+    let sim = &dynamics.simulation;
 
     let mut task = root.section("task", p);
     // `kind = "reach"`: how this reader was chosen (SpatialReachScenario::parse_if_spatial).
@@ -244,6 +254,23 @@ fn reach_from_table(
         if let Err(e) = SpatialReach::new(*t, mu_tip).and_then(|r| r.validate(&arm)) {
             p.push(format!("{field}[{i}]"), format!("{t:?}"), e.to_string());
         }
+    }
+    let count = targets.len().max(1);
+    let switch_times =
+        super::read_switch_times(&mut task, count, sim.final_time / count as f64, sim, p);
+    let ramp = task.number("ramp", 0.0, "a finite number ≥ 0 (s)", |x| x >= 0.0, p);
+    let mut ends: Vec<f64> = switch_times.iter().skip(1).copied().collect();
+    ends.push(sim.final_time);
+    if let Some(shortest) = switch_times.iter().zip(&ends).map(|(a, b)| b - a).reduce(f64::min)
+        && ramp > shortest
+    {
+        p.push(
+            task.field("ramp"),
+            ramp.to_string(),
+            format!(
+                "a duration ≥ 0 s no longer than the shortest interval between switches (and before simulation.final_time): {shortest} s"
+            ),
+        );
     }
     task.finish(p);
 
@@ -266,7 +293,10 @@ fn reach_from_table(
             arm,
             targets,
             mu_tip,
+            switch_times,
+            ramp,
             optimizer,
+            dynamics,
         })
     } else {
         Err(ScenarioError::Invalid { file: path.to_path_buf(), problems: problems.0 })
