@@ -111,6 +111,47 @@ fn without_statics_only_the_3d_reach_is_simulated_and_its_shapes_written() {
     assert_eq!(json["parameters"]["simulation"]["dt"], 1e-4);
 }
 
+fn angle_between_frames(a: [[f64; 3]; 3], b: [[f64; 3]; 3]) -> f64 {
+    let trace: f64 = (0..3).map(|r| (0..3).map(|c| a[r][c] * b[r][c]).sum::<f64>()).sum();
+    (0.5 * (trace - 1.0)).clamp(-1.0, 1.0).acos()
+}
+
+#[test]
+fn the_target_frame_turns_the_static_tip_toward_it() {
+    let base = "[arm]\ndimension = 3\nelements = 40\n[task]\nkind = \"reach\"\ntargets = [[0.01, 0.15, 0.06]]\n";
+    let free = parse(base).unwrap();
+    let free = octoarm::run::reach3d(&free, &STATICS_ONLY, &mut Silent).unwrap();
+    let tip = &free.summary.solutions[0];
+    assert!(tip.static_tip_orientation_error.is_none());
+    // The rows of static_tip_directors are d1, d2, d3: d3 along the last element's chord.
+    let poses = &free.solutions[0].equilibrium.poses;
+    let chord = poses[poses.len() - 1].position - poses[poses.len() - 2].position;
+    let d3 = tip.static_tip_directors[2];
+    let along = (chord[0] * d3[0] + chord[1] * d3[1] + chord[2] * d3[2]) / chord.norm();
+    assert!(along > 0.999, "d3 · chord = {along}");
+    // Ask for the tip's axis turned by 0.5 rad about its d1 (d1 kept).
+    let [d1, d2, d3] = tip.static_tip_directors;
+    let (c, s) = (0.5f64.cos(), 0.5f64.sin());
+    let tangent = [0, 1, 2].map(|k| c * d3[k] + s * d2[k]);
+    let frame = [d1, [0, 1, 2].map(|k| c * d2[k] - s * d3[k]), tangent];
+    let show = |v: [f64; 3]| format!("[{:.17e}, {:.17e}, {:.17e}]", v[0], v[1], v[2]);
+    let text = format!("{base}target_tangent = {}\ntarget_normal = {}\n", show(tangent), show(d1));
+    let scenario = parse(&text).unwrap();
+    let f = scenario.orientation.unwrap();
+    assert_eq!(f.mu_q, 1e-3 * scenario.mu_tip);
+    let turned = octoarm::run::reach3d(&scenario, &STATICS_ONLY, &mut Silent).unwrap();
+    let t = &turned.summary.solutions[0];
+    let before = angle_between_frames(tip.static_tip_directors, frame);
+    let after = angle_between_frames(t.static_tip_directors, frame);
+    assert!((before - 0.5).abs() < 1e-9, "{before}");
+    assert!((t.static_tip_orientation_error.unwrap() - after).abs() < 1e-9);
+    // Observed: 4.3e-5 rad and a tip 24 µm off with COOMM's weight ratio.
+    assert!(after < 2e-4, "orientation error {after} rad (without the term {before})");
+    assert!(t.optimizer.converged && t.static_tip_error < 1e-4, "{t:?}");
+    let json = serde_json::to_value(&turned.summary).unwrap();
+    assert_eq!(json["parameters"]["target_frame"]["mu_q"], 100.0);
+}
+
 #[test]
 fn a_planar_reach_scenario_is_not_read_as_3d() {
     let planar = "[task]\nkind = \"reach\"\ntargets = [[0.1, 0.1]]\n";
@@ -144,6 +185,36 @@ fn bad_3d_reach_input_names_file_field_value_and_what_is_allowed() {
             "activations",
             "(a table)",
             "statics scenario",
+        ),
+        (
+            "targets = [[0.1, 0.1, 0.0]]\ntarget_tangent = [1.0, 0.0, 0.0]\ntarget_normal = [0.0, 0.6, 0.8]\nmu_q = 0.0",
+            "task.mu_q",
+            "0",
+            "> 0 (m)",
+        ),
+        (
+            "targets = [[0.1, 0.1, 0.0]]\ntarget_tangent = [1.0, 0.1, 0.0]\ntarget_normal = [0.0, 0.0, 1.0]",
+            "task.target_tangent",
+            "[1.0, 0.1, 0.0]",
+            "unit vector",
+        ),
+        (
+            "targets = [[0.1, 0.1, 0.0]]\ntarget_tangent = [1.0, 0.0, 0.0]\ntarget_normal = [0.6, 0.8, 0.0]",
+            "task.target_normal",
+            "0.6",
+            "orthogonal to target_tangent",
+        ),
+        (
+            "targets = [[0.1, 0.1, 0.0]]\ntarget_tangent = [1.0, 0.0, 0.0]",
+            "task.target_normal",
+            "(missing)",
+            "both target_tangent and target_normal",
+        ),
+        (
+            "targets = [[0.1, 0.1, 0.0]]\nmu_q = 5.0",
+            "task.mu_q",
+            "5",
+            "only with target_tangent and target_normal",
         ),
         (
             "targets = [[0.1, 0.1, 0.0]]\n[[switch]]\nat = 1.0",

@@ -33,7 +33,22 @@ pub struct SpatialArmFigure {
     pub transverse: Option<(usize, Vec<f64>)>,
     /// The off-centre fibres (longitudinal and oblique).
     pub fibres: Vec<FibreLine>,
+    /// Targets to mark (a reach), m, each with the direction the tip should point along,
+    /// if asked for.
+    pub targets: Vec<TargetMark>,
 }
+
+/// A reach target drawn as a red cross, with its target tangent as a short red line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TargetMark {
+    /// The target point, m.
+    pub position: [f64; 3],
+    /// The unit vector the tip's `d3` should point along, if any.
+    pub tangent: Option<[f64; 3]>,
+}
+
+/// Length of the drawn target tangent, m.
+const TANGENT_LENGTH: f64 = 0.02;
 
 /// One colour per group: TM green, LM1–LM4, OM right and left.
 const GROUP_COLOURS: [RGBColor; 7] = [
@@ -111,7 +126,12 @@ impl SpatialArmFigure {
     /// A square-ish window around every point of the view with axes `(a, b)`, padded,
     /// with equal scales for an aspect ratio `aspect` (width / height) of the plot area.
     fn window(&self, a: usize, b: usize, aspect: f64) -> ((f64, f64), (f64, f64)) {
-        let pts = self.centreline.iter().chain(self.fibres.iter().flat_map(|f| &f.points));
+        let marks: Vec<[f64; 3]> = self.targets.iter().map(|t| t.position).collect();
+        let pts = self
+            .centreline
+            .iter()
+            .chain(self.fibres.iter().flat_map(|f| &f.points))
+            .chain(marks.iter());
         let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
         for p in pts.chain(std::iter::once(&[0.0; 3])) {
             for (k, axis) in [a, b].into_iter().enumerate() {
@@ -178,6 +198,18 @@ impl SpatialArmFigure {
                 }
             }
             chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
+            for mark in &self.targets {
+                chart.draw_series(std::iter::once(Cross::new(
+                    at(&mark.position),
+                    6,
+                    RED.stroke_width(2),
+                )))?;
+                if let Some(t) = mark.tangent {
+                    let p = mark.position;
+                    let end = [0, 1, 2].map(|k| p[k] + TANGENT_LENGTH * t[k]);
+                    chart.draw_series(LineSeries::new([at(&p), at(&end)], RED.stroke_width(2)))?;
+                }
+            }
         }
         if text {
             let legend = &panels[3];
@@ -204,6 +236,14 @@ impl SpatialArmFigure {
             }
             y += 34;
             legend.draw(&Text::new("black dot: the clamped base", (x, y), style_for(true, 13)))?;
+            if !self.targets.is_empty() {
+                y += 20;
+                legend.draw(&Text::new(
+                    "red cross: the target (line: its tip direction)",
+                    (x, y),
+                    style_for(true, 13),
+                ))?;
+            }
         }
         root.present()
     }

@@ -24,7 +24,8 @@ pub fn write_reach3d(
     }
     #[cfg(feature = "figures")]
     {
-        use crate::figures::{Figure, save, spatial::SpatialArmFigure};
+        use crate::figures::spatial::{SpatialArmFigure, TargetMark};
+        use crate::figures::{Figure, save};
         for (k, (sol, s)) in report.solutions.iter().zip(&report.summary.solutions).enumerate() {
             let [x, y, z] = s.target;
             let title = format!(
@@ -33,8 +34,12 @@ pub fn write_reach3d(
                 s.static_tip_error * 1e3,
                 s.cost.total
             );
-            let figure =
+            let mut figure =
                 SpatialArmFigure::of(title, &report.energy, &sol.equilibrium, &sol.activations);
+            figure.targets = vec![TargetMark {
+                position: s.target,
+                tangent: scenario.orientation.map(|f| f.tangent),
+            }];
             files.extend(save(
                 &Figure::Spatial(&figure),
                 out_dir,

@@ -11,7 +11,7 @@ use super::{Observer, RunOptions};
 use crate::Error;
 use crate::scenario::SpatialReachScenario;
 use bilevel_opt::spatial::{
-    SpatialProblem, SpatialProblemError, SpatialReach, SpatialSolution, optimize_spatial,
+    SpatialProblem, SpatialProblemError, SpatialSolution, optimize_spatial,
 };
 use dynamics_sim::Schedule;
 use dynamics_sim::spatial::SpatialRecording;
@@ -50,6 +50,12 @@ pub struct SpatialSolutionSummary {
     pub static_tip: [f64; 3],
     /// `|static_tip − target|`, m.
     pub static_tip_error: f64,
+    /// The static tip's directors, rows `d1, d2, d3` (lab components).
+    pub static_tip_directors: [[f64; 3]; 3],
+    /// With a target frame: the angle of the rotation from the static tip's frame to it,
+    /// rad.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub static_tip_orientation_error: Option<f64>,
     /// `J` and its parts, m.
     pub cost: CostSummary,
     /// How the optimiser went.
@@ -110,6 +116,9 @@ pub struct SpatialReachParameters {
     pub model: SpatialParameters,
     /// `[task] mu_tip`, 1/m.
     pub mu_tip: f64,
+    /// `[task] target_tangent`, `target_normal` (unit vectors) and `mu_q` (m), if given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_frame: Option<BTreeMap<&'static str, serde_json::Value>>,
     /// `[simulation]`: dt, final_time, record_fps (s, s, 1/s).
     pub simulation: BTreeMap<&'static str, f64>,
     /// `[optimizer]`: method, tolerance, max_iterations, step.
@@ -141,8 +150,7 @@ pub fn reach3d(
     let mut solutions = Vec::with_capacity(scenario.targets.len());
     let mut summaries = Vec::with_capacity(scenario.targets.len());
     for (target, &t) in scenario.targets.iter().enumerate() {
-        let task = SpatialReach::new(t, scenario.mu_tip)
-            .map_err(|source| Error::Task { target, source })?;
+        let task = scenario.task(target).map_err(|source| Error::Task { target, source })?;
         let problem = SpatialProblem::new(energy.clone(), task).map_err(|e| match e {
             SpatialProblemError::Task(source) => Error::Task { target, source },
             SpatialProblemError::UnknownGroup { .. } => {
@@ -163,6 +171,12 @@ pub fn reach3d(
                 .collect(),
             static_tip: tip.position.into(),
             static_tip_error: task.tip_error(&tip),
+            // nalgebra's array conversion is by columns: the transpose's columns are the rows.
+            static_tip_directors: tip.directors().transpose().into(),
+            static_tip_orientation_error: task.orientation.map(|o| {
+                let cos = 0.5 * ((tip.directors() * o.directors.transpose()).trace() - 1.0);
+                cos.clamp(-1.0, 1.0).acos()
+            }),
             cost: CostSummary {
                 total: sol.cost.total,
                 activation: sol.cost.activation,
@@ -213,6 +227,13 @@ pub fn reach3d(
                 groups: energy.groups().iter().map(GroupParameters::of).collect(),
             },
             mu_tip: scenario.mu_tip,
+            target_frame: scenario.orientation.map(|f| {
+                BTreeMap::from([
+                    ("target_tangent", f.tangent.to_vec().into()),
+                    ("target_normal", f.normal.to_vec().into()),
+                    ("mu_q", f.mu_q.into()),
+                ])
+            }),
             simulation: BTreeMap::from([
                 ("dt", sim.dt),
                 ("final_time", sim.final_time),

@@ -20,6 +20,7 @@ use bilevel_opt::{Method, OptimizerOptions};
 use dynamics_sim::spatial::{Drag, SpatialDamping};
 use muscle_energy::spatial::{Preset, SpatialEnergy};
 use muscle_energy::{Activations, MUSCLE_NAMES};
+use nalgebra::{Matrix3, Vector3};
 use rod_kinematics::ArmError;
 use rod_kinematics::spatial::SpatialArm;
 use std::path::{Path, PathBuf};
@@ -154,6 +155,9 @@ pub struct SpatialReachScenario {
     pub targets: Vec<[f64; 3]>,
     /// `[task] mu_tip`, 1/m.
     pub mu_tip: f64,
+    /// `[task] target_tangent`, `target_normal`, `mu_q`: the tip frame every target asks
+    /// for (COOMM's orientation term), if given.
+    pub orientation: Option<TargetFrame>,
     /// `[task] switch_times`, s: when each target's activations begin to act (the first
     /// at 0; default: `final_time` divided evenly among the targets).
     pub switch_times: Vec<f64>,
@@ -166,7 +170,47 @@ pub struct SpatialReachScenario {
     pub dynamics: SpatialDynamics,
 }
 
+/// The tip frame a 3D reach asks for: COOMM's `μ_Q (3 − tr(Q_N Q*ᵀ))` added to the tip
+/// cost, `Q*` with rows `d1* = normal`, `d2* = tangent × normal`, `d3* = tangent`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TargetFrame {
+    /// `target_tangent`: the unit vector the tip's `d3` (the arm's axis) should point along.
+    pub tangent: [f64; 3],
+    /// `target_normal`: the unit vector, orthogonal to the tangent, the tip's `d1` should
+    /// point along.
+    pub normal: [f64; 3],
+    /// `mu_q`: the weight `μ_Q`, m (default `1e-3 m² × mu_tip`, COOMM's ratio of its
+    /// `μ_Q = 1e3` to its `μ_r = 1e6`).
+    pub mu_q: f64,
+}
+
+impl TargetFrame {
+    /// `Q*`: rows `d1*, d2*, d3*`.
+    pub fn directors(&self) -> Matrix3<f64> {
+        let d1 = Vector3::from(self.normal);
+        let d3 = Vector3::from(self.tangent);
+        Matrix3::from_rows(&[d1.transpose(), d3.cross(&d1).transpose(), d3.transpose()])
+    }
+
+    /// The reach of `target` with weight `mu_tip` and this frame.
+    pub fn reach(
+        &self,
+        target: [f64; 3],
+        mu_tip: f64,
+    ) -> Result<SpatialReach, bilevel_opt::TaskError> {
+        SpatialReach::new(target, mu_tip)?.with_orientation(self.directors(), self.mu_q)
+    }
+}
+
 impl SpatialReachScenario {
+    /// The task of target `k`: its point and, if given, the tip frame.
+    pub fn task(&self, k: usize) -> Result<SpatialReach, bilevel_opt::TaskError> {
+        match &self.orientation {
+            Some(frame) => frame.reach(self.targets[k], self.mu_tip),
+            None => SpatialReach::new(self.targets[k], self.mu_tip),
+        }
+    }
+
     /// The stored energy of the preset's muscles on this arm.
     pub fn energy(&self) -> Result<SpatialEnergy, ArmError> {
         SpatialEnergy::preset_on(self.preset, self.arm.clone())
@@ -255,6 +299,7 @@ fn reach_from_table(
             p.push(format!("{field}[{i}]"), format!("{t:?}"), e.to_string());
         }
     }
+    let orientation = read_target_frame(&mut task, mu_tip, p);
     let count = targets.len().max(1);
     let switch_times =
         super::read_switch_times(&mut task, count, sim.final_time / count as f64, sim, p);
@@ -293,6 +338,7 @@ fn reach_from_table(
             arm,
             targets,
             mu_tip,
+            orientation,
             switch_times,
             ramp,
             optimizer,
@@ -301,6 +347,63 @@ fn reach_from_table(
     } else {
         Err(ScenarioError::Invalid { file: path.to_path_buf(), problems: problems.0 })
     }
+}
+
+/// `target_tangent`, `target_normal` (both or neither: unit vectors to 1e-9, orthogonal to
+/// 1e-9) and `mu_q` (m, > 0; only with the frame).
+fn read_target_frame(s: &mut Section<'_>, mu_tip: f64, p: &mut Problems) -> Option<TargetFrame> {
+    let mut unit = |name: &str, p: &mut Problems| -> Option<Vector3<f64>> {
+        let field = s.field(name);
+        let v = s.raw(name)?;
+        let xs = s.numbers(name, p)?;
+        let ok = xs.len() == 3 && (Vector3::new(xs[0], xs[1], xs[2]).norm() - 1.0).abs() <= 1e-9;
+        if !ok {
+            p.push(field, show(v), "a unit vector [x, y, z] (length 1 to 1e-9)");
+            return None;
+        }
+        Some(Vector3::new(xs[0], xs[1], xs[2]))
+    };
+    let tangent = unit("target_tangent", p);
+    let normal = unit("target_normal", p);
+    let mu_q_given = s.raw_present("mu_q");
+    let mu_q = s.number("mu_q", 1e-3 * mu_tip, "a finite number > 0 (m)", |x| x > 0.0, p);
+    let (tangent_given, normal_given) =
+        (s.raw_present("target_tangent"), s.raw_present("target_normal"));
+    match (tangent_given, normal_given) {
+        (false, false) => {
+            if mu_q_given {
+                p.push(
+                    s.field("mu_q"),
+                    mu_q.to_string(),
+                    "only with target_tangent and target_normal (the tip frame it weighs)",
+                );
+            }
+            return None;
+        }
+        (true, false) | (false, true) => {
+            let missing = if tangent_given { "target_normal" } else { "target_tangent" };
+            p.push(
+                s.field(missing),
+                "(missing)",
+                "a unit vector [x, y, z]: the tip frame needs both target_tangent and target_normal",
+            );
+            return None;
+        }
+        (true, true) => {}
+    }
+    let (tangent, normal) = (tangent?, normal?);
+    if tangent.dot(&normal).abs() > 1e-9 {
+        p.push(
+            s.field("target_normal"),
+            format!("{:?}", [normal.x, normal.y, normal.z]),
+            format!(
+                "a unit vector orthogonal to target_tangent (to 1e-9; the dot product is {:e})",
+                tangent.dot(&normal)
+            ),
+        );
+        return None;
+    }
+    Some(TargetFrame { tangent: tangent.into(), normal: normal.into(), mu_q })
 }
 
 /// `targets`: at least one point `[x, y, z]` of finite numbers (m).
