@@ -2,6 +2,7 @@
 //! (the `octoarm` crate), shows progress and prints the results.
 
 mod compare;
+mod optimizers3d;
 mod paths;
 
 use clap::{Args, Parser, Subcommand};
@@ -71,6 +72,10 @@ enum Command {
     Track(Common),
     /// Cross-check against PyElastica: same arm, activations, Δt and N in both (→ out/bench-compare).
     BenchCompare(compare::BenchCompareArgs),
+    /// COOMM's optimiser (its Python code) and ours side by side on its journal reach
+    /// (→ out/bench-optimizers-3d).
+    #[command(name = "bench-optimizers-3d")]
+    BenchOptimizers3d(optimizers3d::Args),
     /// Map the reachable workspace: the optimal reach of every target of a grid
     /// (default scenarios/workspace.toml → out/workspace).
     Workspace {
@@ -664,6 +669,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => run_task("simulate", args),
         Command::Track(args) => run_track(args),
         Command::BenchCompare(args) => compare::run_cli(args).map(|()| ExitCode::SUCCESS),
+        Command::BenchOptimizers3d(args) => optimizers3d::run(args).map(|()| ExitCode::SUCCESS),
         Command::Workspace { common, shard } => {
             let scenario = common.scenario.unwrap_or_else(|| default_scenario("workspace"));
             let out = common.out.unwrap_or_else(|| default_out("workspace"));

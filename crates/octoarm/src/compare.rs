@@ -18,6 +18,8 @@
 //!
 //! Nothing here is run by `cargo test` except the report formatting and parsing.
 
+pub mod optimizers3d;
+
 use crate::Error;
 use bilevel_opt::{Method, OptimizerOptions, Problem, Reach, optimize};
 use dynamics_sim::{Damping, Parameters, Schedule, Simulator};

@@ -238,11 +238,12 @@ impl SpatialArmFigure {
             legend.draw(&Text::new("black dot: the clamped base", (x, y), style_for(true, 13)))?;
             if !self.targets.is_empty() {
                 y += 20;
-                legend.draw(&Text::new(
-                    "red cross: the target (line: its tip direction)",
-                    (x, y),
-                    style_for(true, 13),
-                ))?;
+                let what = if self.targets.iter().any(|t| t.tangent.is_some()) {
+                    "red cross: the target (line: its tip direction)"
+                } else {
+                    "red cross: the target"
+                };
+                legend.draw(&Text::new(what, (x, y), style_for(true, 13)))?;
             }
         }
         root.present()
