@@ -109,6 +109,10 @@ fn without_statics_only_the_3d_reach_is_simulated_and_its_shapes_written() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(json["simulation"]["switch_times"], serde_json::json!([0.0, 0.2]));
     assert_eq!(json["parameters"]["simulation"]["dt"], 1e-4);
+    // A scenario built in code with a switch time missing is refused, naming the field.
+    let short = SpatialReachScenario { switch_times: vec![0.0], ..scenario };
+    let err = octoarm::run::reach3d(&short, &RunOptions::default(), &mut Silent).unwrap_err();
+    assert!(err.to_string().contains("task.switch_times"), "{err}");
 }
 
 fn angle_between_frames(a: [[f64; 3]; 3], b: [[f64; 3]; 3]) -> f64 {

@@ -258,6 +258,13 @@ fn schedule(
     energy: &SpatialEnergy,
     solutions: &[SpatialSolution],
 ) -> Result<(Schedule, usize), Error> {
+    if scenario.switch_times.len() != solutions.len() {
+        return Err(Error::Simulation(dynamics_sim::SimError::Parameter {
+            field: "task.switch_times",
+            value: format!("{:?}", scenario.switch_times),
+            allowed: "one time per target (s), the first 0",
+        }));
+    }
     let ramp = scenario.ramp;
     let rest = (ramp > 0.0)
         .then(|| (0.0, 0.0, Activations::zeros(energy.groups().len(), energy.elements())));
