@@ -115,6 +115,32 @@ enum Command {
     },
 }
 
+fn print_workspace3d(
+    s: &octoarm::run::SpatialWorkspaceSummary,
+    files: usize,
+    out: &Path,
+    quiet: bool,
+) -> ExitCode {
+    if !quiet {
+        println!(
+            "3D workspace: {} targets on the shell of radius {} m (shard {}/{}), {} converged, {} reachable within {:.1} mm: {:.5} of {:.5} m² in {:.2} s ({} threads)",
+            s.targets,
+            s.shell.radius,
+            s.shard.index,
+            s.shard.count,
+            s.converged,
+            s.reachable,
+            s.reach_tolerance_m * 1e3,
+            s.reachable_area_m2,
+            s.area_m2,
+            s.seconds,
+            s.threads
+        );
+        println!("wrote {files} files to {}", out.display());
+    }
+    ExitCode::SUCCESS
+}
+
 fn print_workspace(s: &WorkspaceSummary, files: usize, out: &Path) {
     println!(
         "workspace: {} targets (shard {}/{}), {} converged, {} reachable within {:.1} mm: {:.5} m²",
@@ -673,22 +699,32 @@ fn main() -> ExitCode {
         Command::Workspace { common, shard } => {
             let scenario = common.scenario.unwrap_or_else(|| default_scenario("workspace"));
             let out = common.out.unwrap_or_else(|| default_out("workspace"));
-            io::workspace_file(&scenario, &out, shard).map(|(s, files)| {
-                if !common.quiet {
-                    print_workspace(&s, files.len(), &out)
-                }
-                ExitCode::SUCCESS
-            })
+            match octoarm::scenario::SpatialWorkspaceScenario::load_if_spatial(&scenario) {
+                Ok(Some(s3)) => io::write_spatial_workspace(&s3, &out, shard)
+                    .map(|(s, files)| print_workspace3d(&s, files.len(), &out, common.quiet)),
+                Err(e) => Err(e.into()),
+                Ok(None) => io::workspace_file(&scenario, &out, shard).map(|(s, files)| {
+                    if !common.quiet {
+                        print_workspace(&s, files.len(), &out)
+                    }
+                    ExitCode::SUCCESS
+                }),
+            }
         }
         Command::Serve { port, bind, scenario, map } => serve(port, bind, scenario, map),
         Command::WorkspaceMerge { dirs, out, quiet } => {
             let out = out.unwrap_or_else(|| default_out("workspace"));
-            io::merge_workspace(&dirs, &out).map(|(s, files)| {
-                if !quiet {
-                    print_workspace(&s, files.len(), &out)
-                }
-                ExitCode::SUCCESS
-            })
+            if dirs.first().is_some_and(|d| io::is_spatial_workspace(d)) {
+                io::merge_spatial_workspace(&dirs, &out)
+                    .map(|(s, files)| print_workspace3d(&s, files.len(), &out, quiet))
+            } else {
+                io::merge_workspace(&dirs, &out).map(|(s, files)| {
+                    if !quiet {
+                        print_workspace(&s, files.len(), &out)
+                    }
+                    ExitCode::SUCCESS
+                })
+            }
         }
     };
     match result {

@@ -14,6 +14,7 @@ mod task;
 mod track;
 pub mod viewer;
 mod workspace;
+mod workspace3d;
 
 pub use npz::{NpyArray, npy_bytes, write_npz};
 pub use reach3d::write_reach3d;
@@ -25,6 +26,10 @@ pub use track::write_track;
 pub use viewer::write_viewer;
 pub use workspace::{
     merge_workspace, read_workspace_csv, workspace_csv, workspace_file, write_workspace,
+};
+pub use workspace3d::{
+    is_spatial_workspace, merge_spatial_workspace, read_spatial_workspace_csv,
+    spatial_workspace_csv, write_spatial_workspace,
 };
 
 use crate::Error;

@@ -8,7 +8,8 @@
 //!   (eq. (14)), then simulate the energy-shaping control (Proposition 2); a grasp with
 //!   the object in the simulation follows its reach-then-wrap plan ([`PlanSummary`]).
 //! - [`track`]: follow a moving target, re-planning the reach while the arm moves.
-//! - [`workspace_map`]: the optimal reach of every target of a grid.
+//! - [`workspace_map`]: the optimal reach of every target of a grid;
+//!   [`spatial_workspace_map`] of every cell of a sphere shell for the 3D arm.
 
 mod grasp;
 mod reach3d;
@@ -18,6 +19,7 @@ mod statics3d;
 mod task;
 mod track;
 mod workspace;
+mod workspace3d;
 
 pub use grasp::{PlanSummary, StageSummary};
 pub use reach3d::{
@@ -39,6 +41,10 @@ pub use track::{TrackReport, TrackSimulation, TrackSummary, TrackingSummary, tra
 pub use workspace::{
     Point, Shard, WorkspaceMap, WorkspaceSummary, cell, centre_and_area, grid_from_json, rows_cols,
     summarise, workspace_map,
+};
+pub use workspace3d::{
+    SpatialPoint, SpatialWorkspaceMap, SpatialWorkspaceSummary, spatial_workspace_map,
+    summarise_spatial,
 };
 
 /// Default limit on the memory a simulation may record, bytes (2 GiB).

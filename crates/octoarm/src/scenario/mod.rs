@@ -9,7 +9,7 @@ pub use reader::FieldError;
 use reader::{Problems, Section};
 pub use spatial::{
     SpatialDynamics, SpatialReachScenario, SpatialScenario, SpatialSimulation, SpatialSwitch,
-    TargetFrame,
+    SpatialWorkspaceScenario, SphereShell, TargetFrame,
 };
 
 use bilevel_opt::{Grasp, Method, OptimizerOptions, Reach, Task as _};

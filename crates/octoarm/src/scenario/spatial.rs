@@ -254,6 +254,173 @@ impl SpatialReachScenario {
     }
 }
 
+/// A 3D workspace map: `[arm] dimension = 3` with `[task] kind = "workspace"`, the targets
+/// the centres of the cells of a sphere shell about the base (`grid = "sphere-shell"`,
+/// `radius` m, `n_polar` bands of the angle from +x, `n_azimuth` sectors about +x),
+/// `mu_tip` (1/m), `reach_tolerance` (m) and `[optimizer]` (projected Newton).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialWorkspaceScenario {
+    /// The file it was read from (for messages).
+    pub source: PathBuf,
+    /// `[arm] preset`.
+    pub preset: Preset,
+    /// `[arm]`: the preset's arm with the keys given overriding its values.
+    pub arm: SpatialArm,
+    /// The shell of targets.
+    pub shell: SphereShell,
+    /// `[task] mu_tip`, 1/m.
+    pub mu_tip: f64,
+    /// `[task] reach_tolerance`: a target is reachable when the static tip is this close, m.
+    pub reach_tolerance: f64,
+    /// `[optimizer]`.
+    pub optimizer: OptimizerOptions,
+}
+
+/// A sphere shell of radius `radius` (m) about the base, cut into `n_polar` bands of the
+/// polar angle `θ ∈ [0, π]` from +x (the rest arm's axis) and `n_azimuth` sectors of the
+/// azimuth `φ ∈ [−π, π)` about +x, from +y toward +z; a cell's target is its centre
+/// `(R cos θ, R sin θ cos φ, R sin θ sin φ)`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SphereShell {
+    /// `radius`, m.
+    pub radius: f64,
+    /// `n_polar`: bands (rows of the map).
+    pub n_polar: usize,
+    /// `n_azimuth`: sectors (columns of the map).
+    pub n_azimuth: usize,
+}
+
+impl SphereShell {
+    /// The target (centre) of cell (`row`, `col`), m.
+    pub fn target(&self, row: usize, col: usize) -> [f64; 3] {
+        let (theta, phi) = self.angles(row, col);
+        let r = self.radius;
+        [r * theta.cos(), r * theta.sin() * phi.cos(), r * theta.sin() * phi.sin()]
+    }
+
+    /// The area of cell (`row`, `_col`) on the shell, `R² (cos θ₀ − cos θ₁) Δφ`, m².
+    pub fn area(&self, row: usize, _col: usize) -> f64 {
+        let dt = std::f64::consts::PI / self.n_polar as f64;
+        let (t0, t1) = (row as f64 * dt, (row + 1) as f64 * dt);
+        self.radius.powi(2) * (t0.cos() - t1.cos()) * std::f64::consts::TAU / self.n_azimuth as f64
+    }
+
+    fn angles(&self, row: usize, col: usize) -> (f64, f64) {
+        let pi = std::f64::consts::PI;
+        let theta = (row as f64 + 0.5) * pi / self.n_polar as f64;
+        let phi = -pi + (col as f64 + 0.5) * 2.0 * pi / self.n_azimuth as f64;
+        (theta, phi)
+    }
+}
+
+impl SpatialWorkspaceScenario {
+    /// The stored energy of the preset's muscles on this arm.
+    pub fn energy(&self) -> Result<SpatialEnergy, ArmError> {
+        SpatialEnergy::preset_on(self.preset, self.arm.clone())
+    }
+
+    /// Reads `path` as a 3D workspace scenario if its `[arm] dimension` is 3 and its
+    /// `[task] kind` is `"workspace"`; `None` otherwise.
+    pub fn load_if_spatial(path: &Path) -> Result<Option<Self>, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ScenarioError::Io { file: path.to_path_buf(), source })?;
+        Self::parse_if_spatial(&text, path)
+    }
+
+    /// Checks `text` (naming `path` in messages) as a 3D workspace scenario if its
+    /// `[arm] dimension` is 3 and its `[task] kind` is `"workspace"`; `None` otherwise.
+    pub fn parse_if_spatial(text: &str, path: &Path) -> Result<Option<Self>, ScenarioError> {
+        let table = super::parse_table(text, path)?;
+        let dimension = table
+            .get("arm")
+            .and_then(|arm| arm.as_table())
+            .and_then(|arm| arm.get("dimension"))
+            .and_then(|d| d.as_integer());
+        let kind = table
+            .get("task")
+            .and_then(|task| task.as_table())
+            .and_then(|task| task.get("kind"))
+            .and_then(|k| k.as_str());
+        if dimension == Some(3) && kind == Some("workspace") {
+            workspace_from_table(&table, path).map(Some)
+        } else {
+            Ok(None)
+        }
+    }
+}
+
+fn workspace_from_table(
+    table: &toml::Table,
+    path: &Path,
+) -> Result<SpatialWorkspaceScenario, ScenarioError> {
+    let mut problems = Problems::default();
+    let p = &mut problems;
+    let mut root = Section::root(table);
+    let mut arm_section = root.section("arm", p);
+    arm_section.integer("dimension", 2, 2, 3, p);
+    let preset_name = arm_section.choice("preset", Preset::NAMES[0], &Preset::NAMES, p);
+    let preset = Preset::from_name(preset_name).expect("a name from Preset::NAMES");
+    let arm = read_arm(&mut arm_section, preset, p);
+    arm_section.finish(p);
+    for name in ["muscles", "activations", "simulation", "damping", "environment", "switch"] {
+        if root.raw(name).is_some() {
+            p.push(name, "(a table)", "not in a 3D workspace map ([task] and [optimizer] only)");
+        }
+    }
+    let mut task = root.section("task", p);
+    task.raw("kind");
+    task.choice("grid", "sphere-shell", &["sphere-shell"], p);
+    let shell = SphereShell {
+        radius: task.number("radius", 0.12, "a finite number > 0 (m)", |x| x > 0.0, p),
+        n_polar: task.integer("n_polar", 6, 1, 2000, p) as usize,
+        n_azimuth: task.integer("n_azimuth", 12, 1, 2000, p) as usize,
+    };
+    if shell.radius <= arm.radius_base {
+        p.push(
+            task.field("radius"),
+            shell.radius.to_string(),
+            format!("a radius above the base radius {} m", arm.radius_base),
+        );
+    }
+    let positive = |x: f64| x > 0.0;
+    let mu_tip =
+        task.number("mu_tip", SpatialReach::PAPER_MU_TIP, "a finite number > 0 (1/m)", positive, p);
+    let reach_tolerance =
+        task.number("reach_tolerance", 1e-3, "a finite number > 0 (m)", positive, p);
+    task.finish(p);
+    let mut optimizer_section = root.section("optimizer", p);
+    let (optimizer, _) = super::read_optimizer(&mut optimizer_section, p);
+    if optimizer.method != Method::ProjectedNewton {
+        p.push(
+            optimizer_section.field("method"),
+            format!("{:?}", optimizer.method.name()),
+            "\"projected-newton\" for a workspace map (forward-backward takes up to 100,000 iterations per target)",
+        );
+    }
+    if optimizer.extra_starts != 0 {
+        p.push(
+            optimizer_section.field("extra_starts"),
+            optimizer.extra_starts.to_string(),
+            "0 with [arm] dimension = 3 (the 3D optimiser starts from α = 0)",
+        );
+    }
+    optimizer_section.finish(p);
+    root.finish(p);
+    if problems.0.is_empty() {
+        Ok(SpatialWorkspaceScenario {
+            source: path.to_path_buf(),
+            preset,
+            arm,
+            shell,
+            mu_tip,
+            reach_tolerance,
+            optimizer,
+        })
+    } else {
+        Err(ScenarioError::Invalid { file: path.to_path_buf(), problems: problems.0 })
+    }
+}
+
 /// Reads a 3D reach scenario.
 fn reach_from_table(
     table: &toml::Table,
