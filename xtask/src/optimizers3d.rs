@@ -5,8 +5,8 @@
 use crate::paths::{default_out, workspace_root};
 use octoarm::Error;
 use octoarm::compare::optimizers3d::{
-    coomm_activations, evaluate, markdown, ours_forward_backward, ours_newton, problem, report,
-    run_coomm,
+    coomm_activations, coomm_target_frame, evaluate, markdown, ours_forward_backward, ours_newton,
+    ours_newton_on_coomm_weights, problem, report, run_coomm,
 };
 use std::path::PathBuf;
 
@@ -72,6 +72,7 @@ pub fn run(args: Args) -> Result<(), Error> {
     );
     let (run, raw) =
         run_coomm(&python, &dir.join("optimizers3d.py"), &out, args.max_iterations, args.time_cap)?;
+    rows.push(ours_newton_on_coomm_weights(&problem, coomm_target_frame(&raw)?)?);
     let activations = coomm_activations(&problem, &run)?;
     rows.push(evaluate(
         &problem,

@@ -14,6 +14,7 @@ use bilevel_opt::spatial::{SpatialProblem, SpatialReach, optimize_spatial, spati
 use bilevel_opt::{Method, OptimizerOptions};
 use muscle_energy::Activations;
 use muscle_energy::spatial::{Preset, SpatialEnergy};
+use nalgebra::Matrix3;
 use rod_kinematics::spatial::SpatialArm;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -206,6 +207,55 @@ pub fn ours_forward_backward(
     )
 }
 
+/// COOMM's target frame as its script wrote it (`target_director_rows`), normalised: its
+/// journal example builds mutually orthogonal rows `d1*, d2*, d3*` (`d3*` along the rest
+/// tip-to-target direction) without normalising them.
+pub fn coomm_target_frame(coomm: &Value) -> Result<Matrix3<f64>, Error> {
+    let bad = || Error::Compare("COOMM's output: target_director_rows is not 3 × 3 numbers".into());
+    let rows = coomm["target_director_rows"].as_array().filter(|r| r.len() == 3).ok_or_else(bad)?;
+    let mut m = Matrix3::zeros();
+    for (r, row) in rows.iter().enumerate() {
+        let row = row.as_array().filter(|r| r.len() == 3).ok_or_else(bad)?;
+        for (c, v) in row.iter().enumerate() {
+            m[(r, c)] = v.as_f64().ok_or_else(bad)?;
+        }
+    }
+    for r in 0..3 {
+        let n = m.row(r).norm();
+        if !(n > 0.0) {
+            return Err(bad());
+        }
+        m.set_row(r, &(m.row(r) / n));
+    }
+    Ok(m)
+}
+
+/// Our projected Newton on COOMM's weights as far as our model has them: `μ_tip = 1e6` on
+/// the tip node (COOMM weighs the last element's centre) and its orientation term
+/// `μ_Q = 1e3` toward `frame`; its answer evaluated in our paper cost like every row.
+pub fn ours_newton_on_coomm_weights(
+    problem: &SpatialProblem,
+    frame: Matrix3<f64>,
+) -> Result<Optimizer3dRow, Error> {
+    let task_error = |source| Error::Task { target: 0, source };
+    let task = SpatialReach::new(TARGET, 1e6)
+        .and_then(|t| t.with_orientation(frame, 1e3))
+        .map_err(task_error)?;
+    let coomm_problem =
+        SpatialProblem::new(problem.energy().clone(), task).map_err(compare_error)?;
+    let sol = optimize_spatial(&coomm_problem, &OptimizerOptions::new(Method::ProjectedNewton))
+        .map_err(|source| Error::SpatialOptimization { target: 0, source })?;
+    let stopped = if sol.report.converged { "tolerance (KKT ≤ 1e-8)" } else { "max_iterations" };
+    evaluate(
+        problem,
+        "octoarm projected Newton on COOMM's weights (μ 1e6 at the tip node, μ_Q 1e3 to its frame)",
+        &sol.activations,
+        sol.report.iterations,
+        sol.report.seconds,
+        stopped,
+    )
+}
+
 /// Runs `optimizers3d.py` with `python` (output in `dir`), COOMM capped at
 /// `max_iterations` and `time_cap` wall seconds.
 pub fn run_coomm(
@@ -301,6 +351,29 @@ mod tests {
         assert!((row.tip_error_m - d2.sqrt()).abs() < 1e-12);
         assert_eq!(row.activation_cost_m, 0.0);
         assert!(row.kkt_residual > 0.1, "α = 0 is not optimal: {}", row.kkt_residual);
+    }
+
+    #[test]
+    fn coomms_target_frame_is_normalised_into_a_rotation_with_d3_toward_the_target() {
+        // The rows COOMM's journal example builds (as its script wrote them).
+        let raw = serde_json::json!({ "target_director_rows": [
+            [-0.5184769726661453, -0.5661530161296989, -0.2264612064518796],
+            [0.0, -0.2972592707606696, 0.743148176901674],
+            [-0.488053274869637, 0.385305217002345, 0.154122086800938]
+        ]});
+        let q = coomm_target_frame(&raw).unwrap();
+        assert!((q * q.transpose() - Matrix3::identity()).amax() < 1e-12, "{q}");
+        assert!((q.determinant() - 1.0).abs() < 1e-12);
+        let t = nalgebra::Vector3::new(TARGET[0] - 0.2, TARGET[1], TARGET[2]).normalize();
+        assert!((q.row(2).transpose() - t).amax() < 1e-12, "d3* = {}", q.row(2));
+        for rows in [
+            serde_json::json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
+            serde_json::json!([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]),
+            serde_json::json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]]),
+        ] {
+            let bad = serde_json::json!({ "target_director_rows": rows });
+            assert!(coomm_target_frame(&bad).is_err(), "{bad}");
+        }
     }
 
     #[test]
