@@ -2,6 +2,7 @@
 //! (the `octoarm` crate), shows progress and prints the results.
 
 mod compare;
+mod optimizers3d;
 mod paths;
 
 use clap::{Args, Parser, Subcommand};
@@ -80,6 +81,10 @@ enum Command {
     Track(Common),
     /// Cross-check against PyElastica: same arm, activations, Δt and N in both (→ out/bench-compare).
     BenchCompare(compare::BenchCompareArgs),
+    /// COOMM's optimiser (its Python code) and ours side by side on its journal reach
+    /// (→ out/bench-optimizers-3d).
+    #[command(name = "bench-optimizers-3d")]
+    BenchOptimizers3d(optimizers3d::Args),
     /// Map the reachable workspace: the optimal reach of every target of a grid
     /// (default scenarios/workspace.toml → out/workspace).
     Workspace {
@@ -117,6 +122,32 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+}
+
+fn print_workspace3d(
+    s: &octoarm::run::SpatialWorkspaceSummary,
+    files: usize,
+    out: &Path,
+    quiet: bool,
+) -> ExitCode {
+    if !quiet {
+        println!(
+            "3D workspace: {} targets on the shell of radius {} m (shard {}/{}), {} converged, {} reachable within {:.1} mm: {:.5} of {:.5} m² in {:.2} s ({} threads)",
+            s.targets,
+            s.shell.radius,
+            s.shard.index,
+            s.shard.count,
+            s.converged,
+            s.reachable,
+            s.reach_tolerance_m * 1e3,
+            s.reachable_area_m2,
+            s.area_m2,
+            s.seconds,
+            s.threads
+        );
+        println!("wrote {files} files to {}", out.display());
+    }
+    ExitCode::SUCCESS
 }
 
 fn print_workspace(s: &WorkspaceSummary, files: usize, out: &Path) {
@@ -359,7 +390,8 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
     if kind == "reach"
         && let Some(mut scenario) = SpatialReachScenario::load_if_spatial(&path)?
     {
-        return reach3d(&mut scenario, args.method, args.statics_only, quiet, &path, &out);
+        let options = run_options(args.statics_only, args.max_recording_gib);
+        return reach3d(&mut scenario, args.method, &options, quiet, &path, &out);
     }
     let mut scenario = match StaticsScenario::load(&path)? {
         StaticsScenario::Planar(_) if kind == "simulate" => {
@@ -388,11 +420,12 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
     exit_code(report.failure, &bars, out)
 }
 
-/// Runs a 3D reach scenario (the optimisation; the 3D simulation is not yet available).
+/// Runs a 3D reach scenario: the optimisation, then (without `--statics-only`) the
+/// simulation of the optima.
 fn reach3d(
     scenario: &mut SpatialReachScenario,
     method: Option<Method>,
-    statics_only: bool,
+    options: &RunOptions,
     quiet: bool,
     path: &Path,
     out: &Path,
@@ -400,8 +433,8 @@ fn reach3d(
     if let Some(method) = method {
         scenario.set_method(method);
     }
-    let options = RunOptions { statics_only, ..RunOptions::default() };
-    let (s, files) = io::write_reach3d(scenario, &options, out)?;
+    let mut bars = interruptible_bars(quiet);
+    let (s, files) = io::write_reach3d(scenario, options, &mut bars, out)?;
     if !quiet {
         println!("scenario {} (3D, preset {})", path.display(), scenario.preset.name());
         println!("reach: {}", s.status);
@@ -424,10 +457,41 @@ fn reach3d(
                 if x.optimizer.converged { "" } else { "  (not converged)" }
             );
         }
-        println!("wall time: optimisation {:.3} s", s.optimization_seconds);
+        if let Some(sim) = &s.simulation {
+            println!(
+                "simulation: {} steps of {:.0e} s to t = {:.3} s in {:.2} s, ramp {} s",
+                sim.steps, sim.dt, sim.time_reached, sim.seconds, sim.ramp
+            );
+            for (k, tip) in sim.tip_before_switch.iter().enumerate() {
+                println!(
+                    "  target {} from t = {:.2} s: tip before the next switch ({:.5}, {:.5}, {:.5}) m, {:.3} mm from the target, {:.3} mm from its statics; settled (1 mm) after {}; H non-increasing: {}",
+                    k + 1,
+                    sim.switch_times[k],
+                    tip[0],
+                    tip[1],
+                    tip[2],
+                    sim.tip_error[k] * 1e3,
+                    sim.settled_tip_error[k] * 1e3,
+                    sim.settling_time[k].map_or("never".into(), |t| format!("{t:.2} s")),
+                    sim.energy_monotone[k]
+                );
+            }
+        }
+        println!(
+            "wall time: optimisation {:.3} s, simulation {:.3} s",
+            s.optimization_seconds,
+            s.simulation.as_ref().map_or(0.0, |sim| sim.seconds)
+        );
         println!("wrote {} files to {}", files.len(), out.display());
     }
-    Ok(ExitCode::SUCCESS)
+    match s.simulation.as_ref().and_then(|sim| sim.failure.as_ref()) {
+        Some(failure) => {
+            eprintln!("the simulation failed (files in {}): {failure}", out.display());
+            Ok(ExitCode::FAILURE)
+        }
+        None if bars.stop_requested() => Ok(ExitCode::from(130)),
+        None => Ok(ExitCode::SUCCESS),
+    }
 }
 
 /// Runs a tracking scenario.
@@ -640,25 +704,36 @@ fn main() -> ExitCode {
         Command::Simulate(args) => run_task("simulate", args),
         Command::Track(args) => run_track(args),
         Command::BenchCompare(args) => compare::run_cli(args).map(|()| ExitCode::SUCCESS),
+        Command::BenchOptimizers3d(args) => optimizers3d::run(args).map(|()| ExitCode::SUCCESS),
         Command::Workspace { common, shard } => {
             let scenario = common.scenario.unwrap_or_else(|| default_scenario("workspace"));
             let out = common.out.unwrap_or_else(|| default_out("workspace"));
-            io::workspace_file(&scenario, &out, shard).map(|(s, files)| {
-                if !common.quiet {
-                    print_workspace(&s, files.len(), &out)
-                }
-                ExitCode::SUCCESS
-            })
+            match octoarm::scenario::SpatialWorkspaceScenario::load_if_spatial(&scenario) {
+                Ok(Some(s3)) => io::write_spatial_workspace(&s3, &out, shard)
+                    .map(|(s, files)| print_workspace3d(&s, files.len(), &out, common.quiet)),
+                Err(e) => Err(e.into()),
+                Ok(None) => io::workspace_file(&scenario, &out, shard).map(|(s, files)| {
+                    if !common.quiet {
+                        print_workspace(&s, files.len(), &out)
+                    }
+                    ExitCode::SUCCESS
+                }),
+            }
         }
         Command::Serve { port, bind, scenario, map } => serve(port, bind, scenario, map),
         Command::WorkspaceMerge { dirs, out, quiet } => {
             let out = out.unwrap_or_else(|| default_out("workspace"));
-            io::merge_workspace(&dirs, &out).map(|(s, files)| {
-                if !quiet {
-                    print_workspace(&s, files.len(), &out)
-                }
-                ExitCode::SUCCESS
-            })
+            if dirs.first().is_some_and(|d| io::is_spatial_workspace(d)) {
+                io::merge_spatial_workspace(&dirs, &out)
+                    .map(|(s, files)| print_workspace3d(&s, files.len(), &out, quiet))
+            } else {
+                io::merge_workspace(&dirs, &out).map(|(s, files)| {
+                    if !quiet {
+                        print_workspace(&s, files.len(), &out)
+                    }
+                    ExitCode::SUCCESS
+                })
+            }
         }
     };
     match result {

@@ -18,6 +18,7 @@
 //!
 //! Nothing here is run by `cargo test` except the report formatting and parsing.
 
+pub mod optimizers3d;
 pub mod spatial;
 
 use crate::Error;

@@ -20,6 +20,7 @@ use bilevel_opt::{Method, OptimizerOptions};
 use dynamics_sim::spatial::{Drag, SpatialDamping};
 use muscle_energy::spatial::{Preset, SpatialEnergy};
 use muscle_energy::{Activations, MUSCLE_NAMES};
+use nalgebra::{Matrix3, Vector3};
 use rod_kinematics::ArmError;
 use rod_kinematics::spatial::SpatialArm;
 use std::path::{Path, PathBuf};
@@ -139,8 +140,9 @@ pub(super) fn from_table(
 }
 
 /// A 3D reach scenario: `[arm] dimension = 3` with `[task] kind = "reach"`, `targets` an
-/// array of points `[x, y, z]` (m) reached in turn, `mu_tip` (1/m), and the planar
-/// `[optimizer]` keys (`extra_starts` aside).
+/// array of points `[x, y, z]` (m) reached in turn, `mu_tip` (1/m), `switch_times` (s) and
+/// `ramp` (s), the planar `[optimizer]` keys (`extra_starts` aside), and the simulation's
+/// `[simulation]`, `[damping]` and `[environment]` as a `kind = "simulate"` scenario has them.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SpatialReachScenario {
     /// The file it was read from (for messages).
@@ -153,11 +155,62 @@ pub struct SpatialReachScenario {
     pub targets: Vec<[f64; 3]>,
     /// `[task] mu_tip`, 1/m.
     pub mu_tip: f64,
+    /// `[task] target_tangent`, `target_normal`, `mu_q`: the tip frame every target asks
+    /// for (COOMM's orientation term), if given.
+    pub orientation: Option<TargetFrame>,
+    /// `[task] switch_times`, s: when each target's activations begin to act (the first
+    /// at 0; default: `final_time` divided evenly among the targets).
+    pub switch_times: Vec<f64>,
+    /// `[task] ramp`, s: each target's activations are ramped in linearly over this time
+    /// from the previous ones (from rest for the first; COOMM ramps over 1 s), 0 a jump.
+    pub ramp: f64,
     /// `[optimizer]`.
     pub optimizer: OptimizerOptions,
+    /// `[simulation]`, `[damping]`, `[environment]`: how the optima are simulated.
+    pub dynamics: SpatialDynamics,
+}
+
+/// The tip frame a 3D reach asks for: COOMM's `μ_Q (3 − tr(Q_N Q*ᵀ))` added to the tip
+/// cost, `Q*` with rows `d1* = normal`, `d2* = tangent × normal`, `d3* = tangent`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TargetFrame {
+    /// `target_tangent`: the unit vector the tip's `d3` (the arm's axis) should point along.
+    pub tangent: [f64; 3],
+    /// `target_normal`: the unit vector, orthogonal to the tangent, the tip's `d1` should
+    /// point along.
+    pub normal: [f64; 3],
+    /// `mu_q`: the weight `μ_Q`, m (default `1e-3 m² × mu_tip`, COOMM's ratio of its
+    /// `μ_Q = 1e3` to its `μ_r = 1e6`).
+    pub mu_q: f64,
+}
+
+impl TargetFrame {
+    /// `Q*`: rows `d1*, d2*, d3*`.
+    pub fn directors(&self) -> Matrix3<f64> {
+        let d1 = Vector3::from(self.normal);
+        let d3 = Vector3::from(self.tangent);
+        Matrix3::from_rows(&[d1.transpose(), d3.cross(&d1).transpose(), d3.transpose()])
+    }
+
+    /// The reach of `target` with weight `mu_tip` and this frame.
+    pub fn reach(
+        &self,
+        target: [f64; 3],
+        mu_tip: f64,
+    ) -> Result<SpatialReach, bilevel_opt::TaskError> {
+        SpatialReach::new(target, mu_tip)?.with_orientation(self.directors(), self.mu_q)
+    }
 }
 
 impl SpatialReachScenario {
+    /// The task of target `k`: its point and, if given, the tip frame.
+    pub fn task(&self, k: usize) -> Result<SpatialReach, bilevel_opt::TaskError> {
+        match &self.orientation {
+            Some(frame) => frame.reach(self.targets[k], self.mu_tip),
+            None => SpatialReach::new(self.targets[k], self.mu_tip),
+        }
+    }
+
     /// The stored energy of the preset's muscles on this arm.
     pub fn energy(&self) -> Result<SpatialEnergy, ArmError> {
         SpatialEnergy::preset_on(self.preset, self.arm.clone())
@@ -201,6 +254,173 @@ impl SpatialReachScenario {
     }
 }
 
+/// A 3D workspace map: `[arm] dimension = 3` with `[task] kind = "workspace"`, the targets
+/// the centres of the cells of a sphere shell about the base (`grid = "sphere-shell"`,
+/// `radius` m, `n_polar` bands of the angle from +x, `n_azimuth` sectors about +x),
+/// `mu_tip` (1/m), `reach_tolerance` (m) and `[optimizer]` (projected Newton).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialWorkspaceScenario {
+    /// The file it was read from (for messages).
+    pub source: PathBuf,
+    /// `[arm] preset`.
+    pub preset: Preset,
+    /// `[arm]`: the preset's arm with the keys given overriding its values.
+    pub arm: SpatialArm,
+    /// The shell of targets.
+    pub shell: SphereShell,
+    /// `[task] mu_tip`, 1/m.
+    pub mu_tip: f64,
+    /// `[task] reach_tolerance`: a target is reachable when the static tip is this close, m.
+    pub reach_tolerance: f64,
+    /// `[optimizer]`.
+    pub optimizer: OptimizerOptions,
+}
+
+/// A sphere shell of radius `radius` (m) about the base, cut into `n_polar` bands of the
+/// polar angle `θ ∈ [0, π]` from +x (the rest arm's axis) and `n_azimuth` sectors of the
+/// azimuth `φ ∈ [−π, π)` about +x, from +y toward +z; a cell's target is its centre
+/// `(R cos θ, R sin θ cos φ, R sin θ sin φ)`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SphereShell {
+    /// `radius`, m.
+    pub radius: f64,
+    /// `n_polar`: bands (rows of the map).
+    pub n_polar: usize,
+    /// `n_azimuth`: sectors (columns of the map).
+    pub n_azimuth: usize,
+}
+
+impl SphereShell {
+    /// The target (centre) of cell (`row`, `col`), m.
+    pub fn target(&self, row: usize, col: usize) -> [f64; 3] {
+        let (theta, phi) = self.angles(row, col);
+        let r = self.radius;
+        [r * theta.cos(), r * theta.sin() * phi.cos(), r * theta.sin() * phi.sin()]
+    }
+
+    /// The area of cell (`row`, `_col`) on the shell, `R² (cos θ₀ − cos θ₁) Δφ`, m².
+    pub fn area(&self, row: usize, _col: usize) -> f64 {
+        let dt = std::f64::consts::PI / self.n_polar as f64;
+        let (t0, t1) = (row as f64 * dt, (row + 1) as f64 * dt);
+        self.radius.powi(2) * (t0.cos() - t1.cos()) * std::f64::consts::TAU / self.n_azimuth as f64
+    }
+
+    fn angles(&self, row: usize, col: usize) -> (f64, f64) {
+        let pi = std::f64::consts::PI;
+        let theta = (row as f64 + 0.5) * pi / self.n_polar as f64;
+        let phi = -pi + (col as f64 + 0.5) * 2.0 * pi / self.n_azimuth as f64;
+        (theta, phi)
+    }
+}
+
+impl SpatialWorkspaceScenario {
+    /// The stored energy of the preset's muscles on this arm.
+    pub fn energy(&self) -> Result<SpatialEnergy, ArmError> {
+        SpatialEnergy::preset_on(self.preset, self.arm.clone())
+    }
+
+    /// Reads `path` as a 3D workspace scenario if its `[arm] dimension` is 3 and its
+    /// `[task] kind` is `"workspace"`; `None` otherwise.
+    pub fn load_if_spatial(path: &Path) -> Result<Option<Self>, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ScenarioError::Io { file: path.to_path_buf(), source })?;
+        Self::parse_if_spatial(&text, path)
+    }
+
+    /// Checks `text` (naming `path` in messages) as a 3D workspace scenario if its
+    /// `[arm] dimension` is 3 and its `[task] kind` is `"workspace"`; `None` otherwise.
+    pub fn parse_if_spatial(text: &str, path: &Path) -> Result<Option<Self>, ScenarioError> {
+        let table = super::parse_table(text, path)?;
+        let dimension = table
+            .get("arm")
+            .and_then(|arm| arm.as_table())
+            .and_then(|arm| arm.get("dimension"))
+            .and_then(|d| d.as_integer());
+        let kind = table
+            .get("task")
+            .and_then(|task| task.as_table())
+            .and_then(|task| task.get("kind"))
+            .and_then(|k| k.as_str());
+        if dimension == Some(3) && kind == Some("workspace") {
+            workspace_from_table(&table, path).map(Some)
+        } else {
+            Ok(None)
+        }
+    }
+}
+
+fn workspace_from_table(
+    table: &toml::Table,
+    path: &Path,
+) -> Result<SpatialWorkspaceScenario, ScenarioError> {
+    let mut problems = Problems::default();
+    let p = &mut problems;
+    let mut root = Section::root(table);
+    let mut arm_section = root.section("arm", p);
+    arm_section.integer("dimension", 2, 2, 3, p);
+    let preset_name = arm_section.choice("preset", Preset::NAMES[0], &Preset::NAMES, p);
+    let preset = Preset::from_name(preset_name).expect("a name from Preset::NAMES");
+    let arm = read_arm(&mut arm_section, preset, p);
+    arm_section.finish(p);
+    for name in ["muscles", "activations", "simulation", "damping", "environment", "switch"] {
+        if root.raw(name).is_some() {
+            p.push(name, "(a table)", "not in a 3D workspace map ([task] and [optimizer] only)");
+        }
+    }
+    let mut task = root.section("task", p);
+    task.raw("kind");
+    task.choice("grid", "sphere-shell", &["sphere-shell"], p);
+    let shell = SphereShell {
+        radius: task.number("radius", 0.12, "a finite number > 0 (m)", |x| x > 0.0, p),
+        n_polar: task.integer("n_polar", 6, 1, 2000, p) as usize,
+        n_azimuth: task.integer("n_azimuth", 12, 1, 2000, p) as usize,
+    };
+    if shell.radius <= arm.radius_base {
+        p.push(
+            task.field("radius"),
+            shell.radius.to_string(),
+            format!("a radius above the base radius {} m", arm.radius_base),
+        );
+    }
+    let positive = |x: f64| x > 0.0;
+    let mu_tip =
+        task.number("mu_tip", SpatialReach::PAPER_MU_TIP, "a finite number > 0 (1/m)", positive, p);
+    let reach_tolerance =
+        task.number("reach_tolerance", 1e-3, "a finite number > 0 (m)", positive, p);
+    task.finish(p);
+    let mut optimizer_section = root.section("optimizer", p);
+    let (optimizer, _) = super::read_optimizer(&mut optimizer_section, p);
+    if optimizer.method != Method::ProjectedNewton {
+        p.push(
+            optimizer_section.field("method"),
+            format!("{:?}", optimizer.method.name()),
+            "\"projected-newton\" for a workspace map (forward-backward takes up to 100,000 iterations per target)",
+        );
+    }
+    if optimizer.extra_starts != 0 {
+        p.push(
+            optimizer_section.field("extra_starts"),
+            optimizer.extra_starts.to_string(),
+            "0 with [arm] dimension = 3 (the 3D optimiser starts from α = 0)",
+        );
+    }
+    optimizer_section.finish(p);
+    root.finish(p);
+    if problems.0.is_empty() {
+        Ok(SpatialWorkspaceScenario {
+            source: path.to_path_buf(),
+            preset,
+            arm,
+            shell,
+            mu_tip,
+            reach_tolerance,
+            optimizer,
+        })
+    } else {
+        Err(ScenarioError::Invalid { file: path.to_path_buf(), problems: problems.0 })
+    }
+}
+
 /// Reads a 3D reach scenario.
 fn reach_from_table(
     table: &toml::Table,
@@ -219,14 +439,15 @@ fn reach_from_table(
 
     for (name, why) in [
         ("muscles", "only with [arm] dimension = 2 (the 3D arm's preset fixes the muscles)"),
-        ("damping", "only with [arm] dimension = 2 (the 3D simulation is not yet available)"),
-        ("simulation", "only with [arm] dimension = 2 (the 3D simulation is not yet available)"),
         ("activations", "only in a statics scenario (a reach optimises the activations)"),
+        ("switch", "only with [task] kind = \"simulate\" (a reach switches at task.switch_times)"),
     ] {
         if root.raw(name).is_some() {
             p.push(name, "(a table)", why);
         }
     }
+    let dynamics = read_spatial_dynamics(&mut root, &arm, p);
+    let sim = &dynamics.simulation;
 
     let mut task = root.section("task", p);
     // `kind = "reach"`: how this reader was chosen (SpatialReachScenario::parse_if_spatial).
@@ -244,6 +465,24 @@ fn reach_from_table(
         if let Err(e) = SpatialReach::new(*t, mu_tip).and_then(|r| r.validate(&arm)) {
             p.push(format!("{field}[{i}]"), format!("{t:?}"), e.to_string());
         }
+    }
+    let orientation = read_target_frame(&mut task, mu_tip, p);
+    let count = targets.len().max(1);
+    let switch_times =
+        super::read_switch_times(&mut task, count, sim.final_time / count as f64, sim, p);
+    let ramp = task.number("ramp", 0.0, "a finite number ≥ 0 (s)", |x| x >= 0.0, p);
+    let mut ends: Vec<f64> = switch_times.iter().skip(1).copied().collect();
+    ends.push(sim.final_time);
+    if let Some(shortest) = switch_times.iter().zip(&ends).map(|(a, b)| b - a).reduce(f64::min)
+        && ramp > shortest
+    {
+        p.push(
+            task.field("ramp"),
+            ramp.to_string(),
+            format!(
+                "a duration ≥ 0 s no longer than the shortest interval between switches (and before simulation.final_time): {shortest} s"
+            ),
+        );
     }
     task.finish(p);
 
@@ -266,11 +505,72 @@ fn reach_from_table(
             arm,
             targets,
             mu_tip,
+            orientation,
+            switch_times,
+            ramp,
             optimizer,
+            dynamics,
         })
     } else {
         Err(ScenarioError::Invalid { file: path.to_path_buf(), problems: problems.0 })
     }
+}
+
+/// `target_tangent`, `target_normal` (both or neither: unit vectors to 1e-9, orthogonal to
+/// 1e-9) and `mu_q` (m, > 0; only with the frame).
+fn read_target_frame(s: &mut Section<'_>, mu_tip: f64, p: &mut Problems) -> Option<TargetFrame> {
+    let mut unit = |name: &str, p: &mut Problems| -> Option<Vector3<f64>> {
+        let field = s.field(name);
+        let v = s.raw(name)?;
+        let xs = s.numbers(name, p)?;
+        let ok = xs.len() == 3 && (Vector3::new(xs[0], xs[1], xs[2]).norm() - 1.0).abs() <= 1e-9;
+        if !ok {
+            p.push(field, show(v), "a unit vector [x, y, z] (length 1 to 1e-9)");
+            return None;
+        }
+        Some(Vector3::new(xs[0], xs[1], xs[2]))
+    };
+    let tangent = unit("target_tangent", p);
+    let normal = unit("target_normal", p);
+    let mu_q_given = s.raw_present("mu_q");
+    let mu_q = s.number("mu_q", 1e-3 * mu_tip, "a finite number > 0 (m)", |x| x > 0.0, p);
+    let (tangent_given, normal_given) =
+        (s.raw_present("target_tangent"), s.raw_present("target_normal"));
+    match (tangent_given, normal_given) {
+        (false, false) => {
+            if mu_q_given {
+                p.push(
+                    s.field("mu_q"),
+                    mu_q.to_string(),
+                    "only with target_tangent and target_normal (the tip frame it weighs)",
+                );
+            }
+            return None;
+        }
+        (true, false) | (false, true) => {
+            let missing = if tangent_given { "target_normal" } else { "target_tangent" };
+            p.push(
+                s.field(missing),
+                "(missing)",
+                "a unit vector [x, y, z]: the tip frame needs both target_tangent and target_normal",
+            );
+            return None;
+        }
+        (true, true) => {}
+    }
+    let (tangent, normal) = (tangent?, normal?);
+    if tangent.dot(&normal).abs() > 1e-9 {
+        p.push(
+            s.field("target_normal"),
+            format!("{:?}", [normal.x, normal.y, normal.z]),
+            format!(
+                "a unit vector orthogonal to target_tangent (to 1e-9; the dot product is {:e})",
+                tangent.dot(&normal)
+            ),
+        );
+        return None;
+    }
+    Some(TargetFrame { tangent: tangent.into(), normal: normal.into(), mu_q })
 }
 
 /// `targets`: at least one point `[x, y, z]` of finite numbers (m).
