@@ -40,14 +40,38 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     sum
 }
 
-/// `[a · b_0, …, a · b_3]`, each bit for bit [`dot`]`(a, b_i)` (the same partial sums in
-/// the same order), with `a` loaded once for the four.
-pub(crate) fn dot4(a: &[f64], b: [&[f64]; 4]) -> [f64; 4] {
+/// [`dot`]`(a, b)` when `a` (or `b`) is zero from index `extent` on, bit for bit, without
+/// reading the zeros: the chunks of eight wholly beyond `extent` and the remainder's terms
+/// beyond it would only add zeros to the same partial sums.
+pub(crate) fn dot_to(a: &[f64], b: &[f64], extent: usize) -> f64 {
+    assert_eq!(a.len(), b.len(), "dot_to: lengths differ");
+    let (ac, _) = a.as_chunks::<8>();
+    let (bc, _) = b.as_chunks::<8>();
+    let chunks = extent.div_ceil(8).min(ac.len());
+    let mut acc = [0.0; 8];
+    for (x, y) in ac[..chunks].iter().zip(&bc[..chunks]) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut sum = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+    let rest = ac.len() * 8;
+    for (x, y) in a[rest..extent.max(rest).min(a.len())].iter().zip(&b[rest..]) {
+        sum += x * y;
+    }
+    sum
+}
+
+/// `[a · b_0, …, a · b_3]` when every product is zero from index `extent` on, each bit for
+/// bit [`dot`]`(a, b_i)` (the same partial sums in the same order, see [`dot_to`]), with `a`
+/// loaded once for the four.
+pub(crate) fn dot4_to(a: &[f64], b: [&[f64]; 4], extent: usize) -> [f64; 4] {
     assert!(b.iter().all(|b| b.len() == a.len()), "dot4: lengths differ");
-    let (ac, ar) = a.as_chunks::<8>();
+    let (ac, _) = a.as_chunks::<8>();
     let bc = b.map(|b| b.as_chunks::<8>().0);
+    let chunks = extent.div_ceil(8).min(ac.len());
     let mut acc = [[0.0; 8]; 4];
-    for (c, x) in ac.iter().enumerate() {
+    for (c, x) in ac[..chunks].iter().enumerate() {
         for (i, acc) in acc.iter_mut().enumerate() {
             let y = &bc[i][c];
             for k in 0..8 {
@@ -56,11 +80,12 @@ pub(crate) fn dot4(a: &[f64], b: [&[f64]; 4]) -> [f64; 4] {
         }
     }
     let rest = ac.len() * 8;
+    let tail = &a[rest..extent.max(rest).min(a.len())];
     let mut out = [0.0; 4];
     for (i, acc) in acc.iter().enumerate() {
         let mut sum =
             ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
-        for (x, y) in ar.iter().zip(&b[i][rest..]) {
+        for (x, y) in tail.iter().zip(&b[i][rest..]) {
             sum += x * y;
         }
         out[i] = sum;
@@ -86,6 +111,9 @@ pub struct HessianOperator {
     /// The task's Gauss–Newton rows `G` (row-major, `K × M N`).
     rows: Vec<f64>,
     row_count: usize,
+    /// Per row of `G`, the length of its leading part that can be non-zero (the row of
+    /// node `i` is zero from `M · i` on).
+    row_extents: Vec<usize>,
 }
 
 impl HessianOperator {
@@ -97,6 +125,12 @@ impl HessianOperator {
     /// The task's Gauss–Newton rows `G` (row-major) and their count `K`.
     pub fn rows(&self) -> (usize, &[f64]) {
         (self.row_count, &self.rows)
+    }
+
+    /// Per row of [`Self::rows`], the length of its leading part that can be non-zero
+    /// (the row of node `i` depends on the elements before it only: zero from `M · i` on).
+    pub fn row_extents(&self) -> &[usize] {
+        &self.row_extents
     }
 
     /// The activation cost's curvature `ℓ`, m.
@@ -119,10 +153,10 @@ impl HessianOperator {
             3 => self.apply_fixed::<3>(v, out),
             _ => self.apply_generic(v, out),
         }
-        // Gᵀ (G v).
-        for row in self.rows.chunks_exact(n).take(self.row_count) {
-            let gv = dot(row, v);
-            for (o, a) in out.iter_mut().zip(row) {
+        // Gᵀ (G v), each row over its leading part only (the rest adds zeros).
+        for (row, &extent) in self.rows.chunks_exact(n).zip(&self.row_extents) {
+            let gv = dot_to(row, v, extent);
+            for (o, a) in out[..extent].iter_mut().zip(row) {
                 *o += a * gv;
             }
         }
@@ -234,7 +268,8 @@ impl Problem {
     /// `∇²J` at `eval` as an operator.
     pub fn hessian_operator(&self, eval: &Evaluation) -> HessianOperator {
         let trig = crate::adjoint::midpoint_trig(self.arm().element_length(), &eval.equilibrium);
-        let (row_count, rows) = self.curvature_jacobian_with(eval, &trig);
+        let (rows, row_extents) = self.curvature_rows_with(eval, &trig);
+        let row_count = row_extents.len();
         let mm = self.muscles();
         let ne = self.energy().elements();
         let l = self.arm().element_length();
@@ -297,6 +332,7 @@ impl Problem {
             bend,
             rows,
             row_count,
+            row_extents,
         }
     }
 }
@@ -356,18 +392,27 @@ mod tests {
     proptest! {
         #![proptest_config(test_support::config(128))]
 
-        /// Each of `dot4`'s four products is `dot`'s, bit for bit, for any length (the
-        /// chunks of eight and the remainder).
+        /// Each of `dot4_to`'s four products is `dot`'s, bit for bit, for any length (the
+        /// chunks of eight and the remainder), over the whole length or over a leading part
+        /// beyond which `a` is zero; so is `dot_to`.
         #[test]
-        fn dot4_is_four_dots_bit_for_bit(
-            v in (0usize..40).prop_flat_map(|n| prop::collection::vec(-1e3..1e3f64, 5 * n))
+        fn dot4_and_leading_part_dots_are_dots_bit_for_bit(
+            (v, extent) in (0usize..40).prop_flat_map(|n| {
+                (prop::collection::vec(-1e3..1e3f64, 5 * n), 0..=n)
+            })
         ) {
             let n = v.len() / 5;
             let (a, b) = v.split_at(n);
             let b: [&[f64]; 4] = std::array::from_fn(|i| &b[i * n..(i + 1) * n]);
-            let four = dot4(a, b);
+            let four = dot4_to(a, b, n);
+            let mut cut = a.to_vec();
+            cut[extent..].fill(0.0);
+            let four_cut = dot4_to(&cut, b, extent);
             for i in 0..4 {
                 prop_assert_eq!(four[i].to_bits(), dot(a, b[i]).to_bits());
+                prop_assert_eq!(four_cut[i].to_bits(), dot(&cut, b[i]).to_bits());
+                prop_assert_eq!(dot_to(&cut, b[i], extent).to_bits(), dot(&cut, b[i]).to_bits());
+                prop_assert_eq!(dot_to(b[i], &cut, extent).to_bits(), dot(b[i], &cut).to_bits());
             }
         }
     }

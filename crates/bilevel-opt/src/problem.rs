@@ -185,12 +185,26 @@ impl Problem {
         eval: &Evaluation,
         trig: &[(f64, f64)],
     ) -> (usize, Vec<f64>) {
+        let (rows, _) = self.curvature_rows_with(eval, trig);
+        (rows.len() / self.variables().max(1), rows)
+    }
+
+    /// The rows of [`Problem::curvature_jacobian`] (row-major) and, per row, the length
+    /// of its leading part that can be non-zero: the row of node `i` depends on the
+    /// strains of the elements before it only, so its entries from `M · i` on are zero.
+    pub(crate) fn curvature_rows_with(
+        &self,
+        eval: &Evaluation,
+        trig: &[(f64, f64)],
+    ) -> (Vec<f64>, Vec<usize>) {
         let mut rows: Vec<CurvatureRow> = Vec::new();
         self.task.add_curvature(self.arm(), &eval.equilibrium.poses, &mut rows);
         let l = self.arm().element_length();
         let mut out = Vec::with_capacity(rows.len() * self.variables());
         let (eq, sens) = (&eval.equilibrium, &eval.sensitivity);
         node_rows_into(l, eq, sens, trig, rows.iter().map(|r| (r.node, r.direction)), &mut out);
-        (rows.len(), out)
+        let extents =
+            rows.iter().map(|r| (self.muscles() * r.node).min(self.variables())).collect();
+        (out, extents)
     }
 }

@@ -68,3 +68,35 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(config(32))]
+
+    /// The operator's row extents hold what its products skip: every entry of a
+    /// Gauss–Newton row from its extent on is zero (the row of node `i` depends on the
+    /// elements before it only), and the extent is that of the row's node, `M · i`.
+    #[test]
+    fn gauss_newton_rows_are_zero_beyond_their_extents(
+        alpha in prop::collection::vec(0.0..1.0f64, 45),
+        grasp in any::<bool>()
+    ) {
+        let p = if grasp {
+            Problem::new(energy(15), Grasp::paper([0.1, 0.08], 0.02).unwrap()).unwrap()
+        } else {
+            Problem::new(energy(15), Reach::paper([0.1, 0.1]).unwrap()).unwrap()
+        };
+        let a = Activations::from_element_major(3, alpha).unwrap();
+        let eval = p.evaluate(&a).unwrap();
+        let op = p.hessian_operator(&eval);
+        let mut rows = Vec::new();
+        p.task().add_curvature(p.arm(), &eval.equilibrium.poses, &mut rows);
+        let (count, g) = op.rows();
+        prop_assert_eq!(count, rows.len());
+        prop_assert_eq!(op.row_extents().len(), count);
+        for (r, (row, &extent)) in rows.iter().zip(op.row_extents()).enumerate() {
+            prop_assert_eq!(extent, 3 * row.node);
+            let beyond = &g[r * 45 + extent..(r + 1) * 45];
+            prop_assert!(beyond.iter().all(|&x| x == 0.0), "row {} (node {}): {:?}", r, row.node, beyond);
+        }
+    }
+}

@@ -26,7 +26,7 @@
 //! easier ones would first pull the activations away from the start and then back.
 
 use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
-use crate::hessian::{HessianOperator, dot, dot4};
+use crate::hessian::{HessianOperator, dot, dot_to, dot4_to};
 use crate::problem::{Evaluation, Problem};
 use muscle_energy::Activations;
 use nalgebra::{DMatrix, DVector};
@@ -293,6 +293,9 @@ fn try_step(
                 && kkt_residual(te.activations.as_slice(), &te.gradient, l) < residual;
             return (better.then_some((te, None)), used);
         }
+        if correction == CORRECTIONS {
+            break; // no trial left to take a further correction
+        }
         let xt = te.activations.as_slice();
         let Ok(corr) = factor.solve(&te.gradient) else {
             break;
@@ -370,6 +373,8 @@ struct Factor<'a> {
     tolerance: f64,
     /// `G_F` (row-major, K × n_F) and the Cholesky factor of `(ℓ + ν) I + G_F G_Fᵀ`.
     rows: Vec<f64>,
+    /// Per row of `G_F`, the length of its leading part that can be non-zero.
+    extents: Vec<usize>,
     schur: Option<nalgebra::Cholesky<f64, nalgebra::Dyn>>,
 }
 
@@ -410,6 +415,9 @@ struct Gram {
     free: Vec<usize>,
     /// `G_F`, row-major `K × n_F`.
     rows: Vec<f64>,
+    /// Per row of `G_F`, the length of its leading part that can be non-zero (the free
+    /// variables before the row's [`HessianOperator::row_extents`]).
+    extents: Vec<usize>,
     /// `G_F G_Fᵀ`, row-major `K × K`.
     gram: Vec<f64>,
 }
@@ -418,9 +426,10 @@ struct Gram {
 /// every damping tried at one iterate.
 const GRAMS_KEPT: usize = 4;
 
-/// `G_F` and `G_F G_Fᵀ` for the free set `free` of `op`, from the scratch's cache of the
-/// current Hessian when it holds that free set. Each entry is [`dot`] of two rows (one
-/// triangle computed, four rows at a time).
+/// `G_F` and `G_F G_Fᵀ` for the free set `free` (ascending) of `op`, from the scratch's
+/// cache of the current Hessian when it holds that free set. Each entry is [`dot`] of two
+/// rows (one triangle computed, four rows at a time), over the leading part where both
+/// can be non-zero ([`dot_to`], the same bits).
 fn gram(op: &HessianOperator, scratch: &RefCell<Scratch>, free: &[usize]) -> Gram {
     if let Some(hit) = scratch.borrow().grams.iter().find(|g| g.free == free) {
         return hit.clone();
@@ -432,23 +441,30 @@ fn gram(op: &HessianOperator, scratch: &RefCell<Scratch>, free: &[usize]) -> Gra
     for r in 0..k {
         g.extend(free.iter().map(|&i| rows[r * n + i]));
     }
+    let extents: Vec<usize> =
+        op.row_extents().iter().map(|&e| free.partition_point(|&i| i < e)).collect();
     let row = |a: usize| &g[a * nf..(a + 1) * nf];
     let mut gram = vec![0.0; k * k];
     for a in 0..k {
         let mut b = a;
         while b + 4 <= k {
-            let d = dot4(row(a), [row(b), row(b + 1), row(b + 2), row(b + 3)]);
+            let reach = extents[b..b + 4].iter().copied().max().unwrap_or(0);
+            let d = dot4_to(
+                row(a),
+                [row(b), row(b + 1), row(b + 2), row(b + 3)],
+                extents[a].min(reach),
+            );
             for (i, d) in d.into_iter().enumerate() {
                 (gram[a * k + b + i], gram[(b + i) * k + a]) = (d, d);
             }
             b += 4;
         }
         for b in b..k {
-            let d = dot(row(a), row(b));
+            let d = dot_to(row(a), row(b), extents[a].min(extents[b]));
             (gram[a * k + b], gram[b * k + a]) = (d, d);
         }
     }
-    let entry = Gram { free: free.to_vec(), rows: g, gram };
+    let entry = Gram { free: free.to_vec(), rows: g, extents, gram };
     let grams = &mut scratch.borrow_mut().grams;
     if grams.len() == GRAMS_KEPT {
         grams.remove(0);
@@ -473,12 +489,12 @@ impl<'a> Factor<'a> {
         tolerance: f64,
     ) -> Self {
         let k = op.rows().0;
-        let Gram { rows: g, gram, .. } = gram(op, scratch, free);
+        let Gram { rows: g, extents, gram, .. } = gram(op, scratch, free);
         let c = op.element_length() + nu;
         let s = DMatrix::from_fn(k, k, |a, b| gram[a * k + b] + if a == b { c } else { 0.0 });
         // Positive definite for finite rows; NaN rows surface in CG instead.
         let schur = if k > 0 { s.cholesky() } else { None };
-        Self { op, scratch, free: free.to_vec(), nu, tolerance, rows: g, schur }
+        Self { op, scratch, free: free.to_vec(), nu, tolerance, rows: g, extents, schur }
     }
 
     /// `out = ((ℓ + ν) I + G_Fᵀ G_F)⁻¹ r` by Woodbury.
@@ -488,11 +504,11 @@ impl<'a> Factor<'a> {
         out.iter_mut().zip(r).for_each(|(o, x)| *o = x / c);
         let Some(schur) = &self.schur else { return };
         for (k, y) in small.iter_mut().enumerate() {
-            *y = dot(&self.rows[k * nf..(k + 1) * nf], r);
+            *y = dot_to(&self.rows[k * nf..(k + 1) * nf], r, self.extents[k]);
         }
         schur.solve_mut(small);
         for (k, y) in small.iter().enumerate() {
-            let row = &self.rows[k * nf..(k + 1) * nf];
+            let row = &self.rows[k * nf..k * nf + self.extents[k]];
             out.iter_mut().zip(row).for_each(|(o, a)| *o -= a * y / c);
         }
     }
