@@ -31,6 +31,7 @@ use crate::problem::{Evaluation, Problem};
 use muscle_energy::Activations;
 use nalgebra::{DMatrix, DVector};
 use std::cell::RefCell;
+use std::rc::Rc;
 
 /// Largest damping relative to `ℓ` before the method declares it cannot make progress.
 const MAX_DAMPING: f64 = 1e16;
@@ -371,10 +372,8 @@ struct Factor<'a> {
     nu: f64,
     /// The relative residual at which CG stops.
     tolerance: f64,
-    /// `G_F` (row-major, K × n_F) and the Cholesky factor of `(ℓ + ν) I + G_F G_Fᵀ`.
-    rows: Vec<f64>,
-    /// Per row of `G_F`, the length of its leading part that can be non-zero.
-    extents: Vec<usize>,
+    /// `G_F` with its Gram matrix, and the Cholesky factor of `(ℓ + ν) I + G_F G_Fᵀ`.
+    gram: Rc<Gram>,
     schur: Option<nalgebra::Cholesky<f64, nalgebra::Dyn>>,
 }
 
@@ -406,7 +405,7 @@ struct Scratch {
     p: Vec<f64>,
     ap: Vec<f64>,
     /// Gram matrices of the current Hessian's task rows ([`gram`]).
-    grams: Vec<Gram>,
+    grams: Vec<Rc<Gram>>,
 }
 
 /// The task rows restricted to a free set and their Gram matrix.
@@ -430,7 +429,7 @@ const GRAMS_KEPT: usize = 4;
 /// cache of the current Hessian when it holds that free set. Each entry is [`dot`] of two
 /// rows (one triangle computed, four rows at a time), over the leading part where both
 /// can be non-zero ([`dot_to`], the same bits).
-fn gram(op: &HessianOperator, scratch: &RefCell<Scratch>, free: &[usize]) -> Gram {
+fn gram(op: &HessianOperator, scratch: &RefCell<Scratch>, free: &[usize]) -> Rc<Gram> {
     if let Some(hit) = scratch.borrow().grams.iter().find(|g| g.free == free) {
         return hit.clone();
     }
@@ -464,7 +463,7 @@ fn gram(op: &HessianOperator, scratch: &RefCell<Scratch>, free: &[usize]) -> Gra
             (gram[a * k + b], gram[b * k + a]) = (d, d);
         }
     }
-    let entry = Gram { free: free.to_vec(), rows: g, extents, gram };
+    let entry = Rc::new(Gram { free: free.to_vec(), rows: g, extents, gram });
     let grams = &mut scratch.borrow_mut().grams;
     if grams.len() == GRAMS_KEPT {
         grams.remove(0);
@@ -489,12 +488,12 @@ impl<'a> Factor<'a> {
         tolerance: f64,
     ) -> Self {
         let k = op.rows().0;
-        let Gram { rows: g, extents, gram, .. } = gram(op, scratch, free);
+        let gram = gram(op, scratch, free);
         let c = op.element_length() + nu;
-        let s = DMatrix::from_fn(k, k, |a, b| gram[a * k + b] + if a == b { c } else { 0.0 });
+        let s = DMatrix::from_fn(k, k, |a, b| gram.gram[a * k + b] + if a == b { c } else { 0.0 });
         // Positive definite for finite rows; NaN rows surface in CG instead.
         let schur = if k > 0 { s.cholesky() } else { None };
-        Self { op, scratch, free: free.to_vec(), nu, tolerance, rows: g, extents, schur }
+        Self { op, scratch, free: free.to_vec(), nu, tolerance, gram, schur }
     }
 
     /// `out = ((ℓ + ν) I + G_Fᵀ G_F)⁻¹ r` by Woodbury.
@@ -504,11 +503,11 @@ impl<'a> Factor<'a> {
         out.iter_mut().zip(r).for_each(|(o, x)| *o = x / c);
         let Some(schur) = &self.schur else { return };
         for (k, y) in small.iter_mut().enumerate() {
-            *y = dot_to(&self.rows[k * nf..(k + 1) * nf], r, self.extents[k]);
+            *y = dot_to(&self.gram.rows[k * nf..(k + 1) * nf], r, self.gram.extents[k]);
         }
         schur.solve_mut(small);
         for (k, y) in small.iter().enumerate() {
-            let row = &self.rows[k * nf..k * nf + self.extents[k]];
+            let row = &self.gram.rows[k * nf..k * nf + self.gram.extents[k]];
             out.iter_mut().zip(row).for_each(|(o, a)| *o -= a * y / c);
         }
     }
