@@ -334,6 +334,8 @@ fn viewer_of_a_3d_reach_marks_its_targets_and_measures_the_tip_against_them() {
                 activations: Default::default(),
                 static_tip: tip,
                 static_tip_error: distance(tip, target),
+                static_tip_directors: [[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]],
+                static_tip_orientation_error: None,
                 cost: octoarm::run::CostSummary { total: 1e-3, activation: 5e-4, task: 5e-4 },
                 optimizer: octoarm::run::OptimizerSummary {
                     method: "projected-newton",
