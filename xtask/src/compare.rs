@@ -316,7 +316,7 @@ fn write_report(out: &Path, md: &str, report: &impl serde::Serialize) -> Result<
 fn run_spatial_cli(args: BenchCompareArgs) -> Result<(), Error> {
     if args.optimizers {
         return Err(Error::Compare(
-            "--optimizers is for the planar comparison; with --spatial, leave it out".into(),
+            "--optimizers is for the planar comparison; the 3D optimisers' is `cargo xtask bench-optimizers-3d`".into(),
         ));
     }
     let (out, python) = out_and_python(&args)?;

@@ -60,7 +60,7 @@ fn coomms_journal_reach_simulated_settles_within_1_mm_of_each_target_before_the_
     let scenario = SpatialReachScenario::load_if_spatial(&path).unwrap().unwrap();
     assert_eq!((scenario.switch_times.clone(), scenario.ramp), (vec![0.0, 4.0], 1.0));
     let report = octoarm::run::reach3d(&scenario, &RunOptions::default(), &mut Silent).unwrap();
-    let recording = report.recording.as_ref().unwrap();
+    let recording = &report.simulation.as_ref().unwrap().recording;
     let sim = report.summary.simulation.as_ref().unwrap();
     assert_eq!((sim.status, sim.steps), ("finished", 80_000));
     let ends = [4.0, 8.0];
@@ -99,6 +99,11 @@ fn without_statics_only_the_3d_reach_is_simulated_and_its_shapes_written() {
     let (summary, files) =
         octoarm::io::write_reach3d(&scenario, &RunOptions::default(), &mut Silent, &out).unwrap();
     assert!(files.iter().any(|f| f.ends_with("shapes.npz")), "{files:?}");
+    let page = std::fs::read_to_string(out.join("viewer.html")).unwrap();
+    assert!(
+        page.contains("\"task\":\"reach\"") && page.contains("[0.12,0.0,0.1]"),
+        "the 3D reach's viewer marks its targets"
+    );
     let sim = summary.simulation.as_ref().unwrap();
     assert_eq!((sim.status, sim.steps, sim.drag), ("finished", 4_000, true));
     assert_eq!((sim.tip_before_switch.len(), sim.energy_monotone.len()), (2, 2));

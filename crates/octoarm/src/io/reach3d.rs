@@ -1,6 +1,6 @@
-//! The files of a 3D reach: `summary.json`, `shapes.npz` of the simulation (as a 3D
-//! simulation writes it; not with `--statics-only`) and (feature `figures`) the optimal
-//! arm of each target in three views, `arm3d-target1.svg`/`.png`, ….
+//! The files of a 3D reach: `summary.json`; `shapes.npz`, `viewer.html` and `motion.gif` of
+//! the simulation (as a 3D simulation writes them; not with `--statics-only`); and (feature
+//! `figures`) the optimal arm of each target in three views, `arm3d-target1.svg`/`.png`, ….
 
 use super::write_spatial_shapes;
 use crate::Error;
@@ -19,8 +19,18 @@ pub fn write_reach3d(
 ) -> Result<(SpatialReachSummary, Vec<PathBuf>), Error> {
     let report = reach3d(scenario, options, observer)?;
     let mut files = vec![super::write_json(out_dir, "summary.json", &report.summary)?];
-    if let Some(recording) = &report.recording {
-        files.push(write_spatial_shapes(out_dir, "shapes.npz", &scenario.arm, recording)?);
+    if let Some(simulation) = &report.simulation {
+        files.push(write_spatial_shapes(
+            out_dir,
+            "shapes.npz",
+            &scenario.arm,
+            &simulation.recording,
+        )?);
+        files.extend(super::viewer::spatial::write_spatial_viewer(
+            out_dir,
+            simulation,
+            &report.summary.solutions,
+        )?);
     }
     #[cfg(feature = "figures")]
     {

@@ -134,8 +134,8 @@ pub struct SpatialReachReport {
     pub solutions: Vec<SpatialSolution>,
     /// The arm's stored energy.
     pub energy: SpatialEnergy,
-    /// What the simulation recorded (none with `--statics-only`).
-    pub recording: Option<SpatialRecording>,
+    /// The simulation of the optima, with its recording (none with `--statics-only`).
+    pub simulation: Option<SpatialSimulationReport>,
 }
 
 /// Optimises every target of `scenario` in turn and (unless `options.statics_only`)
@@ -201,15 +201,15 @@ pub fn reach3d(
         "optimised {} targets on the 3D arm's statics ({converged} converged)",
         summaries.len()
     );
-    let (status, simulation, recording) = if options.statics_only {
+    let (status, simulation, simulated) = if options.statics_only {
         (format!("{optimised}; no simulation (--statics-only)"), None, None)
     } else {
-        let (sim, recording) = simulate(scenario, &energy, &solutions, options, observer)?;
+        let (sim, report) = simulate(scenario, &energy, &solutions, options, observer)?;
         let status = match sim.status {
             "finished" => format!("{optimised}; simulated to t = {} s", sim.time_reached),
             other => format!("{optimised}; simulation {other} at t = {:.4} s", sim.time_reached),
         };
-        (status, Some(sim), Some(recording))
+        (status, Some(sim), Some(report))
     };
     let o = &scenario.optimizer;
     let sim = &scenario.dynamics.simulation;
@@ -247,7 +247,7 @@ pub fn reach3d(
             ]),
         },
     };
-    Ok(SpatialReachReport { summary, solutions, energy, recording })
+    Ok(SpatialReachReport { summary, solutions, energy, simulation: simulated })
 }
 
 /// The schedule of the optima: target `k`'s activations from `switch_times[k]`, ramped in
@@ -290,9 +290,9 @@ fn simulate(
     solutions: &[SpatialSolution],
     options: &RunOptions,
     observer: &mut dyn Observer,
-) -> Result<(SpatialReachSimulationSummary, SpatialRecording), Error> {
+) -> Result<(SpatialReachSimulationSummary, SpatialSimulationReport), Error> {
     let (schedule, offset) = schedule(scenario, energy, solutions)?;
-    let SpatialSimulationReport { summary: s, recording, .. } = simulate_spatial(
+    let report = simulate_spatial(
         energy,
         scenario.preset,
         schedule,
@@ -301,6 +301,7 @@ fn simulate(
         options,
         observer,
     )?;
+    let (s, recording) = (&report.summary, &report.recording);
     let distance = |a: [f64; 3], b: [f64; 3]| {
         ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
     };
@@ -318,7 +319,7 @@ fn simulate(
         .zip(&ends)
         .zip(&static_tips)
         .map(|((&from, &to), &tip)| {
-            settling_time(&recording, from, to + half_step, |p| distance(p, tip) <= SETTLED)
+            settling_time(recording, from, to + half_step, |p| distance(p, tip) <= SETTLED)
         })
         .collect();
     let summary = SpatialReachSimulationSummary {
@@ -347,9 +348,9 @@ fn simulate(
         max_relative_energy_rise: s.max_relative_energy_rise[offset..].to_vec(),
         damping_rates: s.damping_rates,
         drag: s.drag,
-        failure: s.failure,
+        failure: s.failure.clone(),
     };
-    Ok((summary, recording))
+    Ok((summary, report))
 }
 
 /// Time after `from` (s) from which every recorded tip up to `to` (s) is `settled`, s;
