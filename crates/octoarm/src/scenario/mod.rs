@@ -350,17 +350,24 @@ impl StaticsScenario {
     /// `[arm] dimension = 3` is read as a spatial scenario, any other as a planar one.
     pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
         let table = parse_table(text, path)?;
-        let dimension = table
-            .get("arm")
-            .and_then(|arm| arm.as_table())
-            .and_then(|arm| arm.get("dimension"))
-            .and_then(|d| d.as_integer());
-        if dimension == Some(3) {
+        if dimension_and_kind(&table).0 == Some(3) {
             spatial::from_table(&table, path).map(Self::Spatial)
         } else {
             Scenario::from_table(&table, path).map(Self::Planar)
         }
     }
+}
+
+/// `[arm] dimension` and `[task] kind` of a parsed scenario, where given: what decides
+/// which reader a file goes to.
+fn dimension_and_kind(table: &toml::Table) -> (Option<i64>, Option<&str>) {
+    let entry = |section: &str, key: &str| {
+        table.get(section).and_then(|s| s.as_table()).and_then(|s| s.get(key))
+    };
+    (
+        entry("arm", "dimension").and_then(|d| d.as_integer()),
+        entry("task", "kind").and_then(|k| k.as_str()),
+    )
 }
 
 fn parse_table(text: &str, path: &Path) -> Result<toml::Table, ScenarioError> {

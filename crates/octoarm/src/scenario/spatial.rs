@@ -236,17 +236,7 @@ impl SpatialReachScenario {
     /// otherwise.
     pub fn parse_if_spatial(text: &str, path: &Path) -> Result<Option<Self>, ScenarioError> {
         let table = super::parse_table(text, path)?;
-        let dimension = table
-            .get("arm")
-            .and_then(|arm| arm.as_table())
-            .and_then(|arm| arm.get("dimension"))
-            .and_then(|d| d.as_integer());
-        let kind = table
-            .get("task")
-            .and_then(|task| task.as_table())
-            .and_then(|task| task.get("kind"))
-            .and_then(|k| k.as_str());
-        if dimension == Some(3) && kind == Some("reach") {
+        if super::dimension_and_kind(&table) == (Some(3), Some("reach")) {
             reach_from_table(&table, path).map(Some)
         } else {
             Ok(None)
@@ -331,17 +321,7 @@ impl SpatialWorkspaceScenario {
     /// `[arm] dimension` is 3 and its `[task] kind` is `"workspace"`; `None` otherwise.
     pub fn parse_if_spatial(text: &str, path: &Path) -> Result<Option<Self>, ScenarioError> {
         let table = super::parse_table(text, path)?;
-        let dimension = table
-            .get("arm")
-            .and_then(|arm| arm.as_table())
-            .and_then(|arm| arm.get("dimension"))
-            .and_then(|d| d.as_integer());
-        let kind = table
-            .get("task")
-            .and_then(|task| task.as_table())
-            .and_then(|task| task.get("kind"))
-            .and_then(|k| k.as_str());
-        if dimension == Some(3) && kind == Some("workspace") {
+        if super::dimension_and_kind(&table) == (Some(3), Some("workspace")) {
             workspace_from_table(&table, path).map(Some)
         } else {
             Ok(None)
