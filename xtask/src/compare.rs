@@ -322,7 +322,8 @@ fn run_spatial_cli(args: BenchCompareArgs) -> Result<(), Error> {
     let (out, python) = out_and_python(&args)?;
     let n = args.elements;
     let steps = (args.final_time / args.dt).round() as u64;
-    let rate = 6.0;
+    // The default damping, mass-proportional on both velocities: compare3d.py's damper.
+    let damping = octoarm::dynamics_sim::spatial::SpatialDamping::default();
     let energy = spatial_energy(n)?;
     let load_before = load_average();
     let t0 = Instant::now();
@@ -330,14 +331,14 @@ fn run_spatial_cli(args: BenchCompareArgs) -> Result<(), Error> {
     println!("optimised COOMM's journal reach in {:.3} s", t0.elapsed().as_secs_f64());
     let mut ours = Vec::new();
     for c in &cases {
-        let r = run_ours_spatial(&energy, c, args.dt, steps, rate, false)?;
+        let r = run_ours_spatial(&energy, c, args.dt, steps, damping, false)?;
         println!(
             "  ours {:<32} {:8.2} µs/step  tip {:.6?} m",
             c.name, r.us_per_step, r.tip_position_m
         );
         ours.push(r);
     }
-    let ours_drag = run_ours_spatial(&energy, &cases[0], args.dt, steps, rate, true)?;
+    let ours_drag = run_ours_spatial(&energy, &cases[0], args.dt, steps, damping, true)?;
     println!(
         "  ours {:<32} {:8.2} µs/step  tip {:.6?} m (COOMM's drag)",
         cases[0].name, ours_drag.us_per_step, ours_drag.tip_position_m
@@ -378,7 +379,8 @@ fn run_spatial_cli(args: BenchCompareArgs) -> Result<(), Error> {
         "time_step_s": args.dt,
         "final_time_s": args.final_time,
         "steps": steps,
-        "damping": "mass-proportional, 6 1/s on the translational and the angular velocity (both sides)",
+        "damping": "mass-proportional on the translational and the angular velocity (both sides)",
+        "damping_rates_per_s": [damping.translational, damping.bending, damping.twist],
         "threads": "one each: our simulation is single-threaded; PyElastica with NUMBA/OMP/MKL/OPENBLAS_NUM_THREADS=1",
         "initial_state": "straight along +x, at rest",
         "load_average_1min_before_and_after": [load_before, load_average()],

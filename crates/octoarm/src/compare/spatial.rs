@@ -196,22 +196,21 @@ pub fn case_activations(energy: &SpatialEnergy, case: &SpatialCase) -> Result<Ac
         .map_err(|e| Error::Compare(format!("case {:?}: {e}", case.name)))
 }
 
-/// Runs our spatial simulator on `case` for `steps` steps of `dt` (s), mass-proportional
-/// damping at `rate` (s⁻¹) on both velocities, COOMM's drag if `drag`; and solves the
-/// statics of the same activations.
+/// Runs our spatial simulator on `case` for `steps` steps of `dt` (s) with `damping`,
+/// COOMM's drag if `drag`; and solves the statics of the same activations.
 pub fn run_ours_spatial(
     energy: &SpatialEnergy,
     case: &SpatialCase,
     dt: f64,
     steps: u64,
-    rate: f64,
+    damping: SpatialDamping,
     drag: bool,
 ) -> Result<SpatialOursRun, Error> {
     let act = case_activations(energy, case)?;
     let static_tip = statics_solver::spatial::solve_spatial(energy, &act)?.tip().position;
     let params = SpatialParameters {
         time_step: dt,
-        damping: SpatialDamping::mass_proportional(rate),
+        damping,
         drag: drag.then_some(Drag::COOMM),
         ..SpatialParameters::default()
     };
