@@ -12,25 +12,26 @@
 //! `λ_r,j = g_r,j + λ_r,j+1`, `λ_θ,j = g_θ,j + λ_θ,j+1 + (r_{j+1} − r_j) × λ_r,j+1`
 //! (the discrete transversality condition and costate equation, Appendix B in 3D).
 
-use super::reach::TipGradient;
+use super::task::NodeGradient;
 use nalgebra::{Vector3, Vector6};
 use rod_kinematics::spatial::rotation::{exp_quaternion, hat, right_jacobian};
 use rod_kinematics::spatial::{SpatialPose, SpatialStrain};
 
 /// `∂T/∂w_j` (ν then κ) for every element of the arm with `strains` and `poses`
-/// (N + 1), element length `element_length` (m), for a cost of the tip pose only whose
-/// gradient is `tip`.
+/// (N + 1), element length `element_length` (m), for a cost whose gradient at node `i`
+/// is `nodes[i]` (N + 1 entries; the base's is unused: the base is clamped).
 pub fn strain_gradient(
     element_length: f64,
     strains: &[SpatialStrain],
     poses: &[SpatialPose],
-    tip: &TipGradient,
+    nodes: &[NodeGradient],
 ) -> Vec<Vector6<f64>> {
     let l = element_length;
     let n = strains.len();
+    assert_eq!(nodes.len(), n + 1, "strain_gradient: one node gradient per node");
     let mut out = vec![Vector6::zeros(); n];
-    let lambda_r = tip.position;
-    let mut lambda_theta = tip.rotation;
+    let mut lambda_r = nodes[n].position;
+    let mut lambda_theta = nodes[n].rotation;
     for j in (0..n).rev() {
         let w = &strains[j];
         let half = w.kappa * (0.5 * l);
@@ -45,6 +46,8 @@ pub fn strain_gradient(
         let y_kappa = y_c + y_r;
         out[j] = Vector6::new(y_nu.x, y_nu.y, y_nu.z, y_kappa.x, y_kappa.y, y_kappa.z);
         lambda_theta += (poses[j + 1].position - poses[j].position).cross(&lambda_r);
+        lambda_theta += nodes[j].rotation;
+        lambda_r += nodes[j].position;
     }
     out
 }

@@ -1,13 +1,15 @@
 //! The paper's Algorithm 1 in 3D: solve the statics, sweep the kinematics forward and the
-//! costate backward, step `α ← Π_[0,u](α − η ∇_L J)`.
+//! costate backward, step `α ← Π_[0,u](α − η ∇_L J)`; a raised
+//! [`crate::OptimizerOptions::cancel`] stops it before the next iteration.
 
 use super::optimizer::{SpatialOptimizeError, SpatialSolution, solution, spatial_kkt_residual};
 use super::problem::SpatialProblem;
+use super::task::SpatialTask;
 use crate::optimizer::{Method, OptimizerOptions};
 use muscle_energy::Activations;
 
-pub(super) fn run(
-    problem: &SpatialProblem,
+pub(super) fn run<T: SpatialTask>(
+    problem: &SpatialProblem<T>,
     options: &OptimizerOptions,
     start: &Activations,
 ) -> Result<SpatialSolution, SpatialOptimizeError> {
@@ -19,6 +21,9 @@ pub(super) fn run(
     while kkt(eval.activations.as_slice(), &eval.gradient) > options.tolerance
         && iterations < options.max_iterations
     {
+        if options.cancelled() {
+            return Err(SpatialOptimizeError::Cancelled);
+        }
         let next: Vec<f64> = eval
             .activations
             .as_slice()

@@ -1,4 +1,4 @@
-//! `∇²J(α)` of the 3D reach as an operator, for the Newton method.
+//! `∇²J(α)` of a 3D task as an operator, for the Newton method.
 //!
 //! With `g_a = ℓ α_a + S_a · y` per element (`S = ∂w/∂α = −Q⁻¹ B`, `B_a = ∂W_a/∂w`,
 //! `y = ∂T/∂w`), differentiating along the equilibrium gives
@@ -9,7 +9,11 @@
 //!   exactly by the tangent-linear of the costate sweep ([`super::adjoint`]): a forward
 //!   sweep of the pose variations (`δθ̄_j = δθ_j + ½ℓ Q̄_jᵀ J_r(½ℓκ_j) δκ_j`,
 //!   `δr_{j+1} = δr_j + δθ̄_j × (r_{j+1} − r_j) + ℓ Q̄_jᵀ δν_j`,
-//!   `δθ_{j+1} = δθ_j + ℓ Q_{j+1}ᵀ J_r(ℓκ_j) δκ_j`), the tip's `δλ`, then the variation of
+//!   `δθ_{j+1} = δθ_j + ℓ Q_{j+1}ᵀ J_r(ℓκ_j) δκ_j`), each curved node's gradient
+//!   variation `δg_i = K_i (δr_i, δθ_i)` ([`super::task::NodeCurvature`]), the costate's
+//!   variation swept from the tip (`δλ_r,j = δg_r,j + δλ_r,j+1`,
+//!   `δλ_θ,j = δg_θ,j + δλ_θ,j+1 + (δr_{j+1} − δr_j) × λ_r,j+1 + (r_{j+1} − r_j) × δλ_r,j+1`),
+//!   then the variation of
 //!   each element's costate products, with the frames' turns and the derivative of
 //!   `J_r(φ)ᵀ b` in `φ` ([`left_jacobian_derivative`]) taken at the base point: O(N), no
 //!   trigonometry per product.
@@ -18,12 +22,12 @@
 //!   `Q_a = ∂²W_a/∂w²` the group's own stiffness (from differentiating `Q S = −B` once
 //!   more); the third derivative `∂Q/∂w[z]` in closed form (`third_derivative`).
 //!
-//! The task's stiff directions (the tip position, weight `μ_tip`, and the tip frame,
-//! `μ_Q`) are also kept as rows `G` (`GᵀG` their Gauss–Newton part) for the
-//! preconditioner of the Newton solves.
+//! The task's stiff directions ([`super::task::SpatialCurvatureRow`]: for the reach the
+//! tip position, weight `μ_tip`, and the tip frame, `μ_Q`) are also kept as rows `G`
+//! (`GᵀG` their Gauss–Newton part) for the preconditioner of the Newton solves.
 
 use super::problem::{SpatialEvaluation, SpatialProblem};
-use super::reach::TipGradient;
+use super::task::{NodeCurvature, NodeGradient, SpatialCurvatureRow, SpatialTask};
 use muscle_energy::spatial::{FibreGeometry, FibreLaw, SpatialElement, TransverseLaw, symmetric};
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use rod_kinematics::spatial::SpatialStrain;
@@ -42,12 +46,8 @@ pub struct SpatialHessian {
     elements: Vec<ElementTangent>,
     /// Node positions `r_i`, m (N + 1).
     positions: Vec<Vector3<f64>>,
-    /// `λ_r = ∂T/∂r_N` and `∂T/∂θ_N`.
-    tip: TipGradient,
-    /// `μ_tip`, 1/m: `δλ_r = μ_tip δr_N`.
-    mu_tip: f64,
-    /// `∂(∂T/∂θ_N)/∂θ_N`.
-    rotation_jacobian: Matrix3<f64>,
+    /// The curved nodes' blocks `K_i`.
+    curvature: Vec<NodeCurvature>,
     /// `D_j`, element-major `G × G` blocks.
     blocks: Vec<f64>,
     /// The task's stiff rows `G` (row-major, `K × G N`).
@@ -66,7 +66,8 @@ struct ElementTangent {
     full_jacobian: Matrix3<f64>,
     /// `ν_j`.
     nu: Vector3<f64>,
-    /// `a = Q̄_j λ_r`, `λ_θ,j+1`.
+    /// `λ_r,j+1`, `a = Q̄_j λ_r,j+1`, `λ_θ,j+1`.
+    lambda_r: Vector3<f64>,
     a: Vector3<f64>,
     lambda_theta: Vector3<f64>,
     /// `∂(J_r(φ)ᵀ b)/∂φ` at `φ = ½ℓκ_j`, `b = ν_j × a`; and at `ℓκ_j`, `b = Q_{j+1} λ_θ,j+1`.
@@ -243,30 +244,40 @@ impl SpatialHessian {
                 + e.mid * d_nu * l;
             d_theta[j + 1] = d_theta[j] + e.next * (e.full_jacobian * d_kappa) * l;
         }
-        let lambda_r = self.tip.position;
-        let d_lambda_r = d_r[n] * self.mu_tip;
-        let d_g_theta = self.rotation_jacobian * d_theta[n];
-        let r_tip = self.positions[n];
-        let dy: Vec<Vector6<f64>> = (0..n)
-            .map(|j| {
-                let e = &self.elements[j];
-                let (d_nu, d_kappa) = (dw[j].fixed_rows::<3>(0), dw[j].fixed_rows::<3>(3));
-                let d_a = e.mid.transpose() * (d_lambda_r - d_mid[j].cross(&lambda_r));
-                let y_nu = d_a * l;
-                let d_b = d_nu.cross(&e.a) + e.nu.cross(&d_a);
-                let y_c = (e.half_jacobian.transpose() * d_b
-                    + e.half_derivative * d_kappa * (0.5 * l))
-                    * (0.5 * l * l);
-                let d_lambda_theta = d_g_theta
-                    + (d_r[n] - d_r[j + 1]).cross(&lambda_r)
-                    + (r_tip - self.positions[j + 1]).cross(&d_lambda_r);
-                let d_c =
-                    e.next.transpose() * (d_lambda_theta - d_theta[j + 1].cross(&e.lambda_theta));
-                let y_r = (e.full_jacobian.transpose() * d_c + e.full_derivative * d_kappa * l) * l;
-                let y_kappa = y_c + y_r;
-                Vector6::new(y_nu.x, y_nu.y, y_nu.z, y_kappa.x, y_kappa.y, y_kappa.z)
-            })
-            .collect();
+        let mut d_g = vec![Vector6::zeros(); n + 1];
+        for c in &self.curvature {
+            let i = c.node;
+            let dq = Vector6::new(
+                d_r[i].x,
+                d_r[i].y,
+                d_r[i].z,
+                d_theta[i].x,
+                d_theta[i].y,
+                d_theta[i].z,
+            );
+            d_g[i] += c.matrix * dq;
+        }
+        // Backward: the costate's variation δλ_{j+1} and each element's products.
+        let mut d_lambda_r: Vector3<f64> = d_g[n].fixed_rows::<3>(0).into_owned();
+        let mut d_lambda_theta: Vector3<f64> = d_g[n].fixed_rows::<3>(3).into_owned();
+        let mut dy = vec![Vector6::zeros(); n];
+        for j in (0..n).rev() {
+            let e = &self.elements[j];
+            let (d_nu, d_kappa) = (dw[j].fixed_rows::<3>(0), dw[j].fixed_rows::<3>(3));
+            let d_a = e.mid.transpose() * (d_lambda_r - d_mid[j].cross(&e.lambda_r));
+            let y_nu = d_a * l;
+            let d_b = d_nu.cross(&e.a) + e.nu.cross(&d_a);
+            let y_c = (e.half_jacobian.transpose() * d_b + e.half_derivative * d_kappa * (0.5 * l))
+                * (0.5 * l * l);
+            let d_c = e.next.transpose() * (d_lambda_theta - d_theta[j + 1].cross(&e.lambda_theta));
+            let y_r = (e.full_jacobian.transpose() * d_c + e.full_derivative * d_kappa * l) * l;
+            let y_kappa = y_c + y_r;
+            dy[j] = Vector6::new(y_nu.x, y_nu.y, y_nu.z, y_kappa.x, y_kappa.y, y_kappa.z);
+            d_lambda_theta += (d_r[j + 1] - d_r[j]).cross(&e.lambda_r)
+                + (self.positions[j + 1] - self.positions[j]).cross(&d_lambda_r)
+                + d_g[j].fixed_rows::<3>(3);
+            d_lambda_r += d_g[j].fixed_rows::<3>(0);
+        }
         for (j, y) in dy.iter().enumerate() {
             let x = &v[j * gn..(j + 1) * gn];
             for g in 0..gn {
@@ -286,7 +297,7 @@ impl SpatialHessian {
     }
 }
 
-impl SpatialProblem {
+impl<T: SpatialTask> SpatialProblem<T> {
     /// `∇²J` at `eval` as an operator (see the module docs for how each part is formed).
     pub fn hessian(&self, eval: &SpatialEvaluation) -> SpatialHessian {
         let (gn, n, l) = (self.groups(), self.elements(), self.element_length());
@@ -314,60 +325,62 @@ impl SpatialProblem {
                 }
             }
         }
-        let mut directions: Vec<TipGradient> = Vec::new();
-        let root = self.task().mu_tip.sqrt();
-        for k in 0..3 {
-            directions.push(TipGradient { position: Vector3::ith(k, root), ..Default::default() });
-        }
-        if let Some(o) = &self.task().orientation {
-            let root = (2.0 * o.mu_q).sqrt();
-            for k in 0..3 {
-                directions
-                    .push(TipGradient { rotation: Vector3::ith(k, root), ..Default::default() });
-            }
-        }
-        let tip_pose = eq.tip();
-        let tip = self.task().gradient(&tip_pose);
+        let arm = self.energy().arm();
+        let mut nodes = vec![NodeGradient::default(); n + 1];
+        self.task().add_gradient(arm, &eq.poses, &mut nodes);
+        let mut curvature = Vec::new();
+        self.task().add_curvature(arm, &eq.poses, &mut curvature);
+        let mut directions: Vec<SpatialCurvatureRow> = Vec::new();
+        self.task().add_rows(arm, &eq.poses, &mut directions);
         let positions: Vec<Vector3<f64>> = eq.poses.iter().map(|p| p.position).collect();
-        let mut elements = Vec::with_capacity(n);
-        let mut lambda_theta = tip.rotation;
-        let mut thetas = vec![Vector3::zeros(); n];
+        // λ_{j+1} for every element j, swept from the tip (see super::adjoint).
+        let mut lambdas = vec![(Vector3::zeros(), Vector3::zeros()); n];
+        let (mut lambda_r, mut lambda_theta) = (nodes[n].position, nodes[n].rotation);
         for j in (0..n).rev() {
-            thetas[j] = lambda_theta;
-            lambda_theta += (positions[j + 1] - positions[j]).cross(&tip.position);
+            lambdas[j] = (lambda_r, lambda_theta);
+            lambda_theta += (positions[j + 1] - positions[j]).cross(&lambda_r);
+            lambda_theta += nodes[j].rotation;
+            lambda_r += nodes[j].position;
         }
+        let mut elements = Vec::with_capacity(n);
         for (j, w) in eq.strains.iter().enumerate() {
             let half = w.kappa * (0.5 * l);
             let full = w.kappa * l;
             let mid =
                 (eq.poses[j].orientation * exp_quaternion(&half)).to_rotation_matrix().into_inner();
             let next = eq.poses[j + 1].orientation.to_rotation_matrix().into_inner();
-            let a = mid.transpose() * tip.position;
-            let c = next.transpose() * thetas[j];
+            let (lambda_r, lambda_theta) = lambdas[j];
+            let a = mid.transpose() * lambda_r;
+            let c = next.transpose() * lambda_theta;
             elements.push(ElementTangent {
                 mid,
                 next,
                 half_jacobian: right_jacobian(&half),
                 full_jacobian: right_jacobian(&full),
                 nu: w.nu,
+                lambda_r,
                 a,
-                lambda_theta: thetas[j],
+                lambda_theta,
                 half_derivative: left_jacobian_derivative(&half, &w.nu.cross(&a)),
                 full_derivative: left_jacobian_derivative(&full, &c),
             });
         }
-        // The rows are costate sweeps seeded with each direction, from the element
-        // matrices above (the lever of node j + 1 to the tip carries a tip force into a
-        // couple): ∂T/∂ν_j = ℓ Q̄_j λ_r, ∂T/∂κ_j = ½ℓ² J_r(½ℓκ)ᵀ (ν × Q̄_j λ_r)
-        // + ℓ J_r(ℓκ)ᵀ Q_{j+1} (λ_θ + (r_N − r_{j+1}) × λ_r).
+        // The rows are costate sweeps seeded with each row's direction at its node, from
+        // the element matrices above (the lever of node j + 1 to the row's node carries a
+        // force there into a couple): for j < i, ∂/∂ν_j = ℓ Q̄_j c_r,
+        // ∂/∂κ_j = ½ℓ² J_r(½ℓκ)ᵀ (ν × Q̄_j c_r) + ℓ J_r(ℓκ)ᵀ Q_{j+1} (c_θ + (r_i − r_{j+1}) × c_r).
         let mut rows = vec![0.0; directions.len() * gn * n];
         for (k, d) in directions.iter().enumerate() {
-            for (j, e) in elements.iter().enumerate() {
-                let a = e.mid.transpose() * d.position;
+            let (c_r, c_theta) = (
+                d.direction.fixed_rows::<3>(0).into_owned(),
+                d.direction.fixed_rows::<3>(3).into_owned(),
+            );
+            for (j, e) in elements.iter().enumerate().take(d.node) {
+                let a = e.mid.transpose() * c_r;
                 let y_nu = a * l;
-                let lever = (positions[n] - positions[j + 1]).cross(&d.position);
+                let lever = (positions[d.node] - positions[j + 1]).cross(&c_r);
                 let y_kappa = e.half_jacobian.transpose() * e.nu.cross(&a) * (0.5 * l * l)
-                    + e.full_jacobian.transpose() * (e.next.transpose() * (d.rotation + lever)) * l;
+                    + e.full_jacobian.transpose() * (e.next.transpose() * (c_theta + lever)) * l;
                 let y = Vector6::new(y_nu.x, y_nu.y, y_nu.z, y_kappa.x, y_kappa.y, y_kappa.z);
                 for g in 0..gn {
                     rows[(k * n + j) * gn + g] = s.get(j, g).dot(&y);
@@ -380,9 +393,7 @@ impl SpatialProblem {
             columns: (0..n).flat_map(|j| (0..gn).map(move |g| s.get(j, g))).collect(),
             elements,
             positions,
-            tip,
-            mu_tip: self.task().mu_tip,
-            rotation_jacobian: self.task().rotation_gradient_jacobian(&tip_pose),
+            curvature,
             blocks,
             rows,
             row_count: directions.len(),

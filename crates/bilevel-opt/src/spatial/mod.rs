@@ -1,10 +1,10 @@
 //! The upper level for the arm in 3D: optimal activations of the 3D arm's muscle groups
 //! (docs/model.md, "The 3D upper level").
 //!
-//! - Problem ([`SpatialProblem`]): `J(α) = ½ Σ_j ℓ Σ_g α_gj² + T(r_N, Q_N)` over
+//! - Problem ([`SpatialProblem`]): `J(α) = ½ Σ_j ℓ Σ_g α_gj² + T(q_0, …, q_N)` over
 //!   `0 ≤ α ≤ 1` (G = 7 groups × N for `coomm`, 5 × N for `cdc2021`; a group can be held
-//!   at 0), with the reach [`SpatialReach`]: `T = ½ μ_tip |r_N − r*|²`, optionally
-//!   `+ μ_Q (3 − tr(Q_N Q*ᵀ))`.
+//!   at 0), with a node-wise task `T = Σ_i T_i(r_i, Q_i)` ([`SpatialTask`]): the reach
+//!   [`SpatialReach`], `T = ½ μ_tip |r_N − r*|²`, optionally `+ μ_Q (3 − tr(Q_N Q*ᵀ))`.
 //! - Lower level: the pointwise 3D statics `P(w_j; α_j) = 0` (statics_solver::spatial)
 //!   and `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j`.
 //! - Gradient ([`adjoint`]): the discrete costate in position and orientation, swept from
@@ -23,6 +23,7 @@ pub mod newton;
 pub mod optimizer;
 pub mod problem;
 pub mod reach;
+pub mod task;
 
 pub use hessian::SpatialHessian;
 pub use optimizer::{
@@ -30,4 +31,5 @@ pub use optimizer::{
     spatial_kkt_residual,
 };
 pub use problem::{SpatialEvaluation, SpatialProblem, SpatialProblemError};
-pub use reach::{SpatialReach, TipGradient, TipOrientation};
+pub use reach::{SpatialReach, TipOrientation};
+pub use task::{NodeCurvature, NodeGradient, SpatialCurvatureRow, SpatialTask};

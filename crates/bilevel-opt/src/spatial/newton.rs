@@ -1,4 +1,4 @@
-//! Projected Newton for the 3D reach, the default method.
+//! Projected Newton for a 3D task, the default method.
 //!
 //! Each iteration: the binding variables (at a bound with the gradient pushing outward, and
 //! every variable of a group held at 0) stay; the others take the Newton step of the
@@ -9,13 +9,16 @@
 //! the model's fall, after up to [`CORRECTIONS`] second-order corrections (Newton steps
 //! from the trial on the same free set); `ν` follows Nielsen's gain-ratio rule (falling
 //! by up to 10× per step), and
-//! rises past any negative curvature CG meets. The task's weights are first solved at
-//! 1e-3, 1e-2, 1e-1 of their value (continuation, each stage to a KKT residual of 1e-3):
-//! with the full `μ_tip` the fast basin around the optimum is tiny.
+//! rises past any negative curvature CG meets. The task's relaxations
+//! ([`SpatialTask::relaxations`], e.g. the reach's weights at 1e-3, 1e-2, 1e-1 of their
+//! value) are solved first, each to the task's relaxation tolerance and warm-starting the
+//! next (continuation). A raised [`OptimizerOptions::cancel`] stops the iterations and
+//! returns [`SpatialOptimizeError::Cancelled`].
 
 use super::hessian::SpatialHessian;
 use super::optimizer::{SpatialOptimizeError, SpatialSolution, solution, spatial_kkt_residual};
 use super::problem::{SpatialEvaluation, SpatialProblem};
+use super::task::SpatialTask;
 use crate::optimizer::{Method, OptimizerOptions};
 use muscle_energy::Activations;
 use nalgebra::{DMatrix, DVector};
@@ -30,25 +33,22 @@ const ACCEPT: f64 = 1e-4;
 const DAMPING_FALL: f64 = 0.1;
 /// Second-order corrections tried on a rejected trial.
 const CORRECTIONS: usize = 2;
-/// KKT tolerance of the continuation stages.
-const STAGE_TOLERANCE: f64 = 1e-3;
-/// Task weight factors of the continuation stages.
-const STAGES: [f64; 3] = [1e-3, 1e-2, 1e-1];
 /// Re-solves after fixing the variables a step carries out of bounds.
 const FIXING_ROUNDS: usize = 8;
 /// CG's relative residual: tightest (near the optimum) and loosest.
 const CG_TIGHTEST: f64 = 1e-6;
 const CG_LOOSEST: f64 = 1e-2;
 
-pub(super) fn run(
-    problem: &SpatialProblem,
+pub(super) fn run<T: SpatialTask>(
+    problem: &SpatialProblem<T>,
     options: &OptimizerOptions,
     start: &Activations,
 ) -> Result<SpatialSolution, SpatialOptimizeError> {
     let (mut iterations, mut evaluations) = (0, 1);
     let mut reached: Option<SpatialEvaluation> = None;
-    for factor in STAGES {
-        let relaxed = problem.scaled(factor);
+    let stage_tolerance = problem.task().relaxation_tolerance();
+    for task in problem.task().relaxations() {
+        let relaxed = problem.with_task(task);
         let eval = match reached.take() {
             Some(e) => relaxed.reevaluate(e),
             None => match relaxed.evaluate(start) {
@@ -56,8 +56,8 @@ pub(super) fn run(
                 Err(_) => break,
             },
         };
-        let tol = options.tolerance.max(STAGE_TOLERANCE);
-        let stage = minimise(&relaxed, eval, tol, options.max_iterations);
+        let tol = options.tolerance.max(stage_tolerance);
+        let stage = minimise(&relaxed, eval, tol, options);
         iterations += stage.iterations;
         evaluations += stage.evaluations;
         reached = Some(stage.eval);
@@ -66,7 +66,10 @@ pub(super) fn run(
         Some(e) => problem.reevaluate(e),
         None => problem.evaluate(start)?,
     };
-    let stage = minimise(problem, eval, options.tolerance, options.max_iterations);
+    let stage = minimise(problem, eval, options.tolerance, options);
+    if options.cancelled() {
+        return Err(SpatialOptimizeError::Cancelled);
+    }
     iterations += stage.iterations;
     evaluations += stage.evaluations;
     Ok(solution(
@@ -89,14 +92,15 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Newton iterations from `eval` until the KKT residual is at most `tol` or `budget`
-/// iterations are spent.
-fn minimise(
-    problem: &SpatialProblem,
+/// Newton iterations from `eval` until the KKT residual is at most `tol`,
+/// `options.max_iterations` are spent or `options.cancel` is raised.
+fn minimise<T: SpatialTask>(
+    problem: &SpatialProblem<T>,
     mut eval: SpatialEvaluation,
     tol: f64,
-    budget: usize,
+    options: &OptimizerOptions,
 ) -> Stage {
+    let budget = options.max_iterations;
     let l = problem.element_length();
     let upper = problem.upper_bounds();
     let kkt = |e: &SpatialEvaluation| {
@@ -106,7 +110,7 @@ fn minimise(
     let mut nu = 1e-6 * l;
     let mut growth = 2.0;
     let mut residual = kkt(&eval);
-    'outer: while residual > tol && iterations < budget {
+    'outer: while residual > tol && iterations < budget && !options.cancelled() {
         let h = problem.hessian(&eval);
         let forcing = residual.powf(1.5).clamp(CG_TIGHTEST, CG_LOOSEST);
         loop {
@@ -192,8 +196,8 @@ fn active_set_step<'h>(
 /// evaluation with its gain ratio (`None` if accepted at round-off) and the statics solves
 /// used.
 #[allow(clippy::too_many_arguments)]
-fn try_step(
-    problem: &SpatialProblem,
+fn try_step<T: SpatialTask>(
+    problem: &SpatialProblem<T>,
     eval: &SpatialEvaluation,
     step: &[f64],
     factor: &Factor<'_>,

@@ -5,6 +5,7 @@
 //! the planar ones: the same meaning, the same defaults.
 
 use super::problem::{SpatialEvaluation, SpatialProblem};
+use super::task::SpatialTask;
 use super::{forward_backward, newton};
 use crate::optimizer::{Method, OptimizerOptions, Report};
 use crate::problem::Cost;
@@ -30,6 +31,9 @@ pub enum SpatialOptimizeError {
     /// The starting activations do not fit the arm, or leave the bounds.
     #[error("start activations: {0}")]
     Start(String),
+    /// [`OptimizerOptions::cancel`] was raised.
+    #[error("the optimisation was cancelled")]
+    Cancelled,
 }
 
 /// The optimal activations of a 3D problem and how they were found.
@@ -65,8 +69,8 @@ pub fn spatial_kkt_residual(
 }
 
 /// The solution at `eval` after `iterations` steps and `evaluations` statics solves.
-pub(super) fn solution(
-    problem: &SpatialProblem,
+pub(super) fn solution<T: SpatialTask>(
+    problem: &SpatialProblem<T>,
     eval: SpatialEvaluation,
     method: Method,
     iterations: usize,
@@ -97,8 +101,8 @@ pub(super) fn solution(
 }
 
 /// Minimises `J` from `α = 0`.
-pub fn optimize_spatial(
-    problem: &SpatialProblem,
+pub fn optimize_spatial<T: SpatialTask>(
+    problem: &SpatialProblem<T>,
     options: &OptimizerOptions,
 ) -> Result<SpatialSolution, SpatialOptimizeError> {
     optimize_spatial_from(
@@ -109,8 +113,8 @@ pub fn optimize_spatial(
 }
 
 /// Minimises `J` from the activations `start` (within the problem's bounds).
-pub fn optimize_spatial_from(
-    problem: &SpatialProblem,
+pub fn optimize_spatial_from<T: SpatialTask>(
+    problem: &SpatialProblem<T>,
     options: &OptimizerOptions,
     start: &Activations,
 ) -> Result<SpatialSolution, SpatialOptimizeError> {

@@ -1,7 +1,8 @@
-//! The discrete 3D reach problem: activations → 3D statics → cost and exact gradient.
+//! The discrete 3D problem: activations → 3D statics → cost and exact gradient.
 
 use super::adjoint::strain_gradient;
 use super::reach::SpatialReach;
+use super::task::{NodeGradient, SpatialTask};
 use crate::problem::Cost;
 use crate::task::TaskError;
 use muscle_energy::Activations;
@@ -11,12 +12,13 @@ use statics_solver::spatial::{
     SpatialEquilibrium, SpatialSensitivity, SpatialStaticsError, solve_spatial,
 };
 
-/// `min J(α) = ½ Σ_j ℓ Σ_g α_gj² + T(r_N, Q_N)` over `0 ≤ α ≤ 1`, with the groups not in
-/// the problem's free set held at 0.
+/// `min J(α) = ½ Σ_j ℓ Σ_g α_gj² + T(q_0, …, q_N)` over `0 ≤ α ≤ 1`, with the groups not
+/// in the problem's free set held at 0; the task `T` is a [`SpatialTask`] (the reach by
+/// default).
 #[derive(Clone, Debug)]
-pub struct SpatialProblem {
+pub struct SpatialProblem<T = SpatialReach> {
     energy: SpatialEnergy,
-    task: SpatialReach,
+    task: T,
     /// Per group: whether its activations are unknowns (else fixed at 0).
     free_groups: Vec<bool>,
 }
@@ -54,9 +56,9 @@ pub struct SpatialEvaluation {
     pub strain_gradient: Vec<Vector6<f64>>,
 }
 
-impl SpatialProblem {
+impl<T: SpatialTask> SpatialProblem<T> {
     /// The problem of driving the arm of `energy` to do `task`, every group free.
-    pub fn new(energy: SpatialEnergy, task: SpatialReach) -> Result<Self, SpatialProblemError> {
+    pub fn new(energy: SpatialEnergy, task: T) -> Result<Self, SpatialProblemError> {
         task.validate(energy.arm())?;
         let free_groups = vec![true; energy.group_count()];
         Ok(Self { energy, task, free_groups })
@@ -83,9 +85,9 @@ impl SpatialProblem {
         Ok(self)
     }
 
-    /// The same problem with the task's weights scaled by `factor`.
-    pub(crate) fn scaled(&self, factor: f64) -> Self {
-        Self { task: self.task.scaled(factor), ..self.clone() }
+    /// The same problem with the task `task` (a continuation stage).
+    pub(crate) fn with_task(&self, task: T) -> Self {
+        Self { energy: self.energy.clone(), task, free_groups: self.free_groups.clone() }
     }
 
     /// The arm's stored energy.
@@ -94,7 +96,7 @@ impl SpatialProblem {
     }
 
     /// The task.
-    pub fn task(&self) -> &SpatialReach {
+    pub fn task(&self) -> &T {
         &self.task
     }
 
@@ -138,7 +140,7 @@ impl SpatialProblem {
     fn cost_at(&self, activations: &Activations, eq: &SpatialEquilibrium) -> Cost {
         let l = self.element_length();
         let activation = 0.5 * l * activations.as_slice().iter().map(|a| a * a).sum::<f64>();
-        let task = self.task.cost(&eq.tip());
+        let task = self.task.cost(self.energy.arm(), &eq.poses);
         Cost { total: activation + task, activation, task }
     }
 
@@ -167,8 +169,9 @@ impl SpatialProblem {
         sensitivity: SpatialSensitivity,
     ) -> SpatialEvaluation {
         let l = self.element_length();
-        let tip = self.task.gradient(&equilibrium.tip());
-        let strain_gradient = strain_gradient(l, &equilibrium.strains, &equilibrium.poses, &tip);
+        let mut nodes = vec![NodeGradient::default(); equilibrium.poses.len()];
+        self.task.add_gradient(self.energy.arm(), &equilibrium.poses, &mut nodes);
+        let strain_gradient = strain_gradient(l, &equilibrium.strains, &equilibrium.poses, &nodes);
         let gradient = to_activations(self.groups(), &sensitivity, &strain_gradient, |j, g| {
             l * activations.get(g, j)
         });

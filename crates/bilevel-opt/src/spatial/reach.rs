@@ -2,9 +2,14 @@
 //! COOMM's orientation term `μ_Q (3 − tr(Q_N Q*ᵀ))` (COOMM's `−μ_Q tr(Q_N Q*ᵀ)` up to the
 //! constant `3 μ_Q`, so that `T ≥ 0` and vanishes on the target).
 
+use super::task::{NodeCurvature, NodeGradient, SpatialCurvatureRow, SpatialTask};
 use crate::task::TaskError;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use rod_kinematics::spatial::{SpatialArm, SpatialPose};
+
+/// Task weight factors of the continuation stages ([`SpatialTask::relaxations`]): with
+/// the full `μ_tip` the Newton method's fast basin around the optimum is tiny.
+const STAGES: [f64; 3] = [1e-3, 1e-2, 1e-1];
 
 /// A target frame for the tip, with its weight.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,16 +30,6 @@ pub struct SpatialReach {
     pub mu_tip: f64,
     /// The orientation term, if any.
     pub orientation: Option<TipOrientation>,
-}
-
-/// The gradient of a tip cost: `∂T/∂r_N` (m⁻¹·m = dimensionless per m of J) and
-/// `∂T/∂θ_N` for the lab-frame rotation `δθ` of the tip directors (m per rad).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TipGradient {
-    /// `∂T/∂r_N`.
-    pub position: Vector3<f64>,
-    /// `∂T/∂θ_N`.
-    pub rotation: Vector3<f64>,
 }
 
 impl SpatialReach {
@@ -117,7 +112,7 @@ impl SpatialReach {
     }
 
     /// `∂T/∂(r_N, θ_N)` at the tip pose `tip`.
-    pub fn gradient(&self, tip: &SpatialPose) -> TipGradient {
+    pub fn gradient(&self, tip: &SpatialPose) -> NodeGradient {
         let position = (tip.position - self.target) * self.mu_tip;
         let rotation = match &self.orientation {
             // With Q ← Q(I − [δθ]×): δ tr(Q Q*ᵀ) = −tr([δθ]× M), M = Q*ᵀ Q, and
@@ -129,7 +124,7 @@ impl SpatialReach {
             }
             None => Vector3::zeros(),
         };
-        TipGradient { position, rotation }
+        NodeGradient { position, rotation }
     }
 
     /// `∂(∂T/∂θ_N)/∂θ_N` at `tip`: how the rotation gradient of [`Self::gradient`] moves
@@ -153,5 +148,67 @@ impl SpatialReach {
     /// Distance from the tip `tip` to the target, m.
     pub fn tip_error(&self, tip: &SpatialPose) -> f64 {
         (tip.position - self.target).norm()
+    }
+}
+
+impl SpatialTask for SpatialReach {
+    fn validate(&self, arm: &SpatialArm) -> Result<(), TaskError> {
+        SpatialReach::validate(self, arm)
+    }
+
+    fn cost(&self, _arm: &SpatialArm, poses: &[SpatialPose]) -> f64 {
+        SpatialReach::cost(self, &poses[poses.len() - 1])
+    }
+
+    fn add_gradient(
+        &self,
+        _arm: &SpatialArm,
+        poses: &[SpatialPose],
+        gradient: &mut [NodeGradient],
+    ) {
+        let n = poses.len() - 1;
+        let g = self.gradient(&poses[n]);
+        gradient[n].position += g.position;
+        gradient[n].rotation += g.rotation;
+    }
+
+    /// `diag(μ_tip I, ∂(∂T/∂θ_N)/∂θ_N)` at the tip.
+    fn add_curvature(
+        &self,
+        _arm: &SpatialArm,
+        poses: &[SpatialPose],
+        blocks: &mut Vec<NodeCurvature>,
+    ) {
+        let n = poses.len() - 1;
+        let mut matrix = Matrix6::zeros();
+        matrix.fixed_view_mut::<3, 3>(0, 0).fill_diagonal(self.mu_tip);
+        matrix.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.rotation_gradient_jacobian(&poses[n]));
+        blocks.push(NodeCurvature { node: n, matrix });
+    }
+
+    /// `√μ_tip` along each lab axis of the tip position and, with the orientation term,
+    /// `√(2 μ_Q)` along each axis of its turn (the term's curvature at the target frame).
+    fn add_rows(
+        &self,
+        _arm: &SpatialArm,
+        poses: &[SpatialPose],
+        rows: &mut Vec<SpatialCurvatureRow>,
+    ) {
+        let node = poses.len() - 1;
+        let root = self.mu_tip.sqrt();
+        for k in 0..3 {
+            rows.push(SpatialCurvatureRow { node, direction: Vector6::ith(k, root) });
+        }
+        if let Some(o) = &self.orientation {
+            let root = (2.0 * o.mu_q).sqrt();
+            for k in 0..3 {
+                rows.push(SpatialCurvatureRow { node, direction: Vector6::ith(3 + k, root) });
+            }
+        }
+    }
+
+    /// Both weights scaled by 1e-3, 1e-2, 1e-1.
+    fn relaxations(&self) -> Vec<Self> {
+        STAGES.iter().map(|&f| self.scaled(f)).collect()
     }
 }
