@@ -21,9 +21,11 @@ pub mod geometry;
 pub mod kinematics;
 pub mod rotation;
 pub mod sensitivity;
+pub mod shapes;
 pub mod types;
 
 pub use geometry::{SpatialArm, SpatialSection};
 pub use kinematics::{integrate, integrate_into, midpoint_frames, strains_from_poses};
 pub use sensitivity::{node_jacobian, tip_jacobian};
+pub use shapes::{Cylinder, CylinderError};
 pub use types::{SpatialPose, SpatialStrain};
