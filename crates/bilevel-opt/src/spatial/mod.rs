@@ -18,6 +18,7 @@
 
 pub mod adjoint;
 mod forward_backward;
+pub mod grasp;
 pub mod hessian;
 pub mod newton;
 pub mod optimizer;
@@ -25,6 +26,7 @@ pub mod problem;
 pub mod reach;
 pub mod task;
 
+pub use grasp::{Cylinder, SpatialGrasp, SpatialGraspDiagnostics};
 pub use hessian::SpatialHessian;
 pub use optimizer::{
     SpatialOptimizeError, SpatialSolution, optimize_spatial, optimize_spatial_from,
