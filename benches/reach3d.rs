@@ -5,8 +5,13 @@
 //! Hessian-vector product. With `REACH3D_FORWARD_BACKWARD=1` it first runs the paper's
 //! forward–backward sweep once (COOMM's η = 1e-8, up to 100,000 iterations, from α = 0)
 //! and prints its iterations, time and distance from the Newton optimum's J.
+//!
+//! `grasp3d/single-shot/coomm`: COOMM's grasp (cylinder centre (0.06, −0.05, 0.02) m, axis
+//! ẑ, radius 0.02 m, length 0.4 m) with `SpatialGrasp`'s default weights, solved from
+//! α = 0 to `SpatialGrasp::TOLERANCE`; its iterations and diagnostics are printed first
+//! (also with the d1 turn term, `μ_turn` = 1).
 
-use bilevel_opt::spatial::{SpatialProblem, SpatialReach, optimize_spatial};
+use bilevel_opt::spatial::{SpatialGrasp, SpatialProblem, SpatialReach, optimize_spatial};
 use bilevel_opt::{Method, OptimizerOptions};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use muscle_energy::Activations;
@@ -57,9 +62,49 @@ fn report(energy: &SpatialEnergy) {
     }
 }
 
+fn grasp(energy: &SpatialEnergy, mu_turn: f64) -> SpatialProblem<SpatialGrasp> {
+    let grasp = SpatialGrasp::new(SpatialGrasp::coomm_cylinder()).expect("COOMM's cylinder");
+    SpatialProblem::new(energy.clone(), SpatialGrasp { mu_turn, ..grasp })
+        .expect("a cylinder clear of the base")
+}
+
+fn grasp_report(energy: &SpatialEnergy) {
+    println!(
+        "| grasp | iterations | evaluations | KKT | contact | max penetration | wrap | J (m) |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for mu_turn in [0.0, 1.0] {
+        let p = grasp(energy, mu_turn);
+        let s = optimize_spatial(&p, &SpatialGrasp::optimizer_options()).expect("optimum");
+        let d = p.task().diagnostics(p.energy().arm(), &s.equilibrium.poses);
+        println!(
+            "| coomm, μ_turn = {mu_turn} | {} | {} | {:.2e} | {:.3} | {:.2} µm | {:.2} rad | {:.9e} |",
+            s.report.iterations,
+            s.report.evaluations,
+            s.report.kkt_residual,
+            d.contact_fraction,
+            d.max_penetration * 1e6,
+            d.wrap_angle,
+            s.cost.total
+        );
+    }
+}
+
 fn reach3d(c: &mut Criterion) {
     let energy = SpatialEnergy::preset(Preset::Coomm);
     report(&energy);
+    grasp_report(&energy);
+    c.bench_function("grasp3d/single-shot/coomm", |b| {
+        b.iter_batched(
+            || grasp(&energy, 0.0),
+            |p| {
+                black_box(
+                    optimize_spatial(&p, &SpatialGrasp::optimizer_options()).expect("optimum"),
+                )
+            },
+            BatchSize::PerIteration,
+        )
+    });
     for (name, t) in TARGETS {
         c.bench_function(&format!("reach3d/single-shot/{name}"), |b| {
             b.iter_batched(
