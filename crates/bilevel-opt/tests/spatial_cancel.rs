@@ -27,7 +27,7 @@ fn a_flag_never_raised_leaves_the_3d_optimum_unchanged() {
 
 #[test]
 fn a_flag_raised_during_the_3d_optimisation_stops_either_method_with_cancelled() {
-    // COOMM's grasp at N = 100 takes Newton ~1 s (134 iterations); the reach at N = 30
+    // COOMM's grasp at N = 100 takes Newton ~0.25 s (128 iterations); the reach at N = 30
     // with the paper's step would take forward–backward hours.
     let grasp = SpatialProblem::new(
         SpatialEnergy::preset(Preset::Coomm),
@@ -48,7 +48,7 @@ fn a_flag_raised_during_the_3d_optimisation_stops_either_method_with_cancelled()
     }
 }
 
-/// Raises the flag 100 ms into `method` on `p`: it must stop with `Cancelled` within
+/// Raises the flag 20 ms into `method` on `p`: it must stop with `Cancelled` within
 /// 200 ms of the flag.
 fn stops_with_cancelled<T: SpatialTask>(p: &SpatialProblem<T>, method: Method) {
     {
@@ -60,7 +60,7 @@ fn stops_with_cancelled<T: SpatialTask>(p: &SpatialProblem<T>, method: Method) {
             ..OptimizerOptions::new(method)
         };
         let raiser = std::thread::spawn(move || {
-            std::thread::sleep(Duration::from_millis(100));
+            std::thread::sleep(Duration::from_millis(20));
             flag.cancel();
             Instant::now()
         });

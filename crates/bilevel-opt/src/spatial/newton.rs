@@ -19,6 +19,7 @@ use super::hessian::SpatialHessian;
 use super::optimizer::{SpatialOptimizeError, SpatialSolution, solution, spatial_kkt_residual};
 use super::problem::{SpatialEvaluation, SpatialProblem};
 use super::task::SpatialTask;
+use crate::hessian::dot as fast_dot;
 use crate::optimizer::{Method, OptimizerOptions};
 use muscle_energy::Activations;
 use nalgebra::{DMatrix, DVector};
@@ -258,6 +259,9 @@ struct Factor<'a> {
     tolerance: f64,
     /// `G_F` (row-major, K × n_F) and the Cholesky factor of `(ℓ + ν) I + G_F G_Fᵀ`.
     rows: Vec<f64>,
+    /// Per row, the length of its non-zero prefix in `G_F` (a node's row reaches only the
+    /// elements before it).
+    support: Vec<usize>,
     schur: Option<nalgebra::Cholesky<f64, nalgebra::Dyn>>,
 }
 
@@ -270,12 +274,32 @@ impl<'a> Factor<'a> {
         for r in 0..k {
             g.extend(free.iter().map(|&i| rows[r * n + i]));
         }
+        let support: Vec<usize> = (0..k)
+            .map(|r| g[r * nf..(r + 1) * nf].iter().rposition(|x| *x != 0.0).map_or(0, |p| p + 1))
+            .collect();
+        // The symmetric `(ℓ + ν) I + G_F G_Fᵀ`, each product over the shorter prefix.
         let c = op.element_length() + nu;
-        let s = DMatrix::from_fn(k, k, |a, b| {
-            dot(&g[a * nf..(a + 1) * nf], &g[b * nf..(b + 1) * nf]) + if a == b { c } else { 0.0 }
-        });
+        let mut s = DMatrix::zeros(k, k);
+        for a in 0..k {
+            for b in a..k {
+                let m = support[a].min(support[b]);
+                let v = fast_dot(&g[a * nf..a * nf + m], &g[b * nf..b * nf + m]);
+                s[(a, b)] = v;
+                s[(b, a)] = v;
+            }
+            s[(a, a)] += c;
+        }
         let schur = if k > 0 { s.cholesky() } else { None };
-        Self { op, free: free.to_vec(), upper: upper.to_vec(), nu, tolerance, rows: g, schur }
+        Self {
+            op,
+            free: free.to_vec(),
+            upper: upper.to_vec(),
+            nu,
+            tolerance,
+            rows: g,
+            support,
+            schur,
+        }
     }
 
     fn precondition(&self, r: &[f64]) -> Vec<f64> {
@@ -284,10 +308,13 @@ impl<'a> Factor<'a> {
         let mut out: Vec<f64> = r.iter().map(|x| x / c).collect();
         let Some(schur) = &self.schur else { return out };
         let k = self.op.rows().0;
-        let mut small = DVector::from_fn(k, |a, _| dot(&self.rows[a * nf..(a + 1) * nf], r));
+        let mut small = DVector::from_fn(k, |a, _| {
+            let m = self.support[a];
+            fast_dot(&self.rows[a * nf..a * nf + m], &r[..m])
+        });
         schur.solve_mut(&mut small);
         for (a, y) in small.iter().enumerate() {
-            let row = &self.rows[a * nf..(a + 1) * nf];
+            let row = &self.rows[a * nf..a * nf + self.support[a]];
             out.iter_mut().zip(row).for_each(|(o, g)| *o -= g * y / c);
         }
         out
