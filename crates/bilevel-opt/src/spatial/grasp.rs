@@ -369,7 +369,7 @@ impl SpatialTask for SpatialGrasp {
     /// `(ξ, ε, μ_grasp and μ_turn)` scaled by `(1e-4, 300, 1e-2)`, `(1e-2, 30, 1e-1)`,
     /// `(1e-1, 3, 1)`: a soft obstacle and a gentle, nearly quadratic pull (`ε` = 9 cm)
     /// first find the contact, then both are sharpened. On COOMM's grasp at N = 100 from
-    /// α = 0 this takes 134 iterations in all; the planar schedule (`ξ`, `ε` only, from
+    /// α = 0 this takes 127 iterations in all; the planar schedule (`ξ`, `ε` only, from
     /// `(1e-3, 100)`) took 386, most of them in its first stage.
     fn relaxations(&self) -> Vec<Self> {
         [(1e-4, 300.0, 1e-2), (1e-2, 30.0, 1e-1), (1e-1, 3.0, 1.0)]
