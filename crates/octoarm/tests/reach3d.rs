@@ -261,3 +261,35 @@ fn bad_3d_reach_input_names_file_field_value_and_what_is_allowed() {
     let err = parse("[arm]\ndimension = 3\nradius_tip = 1.0\n[task]\nkind = \"reach\"\ntargets = [[0.1, 0.1, 0.0]]\n").unwrap_err();
     assert!(err.contains("arm.radius_tip"), "{err}");
 }
+
+/// Records the stages a run begins.
+#[derive(Default)]
+struct Stages(Vec<String>);
+
+impl octoarm::run::Observer for Stages {
+    fn begin(&mut self, stage: &str, _total: u64) {
+        self.0.push(stage.to_string());
+    }
+}
+
+#[test]
+fn a_3d_reach_whose_simulation_would_be_refused_is_refused_before_optimising() {
+    let text = "[arm]\ndimension = 3\nelements = 10\n[task]\nkind = \"reach\"\ntargets = [[0.1, 0.1, 0.0]]\n[simulation]\ndt = 1e-4\nfinal_time = 0.2\nrecord_fps = 100\n";
+    let scenario = parse(text).unwrap();
+    let mut stages = Stages::default();
+    octoarm::run::reach3d(&scenario, &RunOptions::default(), &mut stages).unwrap();
+    assert_eq!(stages.0, ["optimising", "simulation"]);
+
+    let tight = RunOptions { max_recording_bytes: 1000, ..RunOptions::default() };
+    let mut stages = Stages::default();
+    let err = octoarm::run::reach3d(&scenario, &tight, &mut stages).unwrap_err();
+    assert!(matches!(err, octoarm::Error::RecordingTooLarge { .. }), "{err}");
+    assert!(stages.0.is_empty(), "refused after {:?}", stages.0);
+
+    let unstable = parse(&text.replace("dt = 1e-4", "dt = 1e-2")).unwrap();
+    let mut stages = Stages::default();
+    let err = octoarm::run::reach3d(&unstable, &RunOptions::default(), &mut stages).unwrap_err();
+    assert!(matches!(err, octoarm::Error::UnstableTimeStep { .. }), "{err}");
+    assert!(err.to_string().contains("reach3d.toml"), "{err}");
+    assert!(stages.0.is_empty(), "refused after {:?}", stages.0);
+}

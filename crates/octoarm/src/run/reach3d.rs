@@ -4,7 +4,7 @@
 //! in over `[task] ramp` — (the energy-shaping control of Proposition 2 in 3D), and the
 //! tip before each switch compared with the target and the optimum's static tip.
 
-use super::simulate3d::{SpatialSimulationReport, simulate_spatial};
+use super::simulate3d::{SpatialSimulationReport, check_spatial_run, simulate_spatial};
 use super::statics3d::{GroupParameters, SpatialParameters};
 use super::task::{CostSummary, OptimizerSummary, SETTLED};
 use super::{Observer, RunOptions};
@@ -146,7 +146,18 @@ pub fn reach3d(
     observer: &mut dyn Observer,
 ) -> Result<SpatialReachReport, Error> {
     let energy = scenario.energy()?;
+    if !options.statics_only {
+        check_switch_times(scenario)?;
+        check_spatial_run(
+            &energy,
+            &scenario.switch_times,
+            &scenario.dynamics,
+            &scenario.source,
+            options,
+        )?;
+    }
     let clock = Instant::now();
+    observer.begin("optimising", scenario.targets.len() as u64);
     let mut solutions = Vec::with_capacity(scenario.targets.len());
     let mut summaries = Vec::with_capacity(scenario.targets.len());
     for (target, &t) in scenario.targets.iter().enumerate() {
@@ -194,7 +205,9 @@ pub fn reach3d(
             indefinite_elements: sol.equilibrium.indefinite_elements.clone(),
         });
         solutions.push(sol);
+        observer.advance(solutions.len() as u64);
     }
+    observer.end();
     let optimization_seconds = clock.elapsed().as_secs_f64();
     let converged = summaries.iter().filter(|s| s.optimizer.converged).count();
     let optimised = format!(
@@ -250,6 +263,18 @@ pub fn reach3d(
     Ok(SpatialReachReport { summary, solutions, energy, simulation: simulated })
 }
 
+/// Refuses switch times that are not one per target.
+fn check_switch_times(scenario: &SpatialReachScenario) -> Result<(), Error> {
+    if scenario.switch_times.len() != scenario.targets.len() {
+        return Err(Error::Simulation(dynamics_sim::SimError::Parameter {
+            field: "task.switch_times",
+            value: format!("{:?}", scenario.switch_times),
+            allowed: "one time per target (s), the first 0",
+        }));
+    }
+    Ok(())
+}
+
 /// The schedule of the optima: target `k`'s activations from `switch_times[k]`, ramped in
 /// over `ramp` (from rest for the first). With a ramp the schedule opens with a rest piece
 /// of no duration, so target `k` is piece `k + 1`; the offset is returned with it.
@@ -258,13 +283,7 @@ fn schedule(
     energy: &SpatialEnergy,
     solutions: &[SpatialSolution],
 ) -> Result<(Schedule, usize), Error> {
-    if scenario.switch_times.len() != solutions.len() {
-        return Err(Error::Simulation(dynamics_sim::SimError::Parameter {
-            field: "task.switch_times",
-            value: format!("{:?}", scenario.switch_times),
-            allowed: "one time per target (s), the first 0",
-        }));
-    }
+    check_switch_times(scenario)?;
     let ramp = scenario.ramp;
     let rest = (ramp > 0.0)
         .then(|| (0.0, 0.0, Activations::zeros(energy.groups().len(), energy.elements())));

@@ -10,6 +10,7 @@ use dynamics_sim::spatial::{
     SpatialDamping, SpatialParameters, SpatialRecording, SpatialSimulator,
 };
 use dynamics_sim::{RecordOptions, Sampling, Schedule, SimError};
+use muscle_energy::Activations;
 use muscle_energy::spatial::{Preset, SpatialEnergy};
 use serde::Serialize;
 use statics_solver::spatial::solve_spatial;
@@ -119,25 +120,38 @@ pub fn simulate3d(
     )
 }
 
-/// The damped spatial arm of `energy` (the muscles of `preset`) from rest under
-/// `schedule`, simulated as `dynamics` says; `source` (the scenario file) is named in a
-/// refusal. Each constant interval of the schedule is compared with the 3D statics of its
-/// activations.
-pub fn simulate_spatial(
+/// Refuses, before any work, what would stop a run of the arm of `energy` with switches at
+/// `switch_times` (s, the first 0): a recording above `options.max_recording_bytes` or a
+/// time step above the stability estimate (`source`, the scenario file, is named).
+pub fn check_spatial_run(
     energy: &SpatialEnergy,
-    preset: Preset,
+    switch_times: &[f64],
+    dynamics: &SpatialDynamics,
+    source: &Path,
+    options: &RunOptions,
+) -> Result<(), Error> {
+    let rest = Activations::zeros(energy.group_count(), energy.elements());
+    let pieces = switch_times.iter().map(|&at| (at, 0.0, rest.clone())).collect();
+    prepare(energy, Schedule::from_pieces(pieces)?, dynamics, source, options).map(|_| ())
+}
+
+/// The simulator and recorder of a run, once its recording size and time step are accepted.
+fn prepare(
+    energy: &SpatialEnergy,
     schedule: Schedule,
     dynamics: &SpatialDynamics,
     source: &Path,
     options: &RunOptions,
-    observer: &mut dyn Observer,
-) -> Result<SpatialSimulationReport, Error> {
+) -> Result<(SpatialSimulator, RecordOptions), Error> {
     let sim_params = &dynamics.simulation;
-    let switch_times: Vec<f64> = schedule.pieces().iter().map(|p| p.start).collect();
     let record = RecordOptions {
         sampling: Sampling::Rate(sim_params.record_fps),
         shape: true,
-        probe_times: switch_times[1..].iter().copied().chain([sim_params.final_time]).collect(),
+        probe_times: schedule.pieces()[1..]
+            .iter()
+            .map(|p| p.start)
+            .chain([sim_params.final_time])
+            .collect(),
     };
     let nodes = energy.elements() + 1;
     let samples = record.samples(sim_params.final_time, sim_params.dt);
@@ -160,14 +174,32 @@ pub fn simulate_spatial(
         drag: dynamics.drag,
         allow_unstable_time_step: sim_params.allow_unstable_time_step,
     };
-    let mut sim =
-        SpatialSimulator::new(energy, schedule.clone(), parameters).map_err(|source_error| {
-            Error::UnstableTimeStep {
-                file: source.to_path_buf(),
-                dt: sim_params.dt,
-                source: source_error,
-            }
-        })?;
+    let sim = SpatialSimulator::new(energy, schedule, parameters).map_err(|source_error| {
+        Error::UnstableTimeStep {
+            file: source.to_path_buf(),
+            dt: sim_params.dt,
+            source: source_error,
+        }
+    })?;
+    Ok((sim, record))
+}
+
+/// The damped spatial arm of `energy` (the muscles of `preset`) from rest under
+/// `schedule`, simulated as `dynamics` says; `source` (the scenario file) is named in a
+/// refusal. Each constant interval of the schedule is compared with the 3D statics of its
+/// activations.
+pub fn simulate_spatial(
+    energy: &SpatialEnergy,
+    preset: Preset,
+    schedule: Schedule,
+    dynamics: &SpatialDynamics,
+    source: &Path,
+    options: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Result<SpatialSimulationReport, Error> {
+    let sim_params = &dynamics.simulation;
+    let switch_times: Vec<f64> = schedule.pieces().iter().map(|p| p.start).collect();
+    let (mut sim, record) = prepare(energy, schedule.clone(), dynamics, source, options)?;
     let mut recording = SpatialRecording::new(record);
     let end_step = (sim_params.final_time / sim_params.dt).round() as u64;
     observer.begin("simulation", end_step);
