@@ -83,6 +83,8 @@ type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::Er
 const TOP: RGBColor = RGBColor(214, 39, 40);
 const BOTTOM: RGBColor = RGBColor(31, 119, 180);
 const TRANSVERSE: RGBColor = RGBColor(44, 160, 44);
+/// The planar muscles' colours, in `MUSCLE_NAMES` order.
+pub(crate) const MUSCLE_COLOURS: [RGBColor; 3] = [TOP, BOTTOM, TRANSVERSE];
 const TARGET: RGBColor = RGBColor(255, 127, 14);
 const SNAPSHOT: RGBColor = RGBColor(148, 103, 189);
 
@@ -373,20 +375,56 @@ impl EnergyFigure {
 pub struct MapFigure {
     /// Title.
     pub title: String,
-    /// Corners of every cell, m.
+    /// The axes' labels (x, y), with their units.
+    pub axis_labels: [String; 2],
+    /// Corners of every cell, in the axes' units.
     pub cells: Vec<[[f64; 2]; 4]>,
     /// A value per cell (continuous colour scale), or empty.
     pub values: Vec<f64>,
-    /// A muscle index per cell (LM_t, LM_b, TM colours; `None` grey), or empty.
+    /// A category (muscle or group) index per cell (`None` grey), or empty.
     pub categories: Vec<Option<usize>>,
+    /// The categories' names, coloured as in the arm figures, drawn as a legend (empty: none).
+    pub category_names: Vec<String>,
+    /// The categories' colours.
+    pub palette: Vec<RGBColor>,
     /// What the values are.
     pub legend: String,
     /// Segments drawn in black (e.g. the reachability contour), m.
     pub contour: Vec<([f64; 2], [f64; 2])>,
-    /// Length of the straight arm drawn for scale, m.
+    /// Length of the straight arm drawn for scale, m (0: none, for maps not in metres).
     pub arm_length: f64,
     /// Its base and tip radii, m.
     pub arm_radius: [f64; 2],
+}
+
+/// The edges between a reachable and an unreachable neighbour of a `rows × cols` map
+/// (`reach[r · cols + c]`, `None`: not mapped), with cell corners counter-clockwise from
+/// `corners(r, c)`; with `wrap_cols` the last column neighbours the first (an azimuth),
+/// the edge drawn on the last column's side.
+pub(crate) fn reach_contour(
+    rows: usize,
+    cols: usize,
+    reach: &[Option<bool>],
+    corners: impl Fn(usize, usize) -> [[f64; 2]; 4],
+    wrap_cols: bool,
+) -> Vec<([f64; 2], [f64; 2])> {
+    let mut contour = Vec::new();
+    for r in 0..rows {
+        for c in 0..cols {
+            let Some(here) = reach[r * cols + c] else {
+                continue;
+            };
+            let k = corners(r, c);
+            let right = if c + 1 < cols { Some(c + 1) } else { wrap_cols.then_some(0) };
+            if right.is_some_and(|n| n != c && reach[r * cols + n].is_some_and(|n| n != here)) {
+                contour.push((k[1], k[2]));
+            }
+            if r + 1 < rows && reach[(r + 1) * cols + c].is_some_and(|n| n != here) {
+                contour.push((k[2], k[3]));
+            }
+        }
+    }
+    contour
 }
 
 /// A perceptually ordered colour scale (viridis-like) at `t ∈ [0, 1]`.
@@ -408,8 +446,11 @@ fn scale(t: f64) -> RGBColor {
 
 impl MapFigure {
     fn bounds(&self) -> (f64, f64, f64, f64) {
-        let (mut x0, mut x1, mut y0, mut y1) =
-            (0.0f64, self.arm_length, -self.arm_radius[0], self.arm_radius[0]);
+        let (mut x0, mut x1, mut y0, mut y1) = if self.arm_length > 0.0 {
+            (0.0f64, self.arm_length, -self.arm_radius[0], self.arm_radius[0])
+        } else {
+            (f64::MAX, f64::MIN, f64::MAX, f64::MIN)
+        };
         for c in &self.cells {
             for p in c {
                 x0 = x0.min(p[0]);
@@ -442,24 +483,26 @@ impl MapFigure {
             .caption(caption, style_for(text, 16))
             .margin(12)
             .x_label_area_size(if text { 36 } else { 0 })
-            .y_label_area_size(if text { 50 } else { 0 })
+            .y_label_area_size(if text { 62 } else { 0 })
             .build_cartesian_2d(x0..x1, y0..y1)?;
         chart
             .configure_mesh()
             .disable_mesh()
-            .x_desc("target x (m)")
-            .y_desc("target y (m)")
+            .x_desc(self.axis_labels[0].as_str())
+            .y_desc(self.axis_labels[1].as_str())
             .label_style(style_for(text, 14))
             .draw()?;
-        let colours = [TOP, BOTTOM, TRANSVERSE];
+        let grey = RGBColor(200, 200, 200);
         for (k, c) in self.cells.iter().enumerate() {
             let colour = if let Some(v) = self.values.get(k) {
                 scale((v - lo) / (hi - lo).max(1e-300))
             } else {
-                match self.categories.get(k).copied().flatten() {
-                    Some(m) => colours[m.min(2)],
-                    None => RGBColor(200, 200, 200),
-                }
+                self.categories
+                    .get(k)
+                    .copied()
+                    .flatten()
+                    .and_then(|m| self.palette.get(m).copied())
+                    .unwrap_or(grey)
             };
             chart.draw_series(std::iter::once(Polygon::new(
                 c.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>(),
@@ -472,16 +515,30 @@ impl MapFigure {
                 BLACK.stroke_width(2),
             ))?;
         }
-        let [rb, rt] = self.arm_radius;
-        let outline = vec![(0.0, rb), (self.arm_length, rt), (self.arm_length, -rt), (0.0, -rb)];
-        chart.draw_series(std::iter::once(Polygon::new(
-            outline.clone(),
-            WHITE.mix(0.85).filled(),
-        )))?;
-        chart.draw_series(LineSeries::new(
-            outline.into_iter().chain(std::iter::once((0.0, rb))),
-            BLACK.stroke_width(1),
-        ))?;
+        if text && !self.category_names.is_empty() {
+            for (name, &colour) in self.category_names.iter().zip(&self.palette) {
+                chart
+                    .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
+                    .label(name.as_str())
+                    .legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled())
+                    });
+            }
+            draw_legend(&mut chart, 13)?;
+        }
+        if self.arm_length > 0.0 {
+            let [rb, rt] = self.arm_radius;
+            let outline =
+                vec![(0.0, rb), (self.arm_length, rt), (self.arm_length, -rt), (0.0, -rb)];
+            chart.draw_series(std::iter::once(Polygon::new(
+                outline.clone(),
+                WHITE.mix(0.85).filled(),
+            )))?;
+            chart.draw_series(LineSeries::new(
+                outline.into_iter().chain(std::iter::once((0.0, rb))),
+                BLACK.stroke_width(1),
+            ))?;
+        }
         root.present()
     }
 }
@@ -668,4 +725,27 @@ pub fn save(figure: &Figure<'_>, dir: &Path, name: &str) -> Result<Vec<PathBuf>,
     }
     tmp.persist(&png_path).map_err(|e| io_err(e.error))?;
     Ok(vec![svg_path, png_path])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::reach_contour;
+
+    #[test]
+    fn the_reach_contour_separates_reachable_cells_and_wraps_in_azimuth() {
+        // Two rows of four cells, only the first column reachable.
+        let reach: Vec<Option<bool>> = (0..8).map(|k| Some(k % 4 == 0)).collect();
+        let corners = |r: usize, c: usize| {
+            let (x, y) = (c as f64, r as f64);
+            [[x, y], [x + 1.0, y], [x + 1.0, y + 1.0], [x, y + 1.0]]
+        };
+        let open = reach_contour(2, 4, &reach, corners, false);
+        assert_eq!(open, [([1.0, 0.0], [1.0, 1.0]), ([1.0, 1.0], [1.0, 2.0])]);
+        let wrapped = reach_contour(2, 4, &reach, corners, true);
+        assert_eq!(wrapped.len(), 4);
+        assert!(wrapped.contains(&([4.0, 0.0], [4.0, 1.0])), "{wrapped:?}");
+        let mut unmapped = reach.clone();
+        unmapped[3] = None;
+        assert_eq!(reach_contour(2, 4, &unmapped, corners, true).len(), 3);
+    }
 }

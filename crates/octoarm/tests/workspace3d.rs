@@ -20,10 +20,18 @@ const SMALL: &str = "[arm]\ndimension = 3\nelements = 12\n[task]\nkind = \"works
 fn the_shell_map_covers_the_sphere_joins_from_shards_and_is_unchanged_by_a_quarter_turn() {
     let scenario = parse(SMALL).unwrap();
     let whole_dir = common::fresh_dir("ws3d-whole");
-    let (whole, _) =
+    let (whole, files) =
         octoarm::io::write_spatial_workspace(&scenario, &whole_dir, Shard { index: 0, count: 1 })
             .unwrap();
     assert_eq!(whole.targets, 32);
+    for name in ["tip_error", "effort", "dominant_group"] {
+        for ext in ["png", "svg"] {
+            let file = format!("{name}.{ext}");
+            assert!(files.iter().any(|f| f.ends_with(&file)), "{file} not in {files:?}");
+        }
+    }
+    let legend = std::fs::read_to_string(whole_dir.join("dominant_group.svg")).unwrap();
+    assert!(whole.groups.iter().all(|g| legend.contains(g.as_str())), "a group not in the legend");
     let sphere = 4.0 * std::f64::consts::PI * 0.1f64.powi(2);
     assert!((whole.area_m2 - sphere).abs() < 1e-12 * sphere, "{} m²", whole.area_m2);
     let points =

@@ -51,7 +51,7 @@ pub struct TargetMark {
 const TANGENT_LENGTH: f64 = 0.02;
 
 /// One colour per group: TM green, LM1–LM4, OM right and left.
-pub(super) const GROUP_COLOURS: [RGBColor; 7] = [
+pub(crate) const GROUP_COLOURS: [RGBColor; 7] = [
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(214, 39, 40),

@@ -99,31 +99,14 @@ fn map_figures(
     for p in points {
         reach[p.index] = Some(p.static_tip_error_m <= tolerance);
     }
-    // The tolerance contour: edges between a reachable and an unreachable neighbour.
-    let mut contour = Vec::new();
-    for r in 0..rows {
-        for c in 0..cols {
-            let Some(here) = reach[r * cols + c] else {
-                continue;
-            };
-            let corners = cell(grid, r, c);
-            if c + 1 < cols && reach[r * cols + c + 1].is_some_and(|n| n != here) {
-                contour.push((corners[1], corners[2]));
-            }
-            if r + 1 < rows && reach[(r + 1) * cols + c].is_some_and(|n| n != here) {
-                contour.push((corners[2], corners[3]));
-            }
-        }
-    }
+    let contour = crate::figures::reach_contour(rows, cols, &reach, |r, c| cell(grid, r, c), false);
     let base = MapFigure {
-        title: String::new(),
+        axis_labels: ["target x (m)".into(), "target y (m)".into()],
         cells,
-        values: Vec::new(),
-        categories: Vec::new(),
-        legend: String::new(),
         contour,
         arm_length: arm.length,
         arm_radius: [arm.radius_base, arm.radius_tip],
+        ..MapFigure::default()
     };
     let error = MapFigure {
         title: format!(
@@ -148,6 +131,7 @@ fn map_figures(
             .iter()
             .map(|p| MUSCLE_NAMES.iter().position(|m| *m == p.dominant_muscle))
             .collect(),
+        palette: crate::figures::MUSCLE_COLOURS.to_vec(),
         ..base
     };
     files.extend(crate::figures::save(&Figure::Map(&dominant), out, "dominant_muscle")?);

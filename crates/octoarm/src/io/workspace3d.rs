@@ -114,8 +114,74 @@ fn write_map(
     summary: &SpatialWorkspaceSummary,
 ) -> Result<Vec<PathBuf>, Error> {
     let csv = spatial_workspace_csv(points, &summary.groups)?;
-    let csv_path = write_with(out, "workspace.csv", |f| std::io::Write::write_all(f, &csv))?;
-    Ok(vec![csv_path, write_json(out, "summary.json", summary)?])
+    let mut files = vec![write_with(out, "workspace.csv", |f| std::io::Write::write_all(f, &csv))?];
+    #[cfg(feature = "figures")]
+    files.extend(map_figures(out, points, summary)?);
+    files.push(write_json(out, "summary.json", summary)?);
+    Ok(files)
+}
+
+/// The shell unrolled (azimuth across, polar angle down from the rest arm's axis): the
+/// static tip error with the reach tolerance's contour, the effort, the dominant group.
+#[cfg(feature = "figures")]
+fn map_figures(
+    out: &Path,
+    points: &[SpatialPoint],
+    summary: &SpatialWorkspaceSummary,
+) -> Result<Vec<PathBuf>, Error> {
+    use crate::figures::{Figure, MapFigure, reach_contour, save, spatial::GROUP_COLOURS};
+    let shell = &summary.shell;
+    let (rows, cols) = (shell.n_polar, shell.n_azimuth);
+    let mut reach = vec![None; rows * cols];
+    for p in points {
+        reach[p.index] = Some(p.static_tip_error_m <= summary.reach_tolerance_m);
+    }
+    let corners = |r, c| shell.cell_degrees(r, c);
+    let base = MapFigure {
+        axis_labels: [
+            "azimuth about +x, from +y toward +z (°)".into(),
+            "polar angle from +x (°)".into(),
+        ],
+        cells: points.iter().map(|p| corners(p.row, p.col)).collect(),
+        contour: reach_contour(rows, cols, &reach, corners, true),
+        ..MapFigure::default()
+    };
+    let radius = shell.radius * 1e3;
+    let mut files = Vec::new();
+    let error = MapFigure {
+        title: format!(
+            "Static tip error, {radius:.0} mm shell; black: the {:.0} mm contour",
+            summary.reach_tolerance_m * 1e3
+        ),
+        values: points.iter().map(|p| p.static_tip_error_m.max(1e-9).log10()).collect(),
+        legend: "log10 tip error (m)".into(),
+        ..base.clone()
+    };
+    files.extend(save(&Figure::Map(&error), out, "tip_error")?);
+    let effort = MapFigure {
+        title: format!("Effort ½∫Σα² ds of the optimal reach, {radius:.0} mm shell"),
+        values: points.iter().map(|p| p.cost_activation_m).collect(),
+        legend: "effort (m)".into(),
+        ..base.clone()
+    };
+    files.extend(save(&Figure::Map(&effort), out, "effort")?);
+    let dominant = MapFigure {
+        title: format!("Group carrying most of the effort, {radius:.0} mm shell"),
+        categories: points
+            .iter()
+            .map(|p| summary.groups.iter().position(|g| *g == p.dominant_group))
+            .collect(),
+        category_names: summary.groups.clone(),
+        palette: summary
+            .groups
+            .iter()
+            .enumerate()
+            .map(|(g, _)| GROUP_COLOURS[g % GROUP_COLOURS.len()])
+            .collect(),
+        ..base
+    };
+    files.extend(save(&Figure::Map(&dominant), out, "dominant_group")?);
+    Ok(files)
 }
 
 /// Maps the 3D workspace scenario `scenario` (its rows in `shard`) into `out`.

@@ -295,6 +295,14 @@ impl SphereShell {
         self.radius.powi(2) * (t0.cos() - t1.cos()) * std::f64::consts::TAU / self.n_azimuth as f64
     }
 
+    /// The corners of cell (`row`, `col`) as (azimuth φ, polar angle θ), degrees:
+    /// `[φ0, θ0], [φ1, θ0], [φ1, θ1], [φ0, θ1]`.
+    pub fn cell_degrees(&self, row: usize, col: usize) -> [[f64; 2]; 4] {
+        let (dt, dp) = (180.0 / self.n_polar as f64, 360.0 / self.n_azimuth as f64);
+        let (t0, p0) = (row as f64 * dt, -180.0 + col as f64 * dp);
+        [[p0, t0], [p0 + dp, t0], [p0 + dp, t0 + dt], [p0, t0 + dt]]
+    }
+
     fn angles(&self, row: usize, col: usize) -> (f64, f64) {
         let pi = std::f64::consts::PI;
         let theta = (row as f64 + 0.5) * pi / self.n_polar as f64;
