@@ -199,3 +199,46 @@ proptest! {
         prop_assert!((uhv - vhu).abs() <= 1e-12 * (uhv.abs() + vhu.abs()), "{uhv:e} vs {vhu:e}");
     }
 }
+
+/// Diagnostics of hand-built poses: the proximal arm far off, the grasping part on a
+/// helix about the axis 1 mm off the surface, sweeping 270°; then the same part lifted
+/// 5 mm off, and pushed 0.3 mm in.
+#[test]
+fn diagnostics_measure_contact_wrap_and_penetration_of_hand_built_poses() {
+    use rod_kinematics::spatial::SpatialPose;
+    let n = 40;
+    let arm = SpatialArm { elements: n, ..SpatialArm::coomm() };
+    let grasp = SpatialGrasp::new(SpatialGrasp::coomm_cylinder()).unwrap();
+    let c = grasp.cylinder;
+    let l = arm.element_length();
+    let first = 16; // s = 0.4 L0
+    let sweep = 1.5 * std::f64::consts::PI;
+    let poses = |gap: f64| -> Vec<SpatialPose> {
+        (0..=n)
+            .map(|i| {
+                let position = if i < first {
+                    Vector3::new(-0.2, 0.3, 0.0)
+                } else {
+                    let t = (i - first) as f64 / (n - first) as f64;
+                    let rho = c.radius + arm.radius_at(i as f64 * l) + gap;
+                    let phi = sweep * t;
+                    c.center + Vector3::new(rho * phi.cos(), rho * phi.sin(), 0.05 * t)
+                };
+                SpatialPose { position, ..SpatialPose::BASE }
+            })
+            .collect()
+    };
+    let d = grasp.diagnostics(&arm, &poses(1e-3));
+    assert!((d.contact_fraction - 1.0).abs() < 1e-12, "{d:?}");
+    assert!((d.wrap_angle - sweep).abs() < 1e-12, "{d:?}");
+    assert!((d.first_contact_s.unwrap() - first as f64 * l).abs() < 1e-12, "{d:?}");
+    assert_eq!(d.max_penetration, 0.0);
+    assert!((d.min_gap - 1e-3).abs() < 1e-12, "{d:?}");
+    let lifted = grasp.diagnostics(&arm, &poses(5e-3));
+    assert_eq!(
+        (lifted.contact_fraction, lifted.wrap_angle, lifted.first_contact_s),
+        (0.0, 0.0, None)
+    );
+    let pushed = grasp.diagnostics(&arm, &poses(-3e-4));
+    assert!((pushed.max_penetration - 3e-4).abs() < 1e-12, "{pushed:?}");
+}
