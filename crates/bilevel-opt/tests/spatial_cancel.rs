@@ -27,7 +27,7 @@ fn a_flag_never_raised_leaves_the_3d_optimum_unchanged() {
 
 #[test]
 fn a_flag_raised_during_the_3d_optimisation_stops_either_method_with_cancelled() {
-    // COOMM's grasp at N = 100 takes Newton ~0.25 s (128 iterations); the reach at N = 30
+    // COOMM's grasp at N = 100 takes Newton ~0.5 s (186 iterations); the reach at N = 30
     // with the paper's step would take forward–backward hours.
     let grasp = SpatialProblem::new(
         SpatialEnergy::preset(Preset::Coomm),

@@ -8,8 +8,7 @@
 //! - Pull: `Σ_{s_i ∈ [s_from, L0]} ℓ μ_grasp Φ_ε(g_i)`, `Φ_ε(g) = √(g² + ε²) − ε` (m), the
 //!   planar form: within `ε` of `|g|`, smooth at contact where the optimum sits.
 //! - Obstacle `Ψ ≤ 0` (no node inside): the penalty `ξ/2 Σ_{i≥1} ℓ max(0, −g_i)²` over every
-//!   node but the clamped base. Where the pull alone is balanced by the penalty the
-//!   penetration is about `μ_grasp / ξ`; it is reported, never hidden
+//!   node but the clamped base. The penetration this leaves is reported, never hidden
 //!   ([`SpatialGraspDiagnostics::max_penetration`]).
 //! - Turn (COOMM's director term, its "third method"): `Σ_{s_i ∈ [s_from, L0]} ℓ μ_turn
 //!   (1 + d1_i · ρ̂_i)`, `ρ̂_i` the unit vector from the axis to node `i` normal to the
@@ -35,9 +34,10 @@ pub struct SpatialGrasp {
     pub cylinder: Cylinder,
     /// Pull weight `μ_grasp` on the grasping part, 1/m (the planar paper's 1e5).
     pub mu_grasp: f64,
-    /// Obstacle penalty weight `ξ`, 1/m² (default 1e8). A node pressed on the object by a
-    /// force `f` (per unit length, in the units of `μ_grasp`) sinks `f / ξ` into it; the
-    /// pull itself vanishes at contact (`Φ_ε'(0) = 0`).
+    /// Obstacle penalty weight `ξ`, 1/m² (default 1e9). The pull itself vanishes at
+    /// contact (`Φ_ε'(0) = 0`); what sinks a node in is the rest of the arm pressing it
+    /// there. Measured on six placements at N = 100 the deepest node sank 332, 243, 145 µm
+    /// for `ξ` = 1e8, 3e8, 1e9 (about `ξ^(-1/2)`): 1e9 keeps 3× below the 0.5 mm target.
     pub xi: f64,
     /// Smoothing length `ε` of the pull, m (> 0; default 3e-4: the pull's slope is within
     /// 1.1 % of 1 from a gap of 2 mm).
@@ -75,7 +75,7 @@ impl SpatialGrasp {
     /// Default pull weight `μ_grasp`, 1/m.
     pub const DEFAULT_MU_GRASP: f64 = 1e5;
     /// Default penalty weight `ξ`, 1/m².
-    pub const DEFAULT_XI: f64 = 1e8;
+    pub const DEFAULT_XI: f64 = 1e9;
     /// Default smoothing length `ε`, m.
     pub const DEFAULT_SMOOTHING: f64 = 3e-4;
     /// Default start of the grasping part, a fraction of `L0`.
@@ -369,7 +369,7 @@ impl SpatialTask for SpatialGrasp {
     /// `(ξ, ε, μ_grasp and μ_turn)` scaled by `(1e-4, 300, 1e-2)`, `(1e-2, 30, 1e-1)`,
     /// `(1e-1, 3, 1)`: a soft obstacle and a gentle, nearly quadratic pull (`ε` = 9 cm)
     /// first find the contact, then both are sharpened. On COOMM's grasp at N = 100 from
-    /// α = 0 this takes 127 iterations in all; the planar schedule (`ξ`, `ε` only, from
+    /// α = 0 this takes 186 iterations in all (127 with `ξ` = 1e8); the planar schedule (`ξ`, `ε` only, from
     /// `(1e-3, 100)`) took 386, most of them in its first stage.
     fn relaxations(&self) -> Vec<Self> {
         [(1e-4, 300.0, 1e-2), (1e-2, 30.0, 1e-1), (1e-1, 3.0, 1.0)]
