@@ -4,7 +4,10 @@
 //! - Problem ([`SpatialProblem`]): `J(α) = ½ Σ_j ℓ Σ_g α_gj² + T(q_0, …, q_N)` over
 //!   `0 ≤ α ≤ 1` (G = 7 groups × N for `coomm`, 5 × N for `cdc2021`; a group can be held
 //!   at 0), with a node-wise task `T = Σ_i T_i(r_i, Q_i)` ([`SpatialTask`]): the reach
-//!   [`SpatialReach`], `T = ½ μ_tip |r_N − r*|²`, optionally `+ μ_Q (3 − tr(Q_N Q*ᵀ))`.
+//!   [`SpatialReach`], `T = ½ μ_tip |r_N − r*|²`, optionally `+ μ_Q (3 − tr(Q_N Q*ᵀ))`;
+//!   the grasp of a cylinder [`SpatialGrasp`], `Σ ℓ μ_grasp Φ_ε(g_i)` on the distal arm's
+//!   surface gaps plus the obstacle `Ψ ≤ 0` as a penalty `ξ/2 Σ ℓ max(0, −g_i)²`, optionally
+//!   COOMM's term turning `d1` toward the axis.
 //! - Lower level: the pointwise 3D statics `P(w_j; α_j) = 0` (statics_solver::spatial)
 //!   and `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j`.
 //! - Gradient ([`adjoint`]): the discrete costate in position and orientation, swept from
