@@ -14,7 +14,7 @@
 //!   (1 + d1_i · ρ̂_i)`, `ρ̂_i` the unit vector from the axis to node `i` normal to the
 //!   axis: zero when `d1` points at the axis, `2 ℓ μ_turn` when it points away.
 //!
-//! The Newton method reaches the sharp problem by continuation in `(ξ, ε)`
+//! The Newton method reaches the sharp problem by continuation in `(ξ, ε, μ)`
 //! ([`SpatialTask::relaxations`]): the contact is found while the obstacle is soft and the
 //! pull gentle near the surface.
 
