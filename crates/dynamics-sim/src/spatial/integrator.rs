@@ -17,6 +17,7 @@
 //! the kick of `V_h`), so without damping and drag the composition is symplectic and
 //! `H` is conserved to O(`h²`).
 
+use super::contact::{CylinderContact, SpatialObstacle};
 use super::environment::{Drag, SpatialDamping};
 use super::forces::{DragLoad, SpatialForces};
 use super::lanes::{L, product};
@@ -42,6 +43,8 @@ pub struct SpatialParameters {
     pub damping: SpatialDamping,
     /// Water drag (default: none).
     pub drag: Option<Drag>,
+    /// A rigid cylinder the arm touches through a penalty (default: none).
+    pub obstacle: Option<SpatialObstacle>,
     /// Run even with `Δt` above the stability estimate (for experiments only).
     pub allow_unstable_time_step: bool,
 }
@@ -52,6 +55,7 @@ impl Default for SpatialParameters {
             time_step: 1e-5,
             damping: SpatialDamping::default(),
             drag: None,
+            obstacle: None,
             allow_unstable_time_step: false,
         }
     }
@@ -77,6 +81,8 @@ pub struct SpatialSimulator {
     precession: Vec<f64>,
     /// Per element the drag's `φ_j/(φ_ref ℓ)`, 1/m (padded with zeros).
     drag_scale: Vec<f64>,
+    /// The obstacle's springs and forces, if there is one.
+    contact: Option<CylinderContact>,
     /// Element-major activations in use.
     activations: Vec<f64>,
     interval: Option<usize>,
@@ -151,6 +157,9 @@ impl SpatialSimulator {
         if let Some(d) = &parameters.drag {
             d.validate()?;
         }
+        if let Some(o) = &parameters.obstacle {
+            o.validate()?;
+        }
         if schedule.muscles() != energy.group_count() || schedule.elements() != energy.elements() {
             return Err(SimError::Shape {
                 what: "schedule activations (groups × elements)",
@@ -181,6 +190,7 @@ impl SpatialSimulator {
                 scale.resize(len, 0.0);
                 scale
             }),
+            contact: parameters.obstacle.map(|o| CylinderContact::new(o, &arm, len)),
             decay,
             energy: energy.clone(),
             schedule,
@@ -232,7 +242,9 @@ impl SpatialSimulator {
     }
 
     fn estimate_and_check(&mut self) -> Result<(), SimError> {
-        self.stability = stability::estimate(&self.energy, &self.state);
+        let contact =
+            self.contact.as_ref().map_or(0.0, |c| c.max_rate_squared(&self.mass.translational));
+        self.stability = stability::estimate(&self.energy, &self.state, contact);
         let h = self.parameters.time_step;
         if h > self.stability.max_time_step && !self.parameters.allow_unstable_time_step {
             return Err(SimError::UnstableTimeStep {
@@ -331,23 +343,43 @@ impl SpatialSimulator {
     }
 
     /// The force (N, lab frame) and torque (N·m, the node's material frame) on every free
-    /// node `1..=N` at the current state, `−∂V_h/∂(r, θ)` with the current activations
-    /// (no drag).
+    /// node `1..=N` at the current state, `−∂(V_h + V_c)/∂(r, θ)` with the current
+    /// activations (no drag).
     pub fn forces(&mut self) -> Vec<(Vector3<f64>, Vector3<f64>)> {
         let half = 0.5 * self.parameters.time_step;
         let pending = self.closing_drift_pending;
         let s = current_state(&self.state, &self.current, pending, &self.precession, half);
         self.forces.evaluate(&self.energy, &self.activations, s, None);
-        (1..=s.elements()).map(|i| self.forces.node(i)).collect()
+        if let Some(c) = &mut self.contact {
+            c.evaluate(s);
+        }
+        let contact = |i: usize| {
+            self.contact.as_ref().map_or(Vector3::zeros(), |c| {
+                Vector3::new(c.force[0][i], c.force[1][i], c.force[2][i])
+            })
+        };
+        (1..=s.elements())
+            .map(|i| {
+                let (f, tau) = self.forces.node(i);
+                (f + contact(i), tau)
+            })
+            .collect()
     }
 
-    /// `H = T + V_h(α)` and its parts at the current state, with the current activations.
+    /// The obstacle, if the arm has one.
+    pub fn obstacle(&self) -> Option<&SpatialObstacle> {
+        self.contact.as_ref().map(|c| &c.obstacle)
+    }
+
+    /// `H = T + V_h(α) + V_c` and its parts at the current state, with the current
+    /// activations.
     pub fn energy(&mut self) -> Energy {
         let half = 0.5 * self.parameters.time_step;
         let pending = self.closing_drift_pending;
         let s = current_state(&self.state, &self.current, pending, &self.precession, half);
         self.forces.strains_of(s);
         let (potential, elastic_potential) = self.forces.potential(&self.energy, &self.activations);
+        let contact_potential = self.contact.as_ref().map_or(0.0, |c| c.energy(s));
         let m = &self.mass;
         let (mut translational_kinetic, mut rotational_kinetic) = (0.0, 0.0);
         for i in 1..=s.elements() {
@@ -361,7 +393,7 @@ impl SpatialSimulator {
             rotational_kinetic,
             potential,
             elastic_potential,
-            contact_potential: 0.0,
+            contact_potential,
         }
     }
 
@@ -396,6 +428,9 @@ impl SpatialSimulator {
         let drag =
             self.parameters.drag.as_ref().map(|law| DragLoad { law, scale: &self.drag_scale });
         self.forces.evaluate(&self.energy, &self.activations, &self.state, drag);
+        if let Some(c) = &mut self.contact {
+            c.evaluate(&self.state);
+        }
         let [dt, db, dw] = self.decay.map(V::splat);
         let f = &self.forces;
         let loads = node_len(blocks) + 1;
@@ -409,6 +444,7 @@ impl SpatialSimulator {
             column(&f.drag, loads),
         );
         let len = node_len(blocks);
+        let contact = self.contact.as_ref().map(|c| column(&c.force, len));
         let (gain_t, gain_b, gain_w) =
             (&self.gain_t[..len], &self.gain_b[..len], &self.gain_w[..len]);
         let nodes = NodeColumns::of(&mut self.state, blocks);
@@ -423,6 +459,9 @@ impl SpatialSimulator {
                 if drag.is_some() {
                     let d = simd::load(drag_force[k], i) + simd::load(drag_force[k], i + 1);
                     f = d.mul_add(V::splat(0.5), f);
+                }
+                if let Some(c) = &contact {
+                    f = f + simd::load(c[k], i);
                 }
                 let torque = -(simd::load(head[k], i) + simd::load(tail[k], i + 1));
                 let v = simd::load(nodes.v[k], i).mul_add(dt, f * gain_t);

@@ -19,6 +19,7 @@
 //!   is refused.
 
 mod batch;
+mod contact;
 mod environment;
 mod forces;
 mod integrator;
@@ -28,6 +29,7 @@ pub mod stability;
 mod state;
 
 pub use batch::{SpatialJob, run_spatial_batch};
+pub use contact::SpatialObstacle;
 pub use environment::{Drag, SpatialDamping};
 pub use integrator::{SpatialParameters, SpatialSimulator};
 pub use recorder::{SpatialProbe, SpatialRecording, SpatialSample};

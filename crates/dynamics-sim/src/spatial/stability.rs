@@ -41,8 +41,14 @@ pub struct SpatialStability {
 type Vector12 = SVector<f64, 12>;
 type Matrix12 = SMatrix<f64, 12, 12>;
 
-/// The bound of the module docs for the arm of `energy` about `state`.
-pub(crate) fn estimate(energy: &SpatialEnergy, state: &SpatialState) -> SpatialStability {
+/// The bound of the module docs for the arm of `energy` about `state`, with `contact`
+/// (1/s²) the largest rate a penalty contact adds to `ω²` (its springs are diagonal in the
+/// nodes, so their `k_i/m_i` adds to the elements' bound).
+pub(crate) fn estimate(
+    energy: &SpatialEnergy,
+    state: &SpatialState,
+    contact: f64,
+) -> SpatialStability {
     let g = energy.group_count();
     let n = state.elements();
     let mut sets: Vec<Vec<f64>> = vec![vec![0.0; g]];
@@ -82,9 +88,9 @@ pub(crate) fn estimate(energy: &SpatialEnergy, state: &SpatialState) -> SpatialS
             bound = bound.max(top);
         }
     }
-    let max_frequency = bound.sqrt();
+    let max_frequency = (bound + contact).sqrt();
     SpatialStability {
-        passive_frequency: passive.sqrt(),
+        passive_frequency: (passive + contact).sqrt(),
         max_frequency,
         max_time_step: if max_frequency > 0.0 {
             SAFETY_FACTOR * 2.0 / max_frequency

@@ -158,6 +158,7 @@ pub fn simulate_spatial(
         time_step: sim_params.dt,
         damping: dynamics.damping,
         drag: dynamics.drag,
+        obstacle: None,
         allow_unstable_time_step: sim_params.allow_unstable_time_step,
     };
     let mut sim =
