@@ -387,7 +387,7 @@ fn gap(object: &Disc, energy: &StoredEnergy, poses: &[Pose]) -> f64 {
     GraspDiagnostics::of(object, energy.arm(), poses, 0.0).min_gap
 }
 
-fn check(o: &PlanOptions) -> Result<(), PlanError> {
+pub(crate) fn check(o: &PlanOptions) -> Result<(), PlanError> {
     let bad = |name, value: String, allowed| Err(PlanError::Options { name, value, allowed });
     if o.stages == 0 {
         return bad("stages", o.stages.to_string(), "at least 1 stage");

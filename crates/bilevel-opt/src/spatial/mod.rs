@@ -18,12 +18,14 @@
 
 pub mod adjoint;
 mod forward_backward;
+pub mod grasp_plan;
 pub mod hessian;
 pub mod newton;
 pub mod optimizer;
 pub mod problem;
 pub mod reach;
 
+pub use grasp_plan::{SpatialGraspPlan, SpatialPlanError, SpatialStage};
 pub use hessian::SpatialHessian;
 pub use optimizer::{
     SpatialOptimizeError, SpatialSolution, optimize_spatial, optimize_spatial_from,

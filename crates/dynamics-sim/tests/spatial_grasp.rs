@@ -1,0 +1,107 @@
+//! The 3D grasp as physics: the staged plan (bilevel-opt's `SpatialGraspPlan`) drives the
+//! simulated arm onto a cylinder with the cylinder present as a contact obstacle; the arm
+//! settles on the static grasp without passing through the object, and `H` never rises
+//! within a hold.
+
+use bilevel_opt::grasp_plan::PlanOptions;
+use bilevel_opt::spatial::SpatialGraspPlan;
+use dynamics_sim::spatial::{
+    SpatialObstacle, SpatialParameters, SpatialRecording, SpatialSimulator,
+};
+use dynamics_sim::{RecordOptions, Sampling, Schedule};
+use muscle_energy::Activations;
+use muscle_energy::spatial::{Preset, SpatialEnergy};
+use nalgebra::Vector3;
+use rod_kinematics::spatial::{Cylinder, SpatialPose};
+use statics_solver::spatial::solve_spatial;
+
+/// The deepest penetration of any node into `cylinder` over the recording, m.
+fn max_penetration(rec: &SpatialRecording, cylinder: &Cylinder) -> f64 {
+    (0..rec.samples.len())
+        .flat_map(|k| {
+            let shape = rec.shape(k).unwrap();
+            shape.iter().zip(&rec.radii).map(|(p, r)| -cylinder.surface_gap(&p.position, *r))
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The largest distance between corresponding nodes, m.
+fn largest_node_distance(a: &[SpatialPose], b: &[SpatialPose]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| (p.position - q.position).norm()).fold(0.0, f64::max)
+}
+
+struct Outcome {
+    plan: SpatialGraspPlan,
+    penetration: f64,
+    settled: f64,
+    worst_rise: f64,
+}
+
+/// Plans the grasp `u` of `cylinder`, simulates the plan with the cylinder present at the
+/// default contact stiffness (Δt = 1e-4 s, a quarter of the stable step) and measures it.
+fn plan_and_simulate(energy: &SpatialEnergy, u: &Activations, cylinder: Cylinder) -> Outcome {
+    let plan = SpatialGraspPlan::new(energy, &cylinder, u, &PlanOptions::default()).unwrap();
+    let schedule = Schedule::from_pieces(plan.pieces(7, energy.elements())).unwrap();
+    let params = SpatialParameters {
+        time_step: 1e-4,
+        obstacle: Some(SpatialObstacle::new(cylinder)),
+        ..Default::default()
+    };
+    let mut sim = SpatialSimulator::new(energy, schedule, params).unwrap();
+    let mut rec = SpatialRecording::new(RecordOptions {
+        sampling: Sampling::EverySteps(10),
+        shape: true,
+        probe_times: vec![],
+    });
+    sim.run_until(plan.final_time, &mut rec).unwrap();
+    let target = solve_spatial(energy, u).unwrap().poses;
+    let worst_rise =
+        rec.monotonicity().iter().map(|p| p.relative_rise).fold(f64::NEG_INFINITY, f64::max);
+    Outcome {
+        penetration: max_penetration(&rec, &cylinder),
+        settled: largest_node_distance(&sim.state().poses(), &target),
+        worst_rise,
+        plan,
+    }
+}
+
+/// The arm curled by its longitudinal muscle on `−ŷ` (lm4 fully on) and a cylinder along
+/// `ẑ` inside the curl, as large as fits (the curled arm's tip touches it): the staged plan
+/// clears it, the simulated arm ends within 0.5 mm of the static
+/// grasp at every node, no node goes more than 1 mm into the object over the motion, and
+/// `H` never rises within a hold.
+#[test]
+fn the_planned_arm_settles_on_a_cylinder_inside_its_curl_without_passing_through_it() {
+    let energy = SpatialEnergy::preset(Preset::Coomm);
+    let u = Activations::uniform(&[0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0], 100).unwrap();
+    let grasp = solve_spatial(&energy, &u).unwrap().poses;
+    let arm = energy.arm();
+    let l = arm.element_length();
+    let center = Vector3::new(0.036, -0.058, 0.0);
+    let radius = (1..=100)
+        .map(|i| {
+            let d = grasp[i].position - center;
+            d.x.hypot(d.y) - arm.radius_at(i as f64 * l)
+        })
+        .fold(f64::INFINITY, f64::min);
+    println!("cylinder radius {radius:.4} m");
+    let cylinder = Cylinder::new(center.into(), [0.0, 0.0, 1.0], radius, 0.1).unwrap();
+    let out = plan_and_simulate(&energy, &u, cylinder);
+    println!(
+        "plan: {} stages, first contact {:.3} m, min gap {:.3e} m, clears {}; final time {} s",
+        out.plan.stages.len(),
+        out.plan.first_contact(),
+        out.plan.min_gap(),
+        out.plan.clears(),
+        out.plan.final_time
+    );
+    println!(
+        "simulation: penetration {:.3e} m, settled within {:.3e} m, worst rise {:.3e}",
+        out.penetration, out.settled, out.worst_rise
+    );
+    // Observed: 0.049 mm, 2.6 µm, every rise a fall (−4.7e-13).
+    assert!(out.plan.clears());
+    assert!(out.penetration <= 1e-3, "{} m", out.penetration);
+    assert!(out.settled <= 5e-4, "{} m", out.settled);
+    assert!(out.worst_rise <= 1e-15, "{}", out.worst_rise);
+}
