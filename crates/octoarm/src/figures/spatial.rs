@@ -36,6 +36,9 @@ pub struct SpatialArmFigure {
     /// Targets to mark (a reach), m, each with the direction the tip should point along,
     /// if asked for.
     pub targets: Vec<TargetMark>,
+    /// A grasp's object as polylines, m (its cap circles and side lines,
+    /// [`crate::io::viewer::spatial::cylinder_lines`]); drawn in grey, clipped to the view.
+    pub object_lines: Vec<Vec<[f64; 3]>>,
 }
 
 /// A reach target drawn as a red cross, with its target tangent as a short red line.
@@ -198,6 +201,18 @@ impl SpatialArmFigure {
                 }
             }
             chart.draw_series(std::iter::once(Circle::new((0.0, 0.0), 4, BLACK.filled())))?;
+            for line in &self.object_lines {
+                for pair in line.windows(2) {
+                    let clipped =
+                        clip_segment(at(&pair[0]), at(&pair[1]), (xr.0, yr.0), (xr.1, yr.1));
+                    if let Some((p, q)) = clipped {
+                        chart.draw_series(LineSeries::new(
+                            [p, q],
+                            RGBColor(85, 85, 85).mix(0.7).stroke_width(1),
+                        ))?;
+                    }
+                }
+            }
             for mark in &self.targets {
                 chart.draw_series(std::iter::once(Cross::new(
                     at(&mark.position),
@@ -236,6 +251,10 @@ impl SpatialArmFigure {
             }
             y += 34;
             legend.draw(&Text::new("black dot: the clamped base", (x, y), style_for(true, 13)))?;
+            if !self.object_lines.is_empty() {
+                y += 20;
+                legend.draw(&Text::new("grey: the object", (x, y), style_for(true, 13)))?;
+            }
             if !self.targets.is_empty() {
                 y += 20;
                 let what = if self.targets.iter().any(|t| t.tangent.is_some()) {
@@ -247,5 +266,43 @@ impl SpatialArmFigure {
             }
         }
         root.present()
+    }
+}
+
+/// The part of the segment `a`–`b` inside the rectangle `lo`–`hi` (Liang–Barsky), if any:
+/// what a view draws of an object larger than its window.
+pub(crate) fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    lo: (f64, f64),
+    hi: (f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [(-dx, a.0 - lo.0), (dx, hi.0 - a.0), (-dy, a.1 - lo.1), (dy, hi.1 - a.1)] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else if p < 0.0 {
+            t0 = t0.max(q / p);
+        } else {
+            t1 = t1.min(q / p);
+        }
+    }
+    (t0 <= t1).then(|| ((a.0 + t0 * dx, a.1 + t0 * dy), (a.0 + t1 * dx, a.1 + t1 * dy)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::clip_segment;
+
+    #[test]
+    fn segments_are_clipped_to_the_window() {
+        let (lo, hi) = ((0.0, 0.0), (1.0, 1.0));
+        assert_eq!(clip_segment((-1.0, 0.5), (2.0, 0.5), lo, hi), Some(((0.0, 0.5), (1.0, 0.5))));
+        assert_eq!(clip_segment((0.2, 0.2), (0.8, 0.4), lo, hi), Some(((0.2, 0.2), (0.8, 0.4))));
+        assert_eq!(clip_segment((-1.0, 2.0), (2.0, 2.0), lo, hi), None);
+        assert_eq!(clip_segment((0.5, -1.0), (0.5, 3.0), lo, hi), Some(((0.5, 0.0), (0.5, 1.0))));
     }
 }

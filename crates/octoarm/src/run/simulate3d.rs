@@ -158,7 +158,7 @@ pub fn simulate_spatial(
         time_step: sim_params.dt,
         damping: dynamics.damping,
         drag: dynamics.drag,
-        obstacle: None,
+        obstacle: dynamics.obstacle,
         allow_unstable_time_step: sim_params.allow_unstable_time_step,
     };
     let mut sim =

@@ -8,8 +8,8 @@ pub mod spatial;
 pub use reader::FieldError;
 use reader::{Problems, Section};
 pub use spatial::{
-    SpatialDynamics, SpatialReachScenario, SpatialScenario, SpatialSimulation, SpatialSwitch,
-    SpatialWorkspaceScenario, SphereShell, TargetFrame,
+    SpatialDynamics, SpatialGraspScenario, SpatialReachScenario, SpatialScenario,
+    SpatialSimulation, SpatialSwitch, SpatialWorkspaceScenario, SphereShell, TargetFrame,
 };
 
 use bilevel_opt::{Grasp, Method, OptimizerOptions, Reach, Task as _};

@@ -17,12 +17,12 @@ use super::reader::{Problems, Section, show};
 use super::{ScenarioError, Simulation, read_simulation};
 use bilevel_opt::spatial::SpatialReach;
 use bilevel_opt::{Method, OptimizerOptions};
-use dynamics_sim::spatial::{Drag, SpatialDamping};
+use dynamics_sim::spatial::{Drag, SpatialDamping, SpatialObstacle};
 use muscle_energy::spatial::{Preset, SpatialEnergy};
 use muscle_energy::{Activations, MUSCLE_NAMES};
 use nalgebra::{Matrix3, Vector3};
 use rod_kinematics::ArmError;
-use rod_kinematics::spatial::SpatialArm;
+use rod_kinematics::spatial::{Cylinder, SpatialArm};
 use std::path::{Path, PathBuf};
 
 /// Every activation key of the 3D presets, in the `coomm` preset's group order.
@@ -45,7 +45,8 @@ pub struct SpatialSwitch {
     pub activations: Activations,
 }
 
-/// How a 3D arm is simulated: `[simulation]`, `[damping]` and `[environment]`.
+/// How a 3D arm is simulated: `[simulation]`, `[damping]` and `[environment]`, and the
+/// grasp's object when it is in the simulation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpatialDynamics {
     /// `[simulation]`: time step, duration, recording rate.
@@ -54,6 +55,9 @@ pub struct SpatialDynamics {
     pub damping: SpatialDamping,
     /// `[environment] drag`.
     pub drag: Option<Drag>,
+    /// A 3D grasp's cylinder with `[task] contact_stiffness > 0`: the object the arm
+    /// touches (`None` elsewhere).
+    pub obstacle: Option<SpatialObstacle>,
 }
 
 /// `[task] kind = "simulate"`: the damped arm under given activations.
@@ -496,6 +500,249 @@ fn reach_from_table(
     }
 }
 
+/// A 3D grasp scenario: `[arm] dimension = 3` with `[task] kind = "grasp"`: the cylinder
+/// (`object_center` `[x, y, z]` m, `object_axis` a finite non-zero direction, normalised,
+/// `object_radius` m, `object_length` m; COOMM's by default), `contact_stiffness` (N/m²; 0
+/// leaves the object out of the simulation), `ramp` (s, the ghost object's ramp into the
+/// optimum), the planar `[optimizer]` keys (`extra_starts` aside) and the simulation's
+/// `[simulation]`, `[damping]` and `[environment]`. With the object in the simulation the
+/// arm follows the staged plan, which sets the duration (`[simulation] final_time` is
+/// refused).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialGraspScenario {
+    /// The file it was read from (for messages).
+    pub source: PathBuf,
+    /// `[arm] preset`.
+    pub preset: Preset,
+    /// `[arm]`: the preset's arm with the keys given overriding its values.
+    pub arm: SpatialArm,
+    /// `[task] object_*`: the object.
+    pub cylinder: Cylinder,
+    /// `[task] contact_stiffness`, N/m² per unit length of arm (0: the paper's ghost
+    /// object, in the cost only).
+    pub contact_stiffness: f64,
+    /// `[task] ramp`, s: with the ghost object, the optimum is ramped in from rest over this
+    /// time (COOMM: 1 s).
+    pub ramp: f64,
+    /// `[optimizer]`.
+    pub optimizer: OptimizerOptions,
+    /// `[simulation]`, `[damping]`, `[environment]`, and the obstacle when
+    /// `contact_stiffness > 0`.
+    pub dynamics: SpatialDynamics,
+}
+
+/// COOMM's grasp object: centre (0.06, −0.05, 0.02) m, axis ẑ, radius 0.02 m, length 0.4 m.
+pub const COOMM_CYLINDER: ([f64; 3], [f64; 3], f64, f64) =
+    ([0.06, -0.05, 0.02], [0.0, 0.0, 1.0], 0.02, 0.4);
+
+impl SpatialGraspScenario {
+    /// The stored energy of the preset's muscles on this arm.
+    pub fn energy(&self) -> Result<SpatialEnergy, ArmError> {
+        SpatialEnergy::preset_on(self.preset, self.arm.clone())
+    }
+
+    /// Whether the object is in the simulation (and the arm follows the staged plan).
+    pub fn planned(&self) -> bool {
+        self.contact_stiffness > 0.0
+    }
+
+    /// Switches the optimiser to `method` (the command line's `--method`) with that
+    /// method's defaults, keeping the scenario's tolerance.
+    pub fn set_method(&mut self, method: Method) {
+        let tolerance = self.optimizer.tolerance;
+        self.optimizer = OptimizerOptions { tolerance, ..OptimizerOptions::new(method) };
+    }
+
+    /// Reads `path` as a 3D grasp scenario if its `[arm] dimension` is 3 and its
+    /// `[task] kind` is `"grasp"`; `None` otherwise.
+    pub fn load_if_spatial(path: &Path) -> Result<Option<Self>, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ScenarioError::Io { file: path.to_path_buf(), source })?;
+        Self::parse_if_spatial(&text, path)
+    }
+
+    /// Checks `text` (naming `path` in messages) as a 3D grasp scenario if its
+    /// `[arm] dimension` is 3 and its `[task] kind` is `"grasp"`; `None` otherwise.
+    pub fn parse_if_spatial(text: &str, path: &Path) -> Result<Option<Self>, ScenarioError> {
+        let table = super::parse_table(text, path)?;
+        if super::dimension_and_kind(&table) == (Some(3), Some("grasp")) {
+            grasp_from_table(&table, path).map(Some)
+        } else {
+            Ok(None)
+        }
+    }
+}
+
+/// A point or direction `[x, y, z]` of three finite numbers (`default` when absent).
+fn read_vector3(
+    s: &mut Section<'_>,
+    name: &str,
+    default: [f64; 3],
+    allowed: &str,
+    p: &mut Problems,
+) -> [f64; 3] {
+    let field = s.field(name);
+    let Some(v) = s.raw(name) else { return default };
+    match s.numbers(name, p) {
+        Some(xs) if xs.len() == 3 => [xs[0], xs[1], xs[2]],
+        Some(_) => {
+            p.push(field, show(v), allowed);
+            default
+        }
+        None => default,
+    }
+}
+
+/// Reads a 3D grasp scenario.
+fn grasp_from_table(
+    table: &toml::Table,
+    path: &Path,
+) -> Result<SpatialGraspScenario, ScenarioError> {
+    let mut problems = Problems::default();
+    let p = &mut problems;
+    let mut root = Section::root(table);
+
+    let mut arm_section = root.section("arm", p);
+    arm_section.integer("dimension", 2, 2, 3, p);
+    let preset_name = arm_section.choice("preset", Preset::NAMES[0], &Preset::NAMES, p);
+    let preset = Preset::from_name(preset_name).expect("a name from Preset::NAMES");
+    let arm = read_arm(&mut arm_section, preset, p);
+    arm_section.finish(p);
+
+    for (name, why) in [
+        ("muscles", "only with [arm] dimension = 2 (the 3D arm's preset fixes the muscles)"),
+        ("activations", "only in a statics scenario (a grasp optimises the activations)"),
+        ("switch", "only with [task] kind = \"simulate\" (a grasp follows its plan)"),
+    ] {
+        if root.raw(name).is_some() {
+            p.push(name, "(a table)", why);
+        }
+    }
+    let final_time_given = table
+        .get("simulation")
+        .and_then(|s| s.as_table())
+        .is_some_and(|s| s.contains_key("final_time"));
+    let mut dynamics = read_spatial_dynamics(&mut root, &arm, p);
+
+    let mut task = root.section("task", p);
+    // `kind = "grasp"`: how this reader was chosen (SpatialGraspScenario::parse_if_spatial).
+    task.raw("kind");
+    let (c, a, r, l) = COOMM_CYLINDER;
+    let center = read_vector3(
+        &mut task,
+        "object_center",
+        c,
+        "a point [x, y, z] of three finite numbers (m)",
+        p,
+    );
+    let axis = read_vector3(
+        &mut task,
+        "object_axis",
+        a,
+        "a direction [x, y, z] of three finite numbers, not all 0 (it is normalised)",
+        p,
+    );
+    let radius = task.number("object_radius", r, "a finite number > 0 (m)", |x| x > 0.0, p);
+    let length = task.number("object_length", l, "a finite number > 0 (m)", |x| x > 0.0, p);
+    let cylinder = match Cylinder::new(center, axis, radius, length) {
+        Ok(cylinder) => Some(cylinder),
+        Err(e) => {
+            let field = match e.field {
+                "axis" => "object_axis",
+                "radius" => "object_radius",
+                "length" => "object_length",
+                _ => "object_center",
+            };
+            p.push(task.field(field), e.value, e.allowed);
+            None
+        }
+    };
+    let contact_stiffness = task.number(
+        "contact_stiffness",
+        SpatialObstacle::DEFAULT_STIFFNESS,
+        "a finite number ≥ 0 (N/m² per unit length of arm; 0 leaves the object out of the simulation)",
+        |x| x >= 0.0,
+        p,
+    );
+    let ramp = task.number("ramp", 1.0, "a finite number ≥ 0 (s)", |x| x >= 0.0, p);
+    if let Some(cylinder) = &cylinder {
+        if cylinder.overlaps_base(&arm) {
+            p.push(
+                task.field("object_center"),
+                format!("{center:?} with object_radius {radius} m, object_length {length} m"),
+                format!(
+                    "a cylinder clear of the clamped base (it comes within the base radius {} m of the origin)",
+                    arm.radius_base
+                ),
+            );
+        } else if contact_stiffness > 0.0 {
+            // The simulation starts from the straight arm at rest: the penalty contact must
+            // not start inside the object.
+            let l = arm.element_length();
+            let overlap = (1..=arm.elements).find(|&i| {
+                let s = i as f64 * l;
+                cylinder.surface_gap(&Vector3::new(s, 0.0, 0.0), arm.radius_at(s)) < 0.0
+            });
+            if let Some(i) = overlap {
+                p.push(
+                    task.field("object_center"),
+                    format!("{center:?} with object_radius {radius} m, object_length {length} m"),
+                    format!(
+                        "an object clear of the arm at rest (straight along +x; this one overlaps node {i} at x = {:.4} m), or contact_stiffness = 0 for the paper's ghost object",
+                        i as f64 * l
+                    ),
+                );
+            }
+        }
+    }
+    if contact_stiffness > 0.0 {
+        if task.raw_present("ramp") {
+            p.push(task.field("ramp"), ramp.to_string(), PLANNED_GRASP);
+        }
+        if final_time_given {
+            p.push(
+                "simulation.final_time",
+                dynamics.simulation.final_time.to_string(),
+                PLANNED_GRASP,
+            );
+        }
+    }
+    task.finish(p);
+
+    let mut optimizer_section = root.section("optimizer", p);
+    let (optimizer, _) = super::read_optimizer(&mut optimizer_section, p);
+    if optimizer.extra_starts != 0 {
+        p.push(
+            optimizer_section.field("extra_starts"),
+            optimizer.extra_starts.to_string(),
+            "0 with [arm] dimension = 3 (the 3D optimiser starts from α = 0)",
+        );
+    }
+    optimizer_section.finish(p);
+    root.finish(p);
+
+    match cylinder {
+        Some(cylinder) if problems.0.is_empty() => {
+            dynamics.obstacle = (contact_stiffness > 0.0)
+                .then_some(SpatialObstacle { cylinder, stiffness: contact_stiffness });
+            Ok(SpatialGraspScenario {
+                source: path.to_path_buf(),
+                preset,
+                arm,
+                cylinder,
+                contact_stiffness,
+                ramp,
+                optimizer,
+                dynamics,
+            })
+        }
+        _ => Err(ScenarioError::Invalid { file: path.to_path_buf(), problems: problems.0 }),
+    }
+}
+
+/// Why a planned 3D grasp refuses a key.
+const PLANNED_GRASP: &str = "only with task.contact_stiffness = 0: a grasp with the object in the simulation follows its reach-then-wrap plan, which sets the switch times and the duration";
+
 /// `target_tangent`, `target_normal` (both or neither: unit vectors to 1e-9, orthogonal to
 /// 1e-9) and `mu_q` (m, > 0; only with the frame).
 fn read_target_frame(s: &mut Section<'_>, mu_tip: f64, p: &mut Problems) -> Option<TargetFrame> {
@@ -662,7 +909,7 @@ pub(super) fn read_spatial_dynamics(
     let mut s = root.section("environment", p);
     let drag = (s.choice("drag", "none", &["none", "coomm"], p) == "coomm").then_some(Drag::COOMM);
     s.finish(p);
-    SpatialDynamics { simulation, damping, drag }
+    SpatialDynamics { simulation, damping, drag, obstacle: None }
 }
 
 fn read_spatial_simulation(
@@ -755,6 +1002,49 @@ mod tests {
             StaticsScenario::Spatial(s) => Ok(s),
             StaticsScenario::Planar(_) => panic!("read as planar: {text}"),
         }
+    }
+
+    fn grasp(task: &str) -> Result<SpatialGraspScenario, ScenarioError> {
+        let text = format!("[arm]\ndimension = 3\n[task]\nkind = \"grasp\"\n{task}");
+        SpatialGraspScenario::parse_if_spatial(&text, Path::new("grasp-3d.toml"))
+            .map(|s| s.expect("a 3D grasp"))
+    }
+
+    fn fields(e: ScenarioError) -> Vec<String> {
+        match e {
+            ScenarioError::Invalid { problems, .. } => {
+                problems.into_iter().map(|p| p.field).collect()
+            }
+            other => panic!("{other}"),
+        }
+    }
+
+    #[test]
+    fn a_3d_grasp_defaults_to_coomms_cylinder_in_the_simulation() {
+        let s = grasp("").unwrap();
+        let (c, a, r, l) = COOMM_CYLINDER;
+        assert_eq!(s.cylinder, Cylinder::new(c, a, r, l).unwrap());
+        assert!(s.planned());
+        assert_eq!(s.dynamics.obstacle.map(|o| o.stiffness), Some(1e4));
+        let ghost = grasp("contact_stiffness = 0\nramp = 0.5\n").unwrap();
+        assert_eq!(ghost.dynamics.obstacle, None);
+        assert_eq!(ghost.ramp, 0.5);
+    }
+
+    #[test]
+    fn bad_3d_grasp_objects_name_the_field() {
+        assert_eq!(fields(grasp("object_axis = [0, 0, 0]\n").unwrap_err()), ["task.object_axis"]);
+        assert_eq!(fields(grasp("object_axis = [1, 2]\n").unwrap_err()), ["task.object_axis"]);
+        assert_eq!(fields(grasp("object_radius = -0.02\n").unwrap_err()), ["task.object_radius"]);
+        // Within the base radius of the clamped base.
+        let base = grasp("object_center = [0.0, 0.025, 0.0]\n").unwrap_err();
+        assert_eq!(fields(base), ["task.object_center"]);
+        // Across the resting arm: refused with contact, a ghost otherwise.
+        let across = "object_center = [0.1, 0.0, 0.02]\nobject_axis = [0, 1, 0]\n";
+        assert_eq!(fields(grasp(across).unwrap_err()), ["task.object_center"]);
+        assert!(grasp(&format!("{across}contact_stiffness = 0\n")).is_ok());
+        let planned_ramp = grasp("ramp = 2.0\n").unwrap_err();
+        assert_eq!(fields(planned_ramp), ["task.ramp"]);
     }
 
     #[test]

@@ -210,6 +210,23 @@ fn render(
         let px = |p: Vec3| window.px(view.project(p));
         let (bx, by) = px([0.0; 3]);
         area.draw(&Circle::new((bx, by), 4, BLACK.filled())).map_err(err)?;
+        let (w, h) = (f64::from(window.size.0 - 1), f64::from(window.size.1 - 1));
+        let pixel = |p: Vec3| {
+            let (x, y) = px(p);
+            (f64::from(x), f64::from(y))
+        };
+        for pair in scene.object_lines_m.iter().flat_map(|line| line.windows(2)) {
+            let clipped = super::super::spatial::clip_segment(
+                pixel(pair[0]),
+                pixel(pair[1]),
+                (0.0, f64::from(CAPTION)),
+                (w, h),
+            );
+            if let Some((p, q)) = clipped {
+                let ends = vec![(p.0 as i32, p.1 as i32), (q.0 as i32, q.1 as i32)];
+                area.draw(&PathElement::new(ends, RGBColor(85, 85, 85).mix(0.7))).map_err(err)?;
+            }
+        }
         for (i, target) in scene.targets_m.iter().enumerate() {
             let (x, y) = px(*target);
             let a = if i == current.min(scene.targets_m.len() - 1) { 7 } else { 5 };

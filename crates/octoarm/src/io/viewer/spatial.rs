@@ -12,7 +12,7 @@ use super::{
 use crate::Error;
 use crate::run::{SpatialSimulationReport, SpatialSolutionSummary};
 use muscle_energy::spatial::{GroupKind, SpatialEnergy};
-use rod_kinematics::spatial::SpatialPose;
+use rod_kinematics::spatial::{Cylinder, SpatialPose};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -35,6 +35,10 @@ pub struct SpatialScene {
     pub arm: SpatialArmView,
     /// The reach targets `[x, y, z]`, m, in order (target `k` in force from piece `k`).
     pub targets_m: Vec<[f64; 3]>,
+    /// A grasp's cylinder as polylines `[[x, y, z], …]`, m: its two cap circles and
+    /// [`CYLINDER_GENERATORS`] lines along its side (absent without an object).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub object_lines_m: Vec<Vec<[f64; 3]>>,
     /// The activations over time, as in the planar scene (per group, `N` values).
     pub schedule: Vec<PieceView>,
     /// The optimiser's result for each target (a reach).
@@ -161,6 +165,40 @@ pub fn spatial_frame(t_s: f64, poses: &[SpatialPose], nodes: &[usize]) -> Frame 
     }
 }
 
+/// Segments of each drawn cap circle of a cylinder.
+pub const CYLINDER_SEGMENTS: usize = 48;
+
+/// Lines drawn along a cylinder's side, evenly around it.
+pub const CYLINDER_GENERATORS: usize = 12;
+
+/// `cylinder` as polylines (m): its two cap circles, then [`CYLINDER_GENERATORS`] straight
+/// lines from cap to cap. In an orthographic view the outermost of them trace its outline.
+pub fn cylinder_lines(cylinder: &Cylinder) -> Vec<Vec<[f64; 3]>> {
+    let a = cylinder.axis;
+    let e = nalgebra::Vector3::ith(a.iamin(), 1.0);
+    let u = (e - e.dot(&a) * a).normalize();
+    let v = a.cross(&u);
+    let half = 0.5 * cylinder.length * a;
+    let rim = |k: usize, n: usize| {
+        let t = std::f64::consts::TAU * k as f64 / n as f64;
+        cylinder.radius * (t.cos() * u + t.sin() * v)
+    };
+    let point = |p: nalgebra::Vector3<f64>| p.map(round).into();
+    let mut lines: Vec<Vec<[f64; 3]>> = [-1.0, 1.0]
+        .iter()
+        .map(|&side| {
+            (0..=CYLINDER_SEGMENTS)
+                .map(|k| point(cylinder.center + side * half + rim(k, CYLINDER_SEGMENTS)))
+                .collect()
+        })
+        .collect();
+    lines.extend((0..CYLINDER_GENERATORS).map(|k| {
+        let r = rim(k, CYLINDER_GENERATORS);
+        vec![point(cylinder.center - half + r), point(cylinder.center + half + r)]
+    }));
+    lines
+}
+
 fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()
 }
@@ -170,6 +208,20 @@ fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
 pub fn spatial_scene(
     run: &SpatialSimulationReport,
     solutions: &[SpatialSolutionSummary],
+) -> SpatialScene {
+    scene_of(run, solutions, None)
+}
+
+/// The scene of a 3D grasp's run `run` with its object `cylinder` drawn; the tip-error
+/// curve measures the distance to the static tip of the plan's stage in force.
+pub fn spatial_grasp_scene(run: &SpatialSimulationReport, cylinder: &Cylinder) -> SpatialScene {
+    scene_of(run, &[], Some(cylinder))
+}
+
+fn scene_of(
+    run: &SpatialSimulationReport,
+    solutions: &[SpatialSolutionSummary],
+    object: Option<&Cylinder>,
 ) -> SpatialScene {
     let energy = &run.energy;
     let nodes = drawn_nodes(energy.elements() + 1);
@@ -220,7 +272,9 @@ pub fn spatial_scene(
             })
             .collect(),
     };
-    let (task, title) = if solutions.is_empty() {
+    let (task, title) = if object.is_some() {
+        ("grasp", format!("octoarm 3D grasp of a cylinder: {} stages", schedule.len() - 1))
+    } else if solutions.is_empty() {
         ("simulate", format!("octoarm 3D simulation: {} intervals", schedule.len()))
     } else {
         ("reach", format!("octoarm 3D reach: {} targets", solutions.len()))
@@ -232,6 +286,7 @@ pub fn spatial_scene(
         title,
         arm: SpatialArmView::of(energy, &nodes),
         targets_m: targets,
+        object_lines_m: object.map_or(Vec::new(), cylinder_lines),
         schedule,
         solutions: solutions
             .iter()
@@ -263,10 +318,23 @@ pub fn write_spatial_viewer(
     run: &SpatialSimulationReport,
     solutions: &[SpatialSolutionSummary],
 ) -> Result<Vec<PathBuf>, Error> {
-    let scene = spatial_scene(run, solutions);
-    let page = super::write_atomic(dir, "viewer.html", spatial_viewer_html(&scene).as_bytes())?;
+    write_scene(dir, &spatial_scene(run, solutions))
+}
+
+/// Writes `dir/viewer.html` (and, with the `figures` feature, `dir/motion.gif`) of the 3D
+/// grasp's run `run` with its object `cylinder`. The files written.
+pub fn write_spatial_grasp_viewer(
+    dir: &Path,
+    run: &SpatialSimulationReport,
+    cylinder: &Cylinder,
+) -> Result<Vec<PathBuf>, Error> {
+    write_scene(dir, &spatial_grasp_scene(run, cylinder))
+}
+
+fn write_scene(dir: &Path, scene: &SpatialScene) -> Result<Vec<PathBuf>, Error> {
+    let page = super::write_atomic(dir, "viewer.html", spatial_viewer_html(scene).as_bytes())?;
     #[cfg(feature = "figures")]
-    let files = vec![page, crate::figures::motion::write_spatial_motion_gif(dir, &scene)?];
+    let files = vec![page, crate::figures::motion::write_spatial_motion_gif(dir, scene)?];
     #[cfg(not(feature = "figures"))]
     let files = vec![page];
     Ok(files)
