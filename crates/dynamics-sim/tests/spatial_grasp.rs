@@ -4,7 +4,7 @@
 //! within a hold.
 
 use bilevel_opt::grasp_plan::PlanOptions;
-use bilevel_opt::spatial::SpatialGraspPlan;
+use bilevel_opt::spatial::{SpatialGrasp, SpatialGraspPlan, SpatialProblem, optimize_spatial};
 use dynamics_sim::spatial::{
     SpatialObstacle, SpatialParameters, SpatialRecording, SpatialSimulator,
 };
@@ -35,6 +35,8 @@ struct Outcome {
     penetration: f64,
     settled: f64,
     worst_rise: f64,
+    /// The last recorded shape.
+    last: Vec<SpatialPose>,
 }
 
 /// Plans the grasp `u` of `cylinder`, simulates the plan with the cylinder present at the
@@ -55,13 +57,15 @@ fn plan_and_simulate(energy: &SpatialEnergy, u: &Activations, cylinder: Cylinder
     });
     sim.run_until(plan.final_time, &mut rec).unwrap();
     let target = solve_spatial(energy, u).unwrap().poses;
+    let last = sim.state().poses();
     let worst_rise =
         rec.monotonicity().iter().map(|p| p.relative_rise).fold(f64::NEG_INFINITY, f64::max);
     Outcome {
         penetration: max_penetration(&rec, &cylinder),
-        settled: largest_node_distance(&sim.state().poses(), &target),
+        settled: largest_node_distance(&last, &target),
         worst_rise,
         plan,
+        last,
     }
 }
 
@@ -103,5 +107,86 @@ fn the_planned_arm_settles_on_a_cylinder_inside_its_curl_without_passing_through
     assert!(out.plan.clears());
     assert!(out.penetration <= 1e-3, "{} m", out.penetration);
     assert!(out.settled <= 5e-4, "{} m", out.settled);
+    assert!(out.worst_rise <= 1e-15, "{}", out.worst_rise);
+}
+
+/// COOMM's grasp: its cylinder (centre (0.06, −0.05, 0.02) m, axis ẑ, radius 0.02 m, length
+/// 0.4 m) on the `coomm` arm, optimised, planned and simulated with the cylinder present:
+/// the simulated arm ends with at least 0.9 of the static optimum's contact fraction,
+/// every node within 0.5 mm of the static grasp, no node more than 1 mm inside the object
+/// over the whole motion, and `H` never rising within a hold.
+#[test]
+fn coomms_grasp_simulated_with_the_cylinder_present_holds_the_static_grasp() {
+    let energy = SpatialEnergy::preset(Preset::Coomm);
+    let grasp = SpatialGrasp::new(SpatialGrasp::coomm_cylinder()).unwrap();
+    let problem = SpatialProblem::new(energy.clone(), grasp).unwrap();
+    let sol = optimize_spatial(&problem, &SpatialGrasp::optimizer_options()).unwrap();
+    let arm = energy.arm();
+    let statics = grasp.diagnostics(arm, &sol.equilibrium.poses);
+    let out = plan_and_simulate(&energy, &sol.activations, grasp.cylinder);
+    let simulated = grasp.diagnostics(arm, &out.last);
+    println!("static optimum: {statics:?}");
+    println!(
+        "plan: {} stages, first contact {:.3} m, min gap {:.3e} m, clears {}; final time {} s",
+        out.plan.stages.len(),
+        out.plan.first_contact(),
+        out.plan.min_gap(),
+        out.plan.clears(),
+        out.plan.final_time
+    );
+    println!(
+        "simulation: {simulated:?}; penetration over the motion {:.3e} m, settled within {:.3e} m, worst rise {:.3e}",
+        out.penetration, out.settled, out.worst_rise
+    );
+    // Observed: contact fraction 1.0 (static 1.0, wrap 2.13 rad), every node within 15 µm
+    // of the static grasp (asserted at 50 µm, the target is 0.5 mm), 4.4 µm deepest over the motion (the static optimum's own 6.2 µm pushed out by
+    // the contact), largest rise 5e-16 of H (round-off). The penetration is asserted well
+    // inside the 1 mm target, at 20 µm: without the contact the arm ends 6.2 µm in and
+    // dips 81 µm in on the way.
+    assert!(sol.report.converged);
+    assert!(simulated.contact_fraction >= 0.9 * statics.contact_fraction);
+    assert!(out.settled <= 5e-5, "{} m", out.settled);
+    assert!(out.penetration <= 2e-5, "{} m", out.penetration);
+    assert!(out.worst_rise <= 1e-15, "{}", out.worst_rise);
+}
+
+/// Another placement: COOMM's cylinder with its axis tilted 30° from ẑ toward +x. The same
+/// chain holds it: the simulated arm keeps at least 0.9 of the static contact fraction,
+/// ends within 0.5 mm of the static grasp at every node, stays within 1 mm of the surface
+/// over the motion, and `H` never rises within a hold.
+#[test]
+fn a_tilted_cylinder_is_grasped_as_physics_too() {
+    let energy = SpatialEnergy::preset(Preset::Coomm);
+    let tilt = 30f64.to_radians();
+    let cylinder =
+        Cylinder::new([0.06, -0.05, 0.02], [tilt.sin(), 0.0, tilt.cos()], 0.02, 0.4).unwrap();
+    let grasp = SpatialGrasp::new(cylinder).unwrap();
+    let problem = SpatialProblem::new(energy.clone(), grasp).unwrap();
+    let sol = optimize_spatial(&problem, &SpatialGrasp::optimizer_options()).unwrap();
+    let arm = energy.arm();
+    let statics = grasp.diagnostics(arm, &sol.equilibrium.poses);
+    let out = plan_and_simulate(&energy, &sol.activations, cylinder);
+    let simulated = grasp.diagnostics(arm, &out.last);
+    println!("static optimum: {statics:?}");
+    println!(
+        "plan: {} stages, first contact {:.3} m, min gap {:.3e} m, clears {}; final time {} s",
+        out.plan.stages.len(),
+        out.plan.first_contact(),
+        out.plan.min_gap(),
+        out.plan.clears(),
+        out.plan.final_time
+    );
+    println!(
+        "simulation: {simulated:?}; penetration over the motion {:.3e} m, settled within {:.3e} m, worst rise {:.3e}",
+        out.penetration, out.settled, out.worst_rise
+    );
+    // Observed: contact fraction 1.0 (static 1.0, wrap 1.84 rad), every node within 17 µm
+    // of the static grasp, 1.2 µm deepest over the motion, largest rise 2e-16 of H. Asserted
+    // well inside the targets (0.5 mm, 1 mm): 50 µm and 10 µm.
+    assert!(sol.report.converged);
+    assert!(statics.contact_fraction > 0.5);
+    assert!(simulated.contact_fraction >= 0.9 * statics.contact_fraction);
+    assert!(out.settled <= 5e-5, "{} m", out.settled);
+    assert!(out.penetration <= 1e-5, "{} m", out.penetration);
     assert!(out.worst_rise <= 1e-15, "{}", out.worst_rise);
 }
