@@ -15,7 +15,7 @@
 
 use super::reader::{Problems, Section, show};
 use super::{ScenarioError, Simulation, read_simulation};
-use bilevel_opt::spatial::SpatialReach;
+use bilevel_opt::spatial::{SpatialGrasp, SpatialReach};
 use bilevel_opt::{Method, OptimizerOptions};
 use dynamics_sim::spatial::{Drag, SpatialDamping, SpatialObstacle};
 use muscle_energy::spatial::{Preset, SpatialEnergy};
@@ -502,9 +502,12 @@ fn reach_from_table(
 
 /// A 3D grasp scenario: `[arm] dimension = 3` with `[task] kind = "grasp"`: the cylinder
 /// (`object_center` `[x, y, z]` m, `object_axis` a finite non-zero direction, normalised,
-/// `object_radius` m, `object_length` m; COOMM's by default), `contact_stiffness` (N/m²; 0
-/// leaves the object out of the simulation), `ramp` (s, the ghost object's ramp into the
-/// optimum), the planar `[optimizer]` keys (`extra_starts` aside) and the simulation's
+/// `object_radius` m, `object_length` m; COOMM's by default), the cost's weights
+/// (`mu_grasp` 1/m, `mu_turn` dimensionless, `grasp_from` a fraction of `L0`; bilevel-opt's
+/// `SpatialGrasp`), `contact_stiffness` (N/m²; 0 leaves the object out of the simulation),
+/// `ramp` (s, the ghost object's ramp into the optimum), the planar `[optimizer]` keys
+/// (`extra_starts` aside; the grasp's tolerance 1e-6 and 400 iterations by default) and the
+/// simulation's
 /// `[simulation]`, `[damping]` and `[environment]`. With the object in the simulation the
 /// arm follows the staged plan, which sets the duration (`[simulation] final_time` is
 /// refused).
@@ -516,8 +519,8 @@ pub struct SpatialGraspScenario {
     pub preset: Preset,
     /// `[arm]`: the preset's arm with the keys given overriding its values.
     pub arm: SpatialArm,
-    /// `[task] object_*`: the object.
-    pub cylinder: Cylinder,
+    /// `[task]`: the object (`object_*`) and the cost's weights.
+    pub grasp: SpatialGrasp,
     /// `[task] contact_stiffness`, N/m² per unit length of arm (0: the paper's ghost
     /// object, in the cost only).
     pub contact_stiffness: f64,
@@ -644,6 +647,22 @@ fn grasp_from_table(
     );
     let radius = task.number("object_radius", r, "a finite number > 0 (m)", |x| x > 0.0, p);
     let length = task.number("object_length", l, "a finite number > 0 (m)", |x| x > 0.0, p);
+    let d = SpatialGrasp::new(SpatialGrasp::coomm_cylinder()).expect("COOMM's grasp is valid");
+    let mu_grasp = task.number("mu_grasp", d.mu_grasp, "a finite number > 0 (1/m)", |x| x > 0.0, p);
+    let mu_turn = task.number(
+        "mu_turn",
+        d.mu_turn,
+        "a finite number ≥ 0 (dimensionless; 0 leaves d1's turn toward the axis out)",
+        |x| x >= 0.0,
+        p,
+    );
+    let grasp_from = task.number(
+        "grasp_from",
+        d.from_fraction,
+        "a fraction of the arm length in [0, 1)",
+        |x| (0.0..1.0).contains(&x),
+        p,
+    );
     let cylinder = match Cylinder::new(center, axis, radius, length) {
         Ok(cylinder) => Some(cylinder),
         Err(e) => {
@@ -710,13 +729,23 @@ fn grasp_from_table(
     task.finish(p);
 
     let mut optimizer_section = root.section("optimizer", p);
-    let (optimizer, _) = super::read_optimizer(&mut optimizer_section, p);
+    let tolerance_given = optimizer_section.raw_present("tolerance");
+    let (mut optimizer, iterations_given) = super::read_optimizer(&mut optimizer_section, p);
     if optimizer.extra_starts != 0 {
         p.push(
             optimizer_section.field("extra_starts"),
             optimizer.extra_starts.to_string(),
             "0 with [arm] dimension = 3 (the 3D optimiser starts from α = 0)",
         );
+    }
+    if optimizer.method == Method::ProjectedNewton {
+        let own = SpatialGrasp::optimizer_options();
+        if !tolerance_given {
+            optimizer.tolerance = own.tolerance;
+        }
+        if !iterations_given {
+            optimizer.max_iterations = own.max_iterations;
+        }
     }
     optimizer_section.finish(p);
     root.finish(p);
@@ -729,7 +758,7 @@ fn grasp_from_table(
                 source: path.to_path_buf(),
                 preset,
                 arm,
-                cylinder,
+                grasp: SpatialGrasp { cylinder, mu_grasp, mu_turn, from_fraction: grasp_from, ..d },
                 contact_stiffness,
                 ramp,
                 optimizer,
@@ -1023,7 +1052,9 @@ mod tests {
     fn a_3d_grasp_defaults_to_coomms_cylinder_in_the_simulation() {
         let s = grasp("").unwrap();
         let (c, a, r, l) = COOMM_CYLINDER;
-        assert_eq!(s.cylinder, Cylinder::new(c, a, r, l).unwrap());
+        assert_eq!(s.grasp.cylinder, Cylinder::new(c, a, r, l).unwrap());
+        assert_eq!(s.grasp, SpatialGrasp::new(s.grasp.cylinder).unwrap());
+        assert_eq!(s.optimizer.tolerance, SpatialGrasp::TOLERANCE);
         assert!(s.planned());
         assert_eq!(s.dynamics.obstacle.map(|o| o.stiffness), Some(1e4));
         let ghost = grasp("contact_stiffness = 0\nramp = 0.5\n").unwrap();
