@@ -9,7 +9,7 @@ use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use octoarm::bilevel_opt::Method;
 use octoarm::run::{Observer, RunOptions, Shard, TaskReport, WorkspaceSummary};
-use octoarm::scenario::{SpatialReachScenario, StaticsScenario};
+use octoarm::scenario::{SpatialGraspScenario, SpatialReachScenario, StaticsScenario};
 use octoarm::{Error, Scenario, io};
 use paths::{default_out, default_scenario};
 use std::io::IsTerminal;
@@ -393,6 +393,12 @@ fn run_task(kind: &'static str, args: TaskArgs) -> Result<ExitCode, Error> {
         let options = run_options(args.statics_only, args.max_recording_gib);
         return reach3d(&mut scenario, args.method, &options, quiet, &path, &out);
     }
+    if kind == "grasp"
+        && let Some(mut scenario) = SpatialGraspScenario::load_if_spatial(&path)?
+    {
+        let options = run_options(args.statics_only, args.max_recording_gib);
+        return grasp3d(&mut scenario, args.method, &options, quiet, &path, &out);
+    }
     let mut scenario = match StaticsScenario::load(&path)? {
         StaticsScenario::Planar(_) if kind == "simulate" => {
             return Err(Error::Simulation(octoarm::dynamics_sim::SimError::Parameter {
@@ -480,6 +486,94 @@ fn reach3d(
         println!(
             "wall time: optimisation {:.3} s, simulation {:.3} s",
             s.optimization_seconds,
+            s.simulation.as_ref().map_or(0.0, |sim| sim.seconds)
+        );
+        println!("wrote {} files to {}", files.len(), out.display());
+    }
+    match s.simulation.as_ref().and_then(|sim| sim.failure.as_ref()) {
+        Some(failure) => {
+            eprintln!("the simulation failed (files in {}): {failure}", out.display());
+            Ok(ExitCode::FAILURE)
+        }
+        None if bars.stop_requested() => Ok(ExitCode::from(130)),
+        None => Ok(ExitCode::SUCCESS),
+    }
+}
+
+/// Runs a 3D grasp scenario: the optimisation, then (without `--statics-only`) the plan
+/// and the simulation with the cylinder.
+fn grasp3d(
+    scenario: &mut SpatialGraspScenario,
+    method: Option<Method>,
+    options: &RunOptions,
+    quiet: bool,
+    path: &Path,
+    out: &Path,
+) -> Result<ExitCode, Error> {
+    if let Some(method) = method {
+        scenario.set_method(method);
+    }
+    let mut bars = interruptible_bars(quiet);
+    let (s, files) = io::write_grasp3d(scenario, options, &mut bars, out)?;
+    if !quiet {
+        let o = &s.object;
+        println!("scenario {} (3D, preset {})", path.display(), scenario.preset.name());
+        println!("grasp: {}", s.status);
+        println!(
+            "object: cylinder at ({:.3}, {:.3}, {:.3}) m, axis ({:.3}, {:.3}, {:.3}), radius {} m, length {} m, contact stiffness {} N/m²",
+            o.center[0],
+            o.center[1],
+            o.center[2],
+            o.axis[0],
+            o.axis[1],
+            o.axis[2],
+            o.radius,
+            o.length,
+            o.contact_stiffness
+        );
+        let x = &s.solutions[0];
+        let d = &x.diagnostics;
+        println!(
+            "static grasp: J = {:.6e} m, {} iterations, KKT {:.2e}, {:.1} ms{}; contact fraction {:.3}, max penetration {:.2e} m, wrap angle {:.1}°",
+            x.cost.total,
+            x.optimizer.iterations,
+            x.optimizer.kkt_residual,
+            x.optimizer.seconds * 1e3,
+            if x.optimizer.converged { "" } else { " (not converged)" },
+            d.contact_fraction,
+            d.max_penetration,
+            d.wrap_angle.to_degrees()
+        );
+        if let Some(plan) = &s.plan {
+            println!(
+                "plan: {} stages ({} reach), first contact at s = {:.3} m, {:.2} s; smallest static gap {:.2e} m ({}), built in {:.2} s",
+                plan.stages.len(),
+                plan.stages.iter().filter(|st| st.kind == "reach").count(),
+                plan.first_contact,
+                plan.final_time,
+                plan.min_static_gap,
+                if plan.clears_statically { "clears" } else { "cuts the object" },
+                plan.seconds
+            );
+        }
+        if let Some(sim) = &s.simulation {
+            println!(
+                "simulation: {} steps of {:.0e} s to t = {:.3} s in {:.2} s; final contact fraction {:.3}, max penetration over the motion {:.2e} m, tip {:.2e} m and every node within {:.2e} m of the static grasp; H non-increasing in every hold: {}",
+                sim.steps,
+                sim.dt,
+                sim.time_reached,
+                sim.seconds,
+                sim.final_contact_fraction,
+                sim.max_penetration,
+                sim.settled_tip_error,
+                sim.settled_shape_error,
+                sim.energy_monotone.iter().all(|m| *m)
+            );
+        }
+        println!(
+            "wall time: optimisation {:.3} s, plan {:.3} s, simulation {:.3} s",
+            s.optimization_seconds,
+            s.plan.as_ref().map_or(0.0, |p| p.seconds),
             s.simulation.as_ref().map_or(0.0, |sim| sim.seconds)
         );
         println!("wrote {} files to {}", files.len(), out.display());

@@ -69,6 +69,9 @@ pub enum Error {
     /// The grasp's reach-then-wrap plan could not be built.
     #[error("grasp plan: {0}")]
     Plan(#[from] bilevel_opt::PlanError),
+    /// The 3D grasp's reach-then-wrap plan could not be built.
+    #[error("3D grasp plan: {0}")]
+    SpatialPlan(#[from] bilevel_opt::spatial::SpatialPlanError),
     /// A workspace map's row of targets failed.
     #[error("workspace row {row}: {source}")]
     Sweep {

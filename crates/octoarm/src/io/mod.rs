@@ -5,6 +5,7 @@
 //! interrupted run never leaves a half-written file, and two runs into one folder never
 //! write into each other's files (the temporary file is removed on error).
 
+mod grasp3d;
 mod npz;
 mod reach3d;
 mod shapes;
@@ -16,6 +17,7 @@ pub mod viewer;
 mod workspace;
 mod workspace3d;
 
+pub use grasp3d::write_grasp3d;
 pub use npz::{NpyArray, npy_bytes, write_npz};
 pub use reach3d::write_reach3d;
 pub use shapes::write_shapes;

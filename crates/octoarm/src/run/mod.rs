@@ -12,6 +12,7 @@
 //!   [`spatial_workspace_map`] of every cell of a sphere shell for the 3D arm.
 
 mod grasp;
+mod grasp3d;
 mod reach3d;
 mod simulate3d;
 mod statics;
@@ -22,6 +23,11 @@ mod workspace;
 mod workspace3d;
 
 pub use grasp::{PlanSummary, StageSummary};
+pub use grasp3d::{
+    CylinderSummary, DiagnosticsSummary, SpatialGraspParameters, SpatialGraspReport,
+    SpatialGraspSimulationSummary, SpatialGraspSolutionSummary, SpatialGraspSummary,
+    SpatialPlanSummary, SpatialStageSummary, grasp3d,
+};
 pub use reach3d::{
     SpatialReachParameters, SpatialReachReport, SpatialReachSimulationSummary, SpatialReachSummary,
     SpatialSolutionSummary, reach3d,
