@@ -138,14 +138,14 @@ fn coomms_grasp_simulated_with_the_cylinder_present_holds_the_static_grasp() {
         "simulation: {simulated:?}; penetration over the motion {:.3e} m, settled within {:.3e} m, worst rise {:.3e}",
         out.penetration, out.settled, out.worst_rise
     );
-    // Observed: contact fraction 1.0 (static 1.0, wrap 2.13 rad), every node within 15 µm
-    // of the static grasp (asserted at 50 µm, the target is 0.5 mm), 4.4 µm deepest over the motion (the static optimum's own 6.2 µm pushed out by
-    // the contact), largest rise 5e-16 of H (round-off). The penetration is asserted well
-    // inside the 1 mm target, at 20 µm: without the contact the arm ends 6.2 µm in and
-    // dips 81 µm in on the way.
+    // Observed (ξ = 1e9): contact fraction 1.0 (static 1.0, wrap 2.13 rad), every node
+    // within 5.8 µm of the static grasp (asserted at 20 µm, the target is 0.5 mm), 3.5 µm
+    // deepest over the motion, largest rise 3e-16 of H (round-off). The penetration is
+    // asserted well inside the 1 mm target, at 20 µm: without the contact the arm dips
+    // 80 µm in on the way.
     assert!(sol.report.converged);
     assert!(simulated.contact_fraction >= 0.9 * statics.contact_fraction);
-    assert!(out.settled <= 5e-5, "{} m", out.settled);
+    assert!(out.settled <= 2e-5, "{} m", out.settled);
     assert!(out.penetration <= 2e-5, "{} m", out.penetration);
     assert!(out.worst_rise <= 1e-15, "{}", out.worst_rise);
 }
@@ -180,13 +180,13 @@ fn a_tilted_cylinder_is_grasped_as_physics_too() {
         "simulation: {simulated:?}; penetration over the motion {:.3e} m, settled within {:.3e} m, worst rise {:.3e}",
         out.penetration, out.settled, out.worst_rise
     );
-    // Observed: contact fraction 1.0 (static 1.0, wrap 1.84 rad), every node within 17 µm
-    // of the static grasp, 1.2 µm deepest over the motion, largest rise 2e-16 of H. Asserted
-    // well inside the targets (0.5 mm, 1 mm): 50 µm and 10 µm.
+    // Observed (ξ = 1e9): contact fraction 1.0 (static 1.0, wrap 1.84 rad), every node
+    // within 5.9 µm of the static grasp, 1.2 µm deepest over the motion, every rise of H a
+    // fall. Asserted well inside the targets (0.5 mm, 1 mm): 20 µm and 10 µm.
     assert!(sol.report.converged);
     assert!(statics.contact_fraction > 0.5);
     assert!(simulated.contact_fraction >= 0.9 * statics.contact_fraction);
-    assert!(out.settled <= 5e-5, "{} m", out.settled);
+    assert!(out.settled <= 2e-5, "{} m", out.settled);
     assert!(out.penetration <= 1e-5, "{} m", out.penetration);
     assert!(out.worst_rise <= 1e-15, "{}", out.worst_rise);
 }

@@ -41,12 +41,12 @@ fn the_shipped_3d_grasp_holds_coomms_cylinder_in_the_simulation_and_writes_its_f
     println!(
         "static contact {statics}, simulated {simulated}, deepest {penetration:e} m, shape {shape_error:e} m"
     );
-    // Observed: 1.0 and 1.0, 3.95 µm, 15.5 µm (asserted at 5× and 3×: the targets are 1 mm
-    // and 0.5 mm).
+    // Observed (ξ = 1e9): 1.0 and 1.0, 3.3 µm, 5.8 µm (asserted at 20 µm each, the targets
+    // are 1 mm and 0.5 mm; without the contact the arm dips 80 µm in).
     assert!(statics > 0.9, "{statics}");
     assert!(simulated >= 0.9 * statics, "{simulated} of {statics}");
     assert!(penetration <= 2e-5, "{penetration:e} m");
-    assert!(shape_error <= 5e-5, "{shape_error:e} m");
+    assert!(shape_error <= 2e-5, "{shape_error:e} m");
     let monotone = sim["energy_monotone"].as_array().unwrap();
     assert_eq!(monotone.len(), summary.plan.as_ref().unwrap().stages.len());
     assert!(monotone.iter().all(|m| m.as_bool().unwrap()));
