@@ -21,6 +21,11 @@
 //! reaches (1, 3 or 6 steps) the plan keeps the one that clears and keeps furthest from
 //! the object before it touches (the moving arm lags its static family), or, if none
 //! clears, the one that comes closest.
+//!
+//! Every plan starts from rest, the straight arm along `d3`: an object that cuts the
+//! straight arm is entered at `t = 0`, whatever the schedule. The plan reports that gap
+//! ([`SpatialGraspPlan::rest_gap`]) so such a placement is told apart from a schedule that
+//! cuts.
 
 use crate::grasp_plan::{PlanError, PlanOptions, check};
 use muscle_energy::Activations;
@@ -85,6 +90,8 @@ pub struct SpatialGraspPlan {
     reach_margin: f64,
     /// Arc length of the grasp's first node touching the object, m.
     first_contact: f64,
+    /// Smallest gap of the arm at rest (`α = 0`) to the object, m.
+    rest_gap: f64,
 }
 
 /// Steps in which the front travels from the base to the first contact.
@@ -116,6 +123,8 @@ impl SpatialGraspPlan {
                 got: grasp.as_slice().len(),
             });
         }
+        let at_rest = solve_spatial(energy, &Activations::zeros(groups, elements))?.poses;
+        let rest_gap = min_gap(object, energy, &at_rest);
         let target = solve_spatial(energy, grasp)?.poses;
         let target_gap = min_gap(object, energy, &target);
         let radii = node_radii(energy);
@@ -139,7 +148,7 @@ impl SpatialGraspPlan {
                 Some(b) => plan.min_gap() > b.min_gap(),
             };
             if better {
-                best = Some(plan);
+                best = Some(Self { rest_gap, ..plan });
             }
         }
         Ok(best.expect("at least one candidate is built"))
@@ -209,7 +218,14 @@ impl SpatialGraspPlan {
         let final_time = start - last_hold + options.settle_seconds;
         let lowest = stages.iter().map(|s| s.min_gap).fold(f64::INFINITY, f64::min);
         let clears = lowest >= target_gap.min(0.0) - options.tolerance;
-        Ok(Self { stages, final_time, clears, reach_margin, first_contact: touch as f64 * l })
+        Ok(Self {
+            stages,
+            final_time,
+            clears,
+            reach_margin,
+            first_contact: touch as f64 * l,
+            rest_gap: f64::INFINITY,
+        })
     }
 
     /// The longest plan `options` allow, s: the most reach stages a candidate has, the
@@ -227,6 +243,13 @@ impl SpatialGraspPlan {
     /// lies at or before it are the reach, the others the wrap.
     pub fn first_contact(&self) -> f64 {
         self.first_contact
+    }
+
+    /// The smallest gap between the arm at rest (`α = 0`, where every plan starts) and the
+    /// object, m: negative when the object cuts the straight arm, which the arm then starts
+    /// inside, whatever the schedule.
+    pub fn rest_gap(&self) -> f64 {
+        self.rest_gap
     }
 
     /// The smallest gap to the object over every stage's sampled static family, m.
