@@ -22,6 +22,7 @@
 pub mod adjoint;
 mod forward_backward;
 pub mod grasp;
+pub mod grasp_plan;
 pub mod hessian;
 pub mod newton;
 pub mod optimizer;
@@ -30,6 +31,7 @@ pub mod reach;
 pub mod task;
 
 pub use grasp::{Cylinder, SpatialGrasp, SpatialGraspDiagnostics};
+pub use grasp_plan::{SpatialGraspPlan, SpatialPlanError, SpatialStage};
 pub use hessian::SpatialHessian;
 pub use optimizer::{
     SpatialOptimizeError, SpatialSolution, optimize_spatial, optimize_spatial_from,

@@ -172,6 +172,7 @@ fn prepare(
         time_step: sim_params.dt,
         damping: dynamics.damping,
         drag: dynamics.drag,
+        obstacle: dynamics.obstacle,
         allow_unstable_time_step: sim_params.allow_unstable_time_step,
     };
     let sim = SpatialSimulator::new(energy, schedule, parameters).map_err(|source_error| {
