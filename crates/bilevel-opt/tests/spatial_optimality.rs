@@ -109,8 +109,10 @@ fn cdc2021_with_lm2_lm4_tm_free_reproduces_the_planar_optimum() {
             assert!(s.activations.profile(m3).iter().all(|&a| a == 0.0));
         }
         eprintln!("{target:?}: relative ΔJ {dj:e}, largest Δα {worst:e}");
-        // Two optimisers, each to KKT 1e-8: observed ΔJ ≤ 8.5e-15, Δα ≤ 1.3e-11.
-        assert!(dj <= 5e-14, "{target:?}: J {} vs planar {}", s.cost.total, planar.cost.total);
+        // Two optimisers, each to KKT 1e-8, on two statics solvers that start their
+        // element solves differently (their tip curvatures differ by up to ≈ 2e-10 1/m,
+        // within their tolerances): observed ΔJ ≤ 4.7e-13, Δα ≤ 1.2e-11.
+        assert!(dj <= 2e-12, "{target:?}: J {} vs planar {}", s.cost.total, planar.cost.total);
         assert!(worst <= 1e-10, "{target:?}: activations differ by {worst:e}");
     }
 }

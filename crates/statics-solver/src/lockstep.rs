@@ -13,6 +13,7 @@
 
 use crate::element::{
     ElementSolution, LINE_SEARCH_STEPS, NewtonOptions, NotConverged, State, newton, solve_element,
+    start,
 };
 use crate::ldlt::Ldlt;
 use muscle_energy::{ElementEnergy, ElementLanes, StiffnessLanes, StrainLanes, StressLanes};
@@ -128,7 +129,7 @@ pub(crate) fn solve_elements_into<const L: usize>(
     let mut next = queue.into_iter();
     // Per lane: its job (`occupied`), strain `w` with its evaluation `here`, Newton
     // iteration, and, while `searching`, the direction `d = −Q⁻¹P`, the step length `t`
-    // and the halvings taken. A lane just loaded (`fresh`) has its rest state evaluated
+    // and the halvings taken. A lane just loaded (`fresh`) has its start evaluated
     // together with the other lanes' trial steps.
     let mut job = [0usize; L];
     let mut occupied = [false; L];
@@ -190,7 +191,8 @@ pub(crate) fn solve_elements_into<const L: usize>(
                 let (el, u) = &jobs[i];
                 lanes.load(l, el, u);
                 (job[l], occupied[l], fresh[l]) = (i, true, true);
-                (w[0][l], w[1][l], w[2][l]) = (1.0, 0.0, 0.0);
+                let w0 = start(el, u);
+                (w[0][l], w[1][l], w[2][l]) = (w0.nu1, w0.nu2, w0.kappa);
                 (iteration[l], energy_known[l]) = (0, false);
             }
         }

@@ -82,15 +82,20 @@ proptest! {
             unreachable!()
         };
         for (a, b) in eq3.poses.iter().zip(&eq2.poses) {
-            // Two solves converged to their tolerances: typically ≤ 8.3e-17 m apart in
-            // x, y (1.9e-17 m in z); the bound leaves room for the Newton tolerance.
+            // Two solves converged to their tolerances: up to 2.5e-14 m apart in x, y over
+            // 200 random arms (1.9e-17 m in z); the bound leaves room for the Newton tolerance.
             prop_assert!((a.position.x - b.x).abs() <= 1e-12 && (a.position.y - b.y).abs() <= 1e-12, "{a:?} {b:?}");
             prop_assert!(a.position.z.abs() <= 2e-16, "z = {}", a.position.z);
         }
-        for (a, b) in eq3.strains.iter().zip(&eq2.strains) {
-            // Typically ≤ 5.6e-16 in ν and 4.5e-13 1/m in κ.
+        for (j, (a, b)) in eq3.strains.iter().zip(&eq2.strains).enumerate() {
+            // Each solve stops at a couple `|m| ≤ 1e-13 EA φ`, so the two curvatures may
+            // differ by `2e-13 EA φ / EI` (≈ 6e-10 1/m at the tip, where EI is least; the
+            // two solvers start their Newton iterations at different points): observed up
+            // to 46 % of that over 200 random arms.
+            let el = planar.element(j);
+            let kappa_bound = 2e-13 * el.elastic.ea * el.section.radius / el.elastic.ei;
             prop_assert!((a.nu.z - b.nu1).abs() <= 1e-12 && (a.nu.y - b.nu2).abs() <= 1e-12);
-            prop_assert!((-a.kappa.x - b.kappa).abs() <= 1e-10 && a.nu.x == 0.0 && a.kappa.y == 0.0 && a.kappa.z == 0.0);
+            prop_assert!((-a.kappa.x - b.kappa).abs() <= kappa_bound && a.nu.x == 0.0 && a.kappa.y == 0.0 && a.kappa.z == 0.0);
         }
     }
 
