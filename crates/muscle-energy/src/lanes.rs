@@ -187,6 +187,40 @@ impl<const L: usize> ElementLanes<L> {
         }
     }
 
+    /// [`ElementEnergy::secant_system`] of every lane: `Q̃` (upper triangle) and `P` at
+    /// the rest strain.
+    #[inline]
+    pub fn secant_system(&self, shortening: f64) -> (StiffnessLanes<L>, StressLanes<L>) {
+        let mut p = [[0.0; L]; 3];
+        let mut q = [[0.0; L]; 6];
+        (q[0], q[3], q[5]) = (self.ea, self.ga, self.ei);
+        for f in &self.fibres {
+            let [gx, gy, gz] = &f.gradient;
+            let mut rest = [0.0; L];
+            let mut shortened = [0.0; L];
+            for l in 0..L {
+                rest[l] = f.offset[l] + gx[l];
+                shortened[l] = rest[l] - shortening;
+            }
+            let (force, _) = f.curve.force_and_slope_lanes(&rest);
+            let (_, slope) = f.curve.force_and_slope_lanes(&shortened);
+            for l in 0..L {
+                let t = f.drive[l] * force[l];
+                p[0][l] += gx[l] * t;
+                p[1][l] += gy[l] * t;
+                p[2][l] += gz[l] * t;
+                let s = f.drive[l] * slope[l].max(0.0);
+                q[0][l] += gx[l] * gx[l] * s;
+                q[1][l] += gx[l] * gy[l] * s;
+                q[2][l] += gx[l] * gz[l] * s;
+                q[3][l] += gy[l] * gy[l] * s;
+                q[4][l] += gy[l] * gz[l] * s;
+                q[5][l] += gz[l] * gz[l] * s;
+            }
+        }
+        (q, p)
+    }
+
     /// [`ElementEnergy::energy`] of every lane at the strains `w`, J/m.
     #[inline]
     pub fn energy(&self, w: &StrainLanes<L>) -> [f64; L] {
@@ -252,7 +286,7 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(128))]
 
-        /// Every lane's `W`, `P` and `Q` are the scalar law's, bit for bit, whichever
+        /// Every lane's `W`, `P`, `Q` and secant system are the scalar law's, bit for bit, whichever
         /// elements, activations and strains the lanes hold (stretches on both sides of
         /// the force–length curve's kinks included).
         #[test]
@@ -277,6 +311,16 @@ mod tests {
             }
             let e = lanes.energy(&w);
             let (p, q) = lanes.stress_and_stiffness(&w);
+            let (q_secant, p_rest) = lanes.secant_system(0.1);
+            for (l, &j) in elements.iter().enumerate() {
+                let (qs, ps) = energy.element(j).secant_system(&u[3 * l..3 * l + 3], 0.1);
+                for k in 0..3 {
+                    prop_assert_eq!(p_rest[k][l].to_bits(), ps[k].to_bits(), "P(rest)[{}], lane {}", k, l);
+                }
+                for k in 0..6 {
+                    prop_assert_eq!(q_secant[k][l].to_bits(), qs[k].to_bits(), "Q~[{}], lane {}", k, l);
+                }
+            }
             for (l, (es, (ps, qs))) in scalar.iter().enumerate() {
                 prop_assert_eq!(e[l].to_bits(), es.to_bits(), "energy, lane {}", l);
                 for k in 0..3 {

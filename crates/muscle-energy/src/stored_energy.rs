@@ -143,6 +143,36 @@ impl ElementEnergy<'_> {
         (p, q)
     }
 
+    /// `P` at the rest strain and the upper triangle of the secant stiffness
+    /// `Q̃ = diag(EA, GA, EI) + Σ_m u^m cap_m max(0, f_l'(ν^m_rest − shortening)) g_m g_mᵀ`
+    /// (each fibre as stiff as it is `shortening` below its rest stretch; positive
+    /// definite): a solver's linear system for a first step from rest that sees the
+    /// muscles' stiffness where a muscle that pulls goes (at the rest stretch the Hill
+    /// curve is flat). `(q, p)`, `q` as `[q00, q01, q02, q11, q12, q22]`.
+    #[inline]
+    pub fn secant_system(&self, u: &[f64], shortening: f64) -> ([f64; 6], [f64; 3]) {
+        let k = &self.elastic;
+        let mut p = [0.0; 3];
+        let mut q = [k.ea, 0.0, 0.0, k.ga, 0.0, k.ei];
+        for (f, &a) in self.fibers.iter().zip(u) {
+            let rest = f.offset + f.gradient.x;
+            let scale = a * f.capacity;
+            let g = &f.gradient;
+            let t = scale * f.curve.force_and_slope(rest).0;
+            p[0] += g.x * t;
+            p[1] += g.y * t;
+            p[2] += g.z * t;
+            let s = scale * f.curve.force_and_slope(rest - shortening).1.max(0.0);
+            q[0] += g.x * g.x * s;
+            q[1] += g.x * g.y * s;
+            q[2] += g.x * g.z * s;
+            q[3] += g.y * g.y * s;
+            q[4] += g.y * g.z * s;
+            q[5] += g.z * g.z * s;
+        }
+        (q, p)
+    }
+
     /// An upper bound on `Q` over all strains: every fibre at the steepest rising slope
     /// of its curve, `Q̂ = diag(EA, GA, EI) + Σ_m u^m cap_m max(0, max f_l') g_m g_mᵀ`
     /// (so `Q(w; u) ≤ Q̂` for every `w` where `f_l` is differentiable). Used to bound

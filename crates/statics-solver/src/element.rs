@@ -84,46 +84,20 @@ impl State {
 
 /// How far below its rest stretch each fibre's slope is taken for the first iterate
 /// (dimensionless): a muscle that pulls shortens, and at the rest stretch the Hill curve
-/// is flat.
-const START_CONTRACTION: f64 = 0.1;
+/// is flat, so a Newton step from rest misses the muscles' stiffness and overshoots.
+pub(crate) const START_SHORTENING: f64 = 0.1;
 
-/// The first iterate's linear system, `Q̃ x = P(rest)`: `P` at the rest strain and the
-/// upper triangle of `Q̃ = diag(EA, GA, EI) + Σ_m u^m cap_m max(0, f_l'(ν^m_rest − 0.1))
-/// g_m g_mᵀ`, each fibre stiff as it is when 10 % shorter than at rest. `Q̃` is positive
-/// definite, and `rest − Q̃⁻¹ P(rest)` lands where a Newton step from rest (whose `Q`
-/// misses the muscles' stiffness, `f_l' ≈ 0` at the rest stretch) overshoots.
-#[inline]
-pub(crate) fn start_system(el: &ElementEnergy<'_>, u: &[f64]) -> ([f64; 6], [f64; 3]) {
-    let k = &el.elastic;
-    let mut p = [0.0; 3];
-    let mut q = [k.ea, 0.0, 0.0, k.ga, 0.0, k.ei];
-    for (f, &a) in el.fibers.iter().zip(u) {
-        let rest = f.stretch(&Strain::REST);
-        let scale = a * f.capacity;
-        let g = &f.gradient;
-        let t = scale * f.curve.force(rest);
-        (p[0], p[1], p[2]) = (p[0] + g.x * t, p[1] + g.y * t, p[2] + g.z * t);
-        let s = scale * f.curve.slope(rest - START_CONTRACTION).max(0.0);
-        q[0] += g.x * g.x * s;
-        q[1] += g.x * g.y * s;
-        q[2] += g.x * g.z * s;
-        q[3] += g.y * g.y * s;
-        q[4] += g.y * g.z * s;
-        q[5] += g.z * g.z * s;
-    }
-    (q, p)
-}
-
-/// The first Newton iterate, `rest − x` for the solution `x` of [`start_system`].
+/// The first iterate `rest − x` for the solution `x` of the element's secant system
+/// `Q̃ x = P(rest)` ([`ElementEnergy::secant_system`] at [`START_SHORTENING`]).
 #[inline]
 pub(crate) fn start_from(x: [f64; 3]) -> Strain {
     let rest = Strain::REST;
     Strain { nu1: rest.nu1 - x[0], nu2: rest.nu2 - x[1], kappa: rest.kappa - x[2] }
 }
 
-/// [`start_from`] the solution of [`start_system`].
+/// [`start_from`] for one element, with the one-lane LDLᵀ (`Q̃` is positive definite).
 pub(crate) fn start(el: &ElementEnergy<'_>, u: &[f64]) -> Strain {
-    let (q, p) = start_system(el, u);
+    let (q, p) = el.secant_system(u, START_SHORTENING);
     let (factor, _) = Ldlt::<1>::factor(&q.map(|v| [v]));
     let [[x0], [x1], [x2]] = factor.solve(&p.map(|v| [v]));
     start_from([x0, x1, x2])

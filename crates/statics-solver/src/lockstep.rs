@@ -12,8 +12,8 @@
 //! is finished by the scalar iteration from the same state.
 
 use crate::element::{
-    ElementSolution, LINE_SEARCH_STEPS, NewtonOptions, NotConverged, State, newton, solve_element,
-    start,
+    ElementSolution, LINE_SEARCH_STEPS, NewtonOptions, NotConverged, START_SHORTENING, State,
+    newton, solve_element, start_from,
 };
 use crate::ldlt::Ldlt;
 use muscle_energy::{ElementEnergy, ElementLanes, StiffnessLanes, StrainLanes, StressLanes};
@@ -126,7 +126,19 @@ pub(crate) fn solve_elements_into<const L: usize>(
             done(i, solve_element(el, u, options));
         }
     }
-    let mut next = queue.into_iter();
+    // Every queued element's start, L at a time (`Q̃` is positive definite).
+    let mut starts = Vec::with_capacity(queue.len());
+    let mut secant = lanes.law.clone();
+    for chunk in queue.chunks(L) {
+        for (l, &i) in chunk.iter().enumerate() {
+            secant.load(l, &jobs[i].0, jobs[i].1);
+        }
+        let (q, p) = secant.secant_system(START_SHORTENING);
+        let (factor, _) = Ldlt::factor(&q);
+        let x = factor.solve(&p);
+        starts.extend((0..chunk.len()).map(|l| start_from([x[0][l], x[1][l], x[2][l]])));
+    }
+    let mut next = queue.into_iter().zip(starts);
     // Per lane: its job (`occupied`), strain `w` with its evaluation `here`, Newton
     // iteration, and, while `searching`, the direction `d = −Q⁻¹P`, the step length `t`
     // and the halvings taken. A lane just loaded (`fresh`) has its start evaluated
@@ -186,12 +198,11 @@ pub(crate) fn solve_elements_into<const L: usize>(
         }
         for l in 0..L {
             if !occupied[l]
-                && let Some(i) = next.next()
+                && let Some((i, w0)) = next.next()
             {
                 let (el, u) = &jobs[i];
                 lanes.load(l, el, u);
                 (job[l], occupied[l], fresh[l]) = (i, true, true);
-                let w0 = start(el, u);
                 (w[0][l], w[1][l], w[2][l]) = (w0.nu1, w0.nu2, w0.kappa);
                 (iteration[l], energy_known[l]) = (0, false);
             }
