@@ -47,9 +47,17 @@ pub struct NotConverged {
     pub iterations: usize,
 }
 
-pub(crate) fn scaled_residual(el: &ElementEnergy<'_>, p: &Vector3<f64>) -> f64 {
+/// `1/EA`, `1/GA`, `1/(EA φ)`: the residual scales' reciprocals (the residual multiplies
+/// by them; the lockstep lanes hold them per element).
+#[inline]
+pub(crate) fn residual_weights(el: &ElementEnergy<'_>) -> [f64; 3] {
     let k = &el.elastic;
-    (p.x.abs() / k.ea).max(p.y.abs() / k.ga).max(p.z.abs() / (k.ea * el.section.radius))
+    [1.0 / k.ea, 1.0 / k.ga, 1.0 / (k.ea * el.section.radius)]
+}
+
+pub(crate) fn scaled_residual(el: &ElementEnergy<'_>, p: &Vector3<f64>) -> f64 {
+    let [a, b, c] = residual_weights(el);
+    (p.x.abs() * a).max(p.y.abs() * b).max(p.z.abs() * c)
 }
 
 /// Step lengths `1, ½, ¼, …` the line search tries before giving up.

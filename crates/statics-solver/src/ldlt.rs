@@ -6,10 +6,11 @@
 use muscle_energy::StiffnessLanes;
 use nalgebra::{Matrix3, Vector3};
 
-/// `L` factorisations `Q = L D Lᵀ`, lane-major.
+/// `L` factorisations `Q = L D Lᵀ`, lane-major, with the inverse pivots `1/D` (three
+/// divisions per matrix, in the factorisation; the solves only multiply).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Ldlt<const L: usize> {
-    d: [[f64; L]; 3],
+    inverse_d: [[f64; L]; 3],
     l10: [f64; L],
     l20: [f64; L],
     l21: [f64; L],
@@ -21,15 +22,17 @@ impl<const L: usize> Ldlt<L> {
     /// meaningless (possibly NaN).
     #[inline(always)]
     pub(crate) fn factor(q: &StiffnessLanes<L>) -> (Self, [bool; L]) {
-        let mut f = Self { d: [[0.0; L]; 3], l10: [0.0; L], l20: [0.0; L], l21: [0.0; L] };
+        let mut f = Self { inverse_d: [[0.0; L]; 3], l10: [0.0; L], l20: [0.0; L], l21: [0.0; L] };
         let mut positive_definite = [false; L];
         for l in 0..L {
             let d0 = q[0][l];
-            let (l10, l20) = (q[1][l] / d0, q[2][l] / d0);
+            let r0 = 1.0 / d0;
+            let (l10, l20) = (q[1][l] * r0, q[2][l] * r0);
             let d1 = q[3][l] - l10 * l10 * d0;
-            let l21 = (q[4][l] - l20 * l10 * d0) / d1;
+            let r1 = 1.0 / d1;
+            let l21 = (q[4][l] - l20 * l10 * d0) * r1;
             let d2 = q[5][l] - l20 * l20 * d0 - l21 * l21 * d1;
-            (f.d[0][l], f.d[1][l], f.d[2][l]) = (d0, d1, d2);
+            (f.inverse_d[0][l], f.inverse_d[1][l], f.inverse_d[2][l]) = (r0, r1, 1.0 / d2);
             (f.l10[l], f.l20[l], f.l21[l]) = (l10, l20, l21);
             positive_definite[l] = (d0 > 0.0) & (d1 > 0.0) & (d2 > 0.0);
         }
@@ -41,13 +44,13 @@ impl<const L: usize> Ldlt<L> {
     pub(crate) fn solve(&self, b: &[[f64; L]; 3]) -> [[f64; L]; 3] {
         let mut x = [[0.0; L]; 3];
         for l in 0..L {
-            let [d0, d1, d2] = [self.d[0][l], self.d[1][l], self.d[2][l]];
+            let [r0, r1, r2] = [self.inverse_d[0][l], self.inverse_d[1][l], self.inverse_d[2][l]];
             let (l10, l20, l21) = (self.l10[l], self.l20[l], self.l21[l]);
             let y1 = b[1][l] - l10 * b[0][l];
             let y2 = b[2][l] - l20 * b[0][l] - l21 * y1;
-            let x2 = y2 / d2;
-            let x1 = y1 / d1 - l21 * x2;
-            x[0][l] = b[0][l] / d0 - l10 * x1 - l20 * x2;
+            let x2 = y2 * r2;
+            let x1 = y1 * r1 - l21 * x2;
+            x[0][l] = b[0][l] * r0 - l10 * x1 - l20 * x2;
             x[1][l] = x1;
             x[2][l] = x2;
         }

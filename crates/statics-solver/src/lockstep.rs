@@ -13,7 +13,7 @@
 
 use crate::element::{
     ElementSolution, LINE_SEARCH_STEPS, NewtonOptions, NotConverged, START_SHORTENING, State,
-    newton, solve_element, start_from,
+    newton, residual_weights, solve_element, start_from,
 };
 use crate::ldlt::Ldlt;
 use muscle_energy::{ElementEnergy, ElementLanes, StiffnessLanes, StrainLanes, StressLanes};
@@ -62,29 +62,28 @@ impl<const L: usize> Evaluation<L> {
     }
 }
 
-/// The elements in the lanes with the residual scales `EA`, `GA`, `EA φ` of each.
+/// The elements in the lanes with the reciprocal residual scales `1/EA`, `1/GA`,
+/// `1/(EA φ)` of each.
 struct Lanes<const L: usize> {
     law: ElementLanes<L>,
-    /// `EA φ`, N·m: the couple's residual scale.
-    ea_radius: [f64; L],
+    weights: [[f64; L]; 3],
 }
 
 impl<const L: usize> Lanes<L> {
     fn load(&mut self, l: usize, el: &ElementEnergy<'_>, u: &[f64]) {
         self.law.load(l, el, u);
-        self.ea_radius[l] = el.elastic.ea * el.section.radius;
+        let w = residual_weights(el);
+        (self.weights[0][l], self.weights[1][l], self.weights[2][l]) = (w[0], w[1], w[2]);
     }
 
     /// `P`, `Q` and the scaled residual of every lane at the strains `w`.
     #[inline(always)]
     fn evaluate(&self, w: &StrainLanes<L>) -> Evaluation<L> {
         let (p, q) = self.law.stress_and_stiffness(w);
-        let (ea, ga) = (self.law.ea(), self.law.ga());
+        let [a, b, c] = &self.weights;
         let mut res = [0.0; L];
         for l in 0..L {
-            res[l] = (p[0][l].abs() / ea[l])
-                .max(p[1][l].abs() / ga[l])
-                .max(p[2][l].abs() / self.ea_radius[l]);
+            res[l] = (p[0][l].abs() * a[l]).max(p[1][l].abs() * b[l]).max(p[2][l].abs() * c[l]);
         }
         Evaluation { p, q, res }
     }
@@ -117,7 +116,7 @@ pub(crate) fn solve_elements_into<const L: usize>(
     let Some((first, _)) = jobs.first() else {
         return;
     };
-    let mut lanes = Lanes { law: ElementLanes::<L>::new(first), ea_radius: [1.0; L] };
+    let mut lanes = Lanes { law: ElementLanes::<L>::new(first), weights: [[1.0; L]; 3] };
     let mut queue = Vec::with_capacity(jobs.len());
     for (i, (el, u)) in jobs.iter().enumerate() {
         if lanes.law.fits(el, u) {
