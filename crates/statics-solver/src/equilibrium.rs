@@ -200,8 +200,15 @@ pub fn solve_reusing(
     solve_arm(energy, activations, &NewtonOptions::default(), reuse)
 }
 
-/// Elements solved together by [`crate::solve_elements`], one per SIMD lane (an AVX-512 register).
+/// Matrices factored together by the stiffness solves, one per SIMD lane (an AVX-512
+/// register).
 const LANES: usize = 8;
+
+/// Elements solved together by [`crate::solve_elements`]: two AVX-512 registers per
+/// quantity. A round's per-lane bookkeeping (masks, selects, the lanes' refills) is
+/// shared by more elements than with eight; at N = 100, 16 lanes measured 14–15 µs per
+/// solve, 8 lanes 17–18, 24 lanes 15–16, 32 lanes 19–20.
+const LOCKSTEP_LANES: usize = 16;
 
 fn not_converged(energy: &StoredEnergy, j: usize, e: &NotConverged) -> StaticsError {
     let el = energy.element(j);
@@ -235,7 +242,7 @@ fn solve_arm(
             got_elements: activations.elements(),
         });
     }
-    // Start from the reused elements, then solve the others, LANES at a time.
+    // Start from the reused elements, then solve the others, LOCKSTEP_LANES at a time.
     let (mut strains, mut residuals, mut stiffness, mut indefinite) = match reuse {
         Some((_, eq)) => {
             let mut indefinite = vec![false; n];
@@ -260,7 +267,7 @@ fn solve_arm(
     let mut iterations = 0;
     // The failure reported is that of the first element (in arm order) that failed.
     let mut failed: Option<(usize, NotConverged)> = None;
-    solve_elements_into::<LANES>(&jobs, options, &mut |i, r| {
+    solve_elements_into::<LOCKSTEP_LANES>(&jobs, options, &mut |i, r| {
         let j = todo[i];
         match r {
             Ok(sol) => {

@@ -6,7 +6,7 @@
 //! (eq. (10)) satisfies `P(w_α(s); α(s)) = 0` pointwise (eq. (13)). In the discrete
 //! model `V_h = Σ_j ℓ W(w_j; α_j)` the map from nodal unknowns to element strains is a
 //! bijection, so `∇V_h = 0` holds exactly when `P(w_j; α_j) = 0` in every element: one
-//! small safeguarded Newton solve per element ([`element`]; eight at a time in SIMD lanes,
+//! small safeguarded Newton solve per element ([`element`]; sixteen at a time in SIMD lanes,
 //! [`lockstep`], with bit-for-bit the same results), then the kinematics integrated from
 //! the base. [`Equilibrium::sensitivity`] gives
 //! `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j` for the upper level, and the equilibrium records

@@ -246,6 +246,7 @@ proptest! {
         let options = NewtonOptions::default();
         let jobs: Vec<_> = (0..37).map(|j| (e.element(j), a.element(j))).collect();
         let scalar: Vec<_> = jobs.iter().map(|(el, u)| solve_element(el, u, &options)).collect();
+        prop_assert_eq!(&solve_elements::<16>(&jobs, &options), &scalar);
         prop_assert_eq!(&solve_elements::<8>(&jobs, &options), &scalar);
         prop_assert_eq!(&solve_elements::<3>(&jobs, &options), &scalar);
     }
