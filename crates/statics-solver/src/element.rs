@@ -1,6 +1,6 @@
 //! One element's equilibrium `P(w; α) = 0` by safeguarded Newton on `W(·; α)`.
 
-use crate::ldlt::solve_positive_definite;
+use crate::ldlt::{Ldlt, solve_positive_definite};
 use muscle_energy::ElementEnergy;
 use nalgebra::{Matrix3, Vector3};
 use rod_kinematics::Strain;
@@ -47,9 +47,17 @@ pub struct NotConverged {
     pub iterations: usize,
 }
 
-pub(crate) fn scaled_residual(el: &ElementEnergy<'_>, p: &Vector3<f64>) -> f64 {
+/// `1/EA`, `1/GA`, `1/(EA φ)`: the residual scales' reciprocals (the residual multiplies
+/// by them; the lockstep lanes hold them per element).
+#[inline]
+pub(crate) fn residual_weights(el: &ElementEnergy<'_>) -> [f64; 3] {
     let k = &el.elastic;
-    (p.x.abs() / k.ea).max(p.y.abs() / k.ga).max(p.z.abs() / (k.ea * el.section.radius))
+    [1.0 / k.ea, 1.0 / k.ga, 1.0 / (k.ea * el.section.radius)]
+}
+
+pub(crate) fn scaled_residual(el: &ElementEnergy<'_>, p: &Vector3<f64>) -> f64 {
+    let [a, b, c] = residual_weights(el);
+    (p.x.abs() * a).max(p.y.abs() * b).max(p.z.abs() * c)
 }
 
 /// Step lengths `1, ½, ¼, …` the line search tries before giving up.
@@ -82,7 +90,28 @@ impl State {
     }
 }
 
-/// Solves `P(w; u) = 0` for one element from the rest strain.
+/// How far below its rest stretch each fibre's slope is taken for the first iterate
+/// (dimensionless): a muscle that pulls shortens, and at the rest stretch the Hill curve
+/// is flat, so a Newton step from rest misses the muscles' stiffness and overshoots.
+pub(crate) const START_SHORTENING: f64 = 0.1;
+
+/// The first iterate `rest − x` for the solution `x` of the element's secant system
+/// `Q̃ x = P(rest)` ([`ElementEnergy::secant_system`] at [`START_SHORTENING`]).
+#[inline]
+pub(crate) fn start_from(x: [f64; 3]) -> Strain {
+    let rest = Strain::REST;
+    Strain { nu1: rest.nu1 - x[0], nu2: rest.nu2 - x[1], kappa: rest.kappa - x[2] }
+}
+
+/// [`start_from`] for one element, with the one-lane LDLᵀ (`Q̃` is positive definite).
+pub(crate) fn start(el: &ElementEnergy<'_>, u: &[f64]) -> Strain {
+    let (q, p) = el.secant_system(u, START_SHORTENING);
+    let (factor, _) = Ldlt::<1>::factor(&q.map(|v| [v]));
+    let [[x0], [x1], [x2]] = factor.solve(&p.map(|v| [v]));
+    start_from([x0, x1, x2])
+}
+
+/// Solves `P(w; u) = 0` for one element, from the [`start`] point.
 ///
 /// Newton steps `−Q⁻¹P` where `Q` is positive definite, else steps preconditioned by
 /// the elastic stiffness. A full Newton step that halves the residual is accepted;
@@ -94,7 +123,7 @@ pub fn solve_element(
     u: &[f64],
     options: &NewtonOptions,
 ) -> Result<ElementSolution, NotConverged> {
-    newton(el, u, options, State::at(el, u, Strain::REST, 0))
+    newton(el, u, options, State::at(el, u, start(el, u), 0))
 }
 
 /// The line search's acceptance test of the step `t d` from `here` to `trial` (whose

@@ -12,7 +12,8 @@
 //! is finished by the scalar iteration from the same state.
 
 use crate::element::{
-    ElementSolution, LINE_SEARCH_STEPS, NewtonOptions, NotConverged, State, newton, solve_element,
+    ElementSolution, LINE_SEARCH_STEPS, NewtonOptions, NotConverged, START_SHORTENING, State,
+    newton, residual_weights, solve_element, start_from,
 };
 use crate::ldlt::Ldlt;
 use muscle_energy::{ElementEnergy, ElementLanes, StiffnessLanes, StrainLanes, StressLanes};
@@ -61,29 +62,28 @@ impl<const L: usize> Evaluation<L> {
     }
 }
 
-/// The elements in the lanes with the residual scales `EA`, `GA`, `EA φ` of each.
+/// The elements in the lanes with the reciprocal residual scales `1/EA`, `1/GA`,
+/// `1/(EA φ)` of each.
 struct Lanes<const L: usize> {
     law: ElementLanes<L>,
-    /// `EA φ`, N·m: the couple's residual scale.
-    ea_radius: [f64; L],
+    weights: [[f64; L]; 3],
 }
 
 impl<const L: usize> Lanes<L> {
     fn load(&mut self, l: usize, el: &ElementEnergy<'_>, u: &[f64]) {
         self.law.load(l, el, u);
-        self.ea_radius[l] = el.elastic.ea * el.section.radius;
+        let w = residual_weights(el);
+        (self.weights[0][l], self.weights[1][l], self.weights[2][l]) = (w[0], w[1], w[2]);
     }
 
     /// `P`, `Q` and the scaled residual of every lane at the strains `w`.
     #[inline(always)]
     fn evaluate(&self, w: &StrainLanes<L>) -> Evaluation<L> {
         let (p, q) = self.law.stress_and_stiffness(w);
-        let (ea, ga) = (self.law.ea(), self.law.ga());
+        let [a, b, c] = &self.weights;
         let mut res = [0.0; L];
         for l in 0..L {
-            res[l] = (p[0][l].abs() / ea[l])
-                .max(p[1][l].abs() / ga[l])
-                .max(p[2][l].abs() / self.ea_radius[l]);
+            res[l] = (p[0][l].abs() * a[l]).max(p[1][l].abs() * b[l]).max(p[2][l].abs() * c[l]);
         }
         Evaluation { p, q, res }
     }
@@ -116,7 +116,7 @@ pub(crate) fn solve_elements_into<const L: usize>(
     let Some((first, _)) = jobs.first() else {
         return;
     };
-    let mut lanes = Lanes { law: ElementLanes::<L>::new(first), ea_radius: [1.0; L] };
+    let mut lanes = Lanes { law: ElementLanes::<L>::new(first), weights: [[1.0; L]; 3] };
     let mut queue = Vec::with_capacity(jobs.len());
     for (i, (el, u)) in jobs.iter().enumerate() {
         if lanes.law.fits(el, u) {
@@ -125,10 +125,22 @@ pub(crate) fn solve_elements_into<const L: usize>(
             done(i, solve_element(el, u, options));
         }
     }
-    let mut next = queue.into_iter();
+    // Every queued element's start, L at a time (`Q̃` is positive definite).
+    let mut starts = Vec::with_capacity(queue.len());
+    let mut secant = lanes.law.clone();
+    for chunk in queue.chunks(L) {
+        for (l, &i) in chunk.iter().enumerate() {
+            secant.load(l, &jobs[i].0, jobs[i].1);
+        }
+        let (q, p) = secant.secant_system(START_SHORTENING);
+        let (factor, _) = Ldlt::factor(&q);
+        let x = factor.solve(&p);
+        starts.extend((0..chunk.len()).map(|l| start_from([x[0][l], x[1][l], x[2][l]])));
+    }
+    let mut next = queue.into_iter().zip(starts);
     // Per lane: its job (`occupied`), strain `w` with its evaluation `here`, Newton
     // iteration, and, while `searching`, the direction `d = −Q⁻¹P`, the step length `t`
-    // and the halvings taken. A lane just loaded (`fresh`) has its rest state evaluated
+    // and the halvings taken. A lane just loaded (`fresh`) has its start evaluated
     // together with the other lanes' trial steps.
     let mut job = [0usize; L];
     let mut occupied = [false; L];
@@ -185,12 +197,12 @@ pub(crate) fn solve_elements_into<const L: usize>(
         }
         for l in 0..L {
             if !occupied[l]
-                && let Some(i) = next.next()
+                && let Some((i, w0)) = next.next()
             {
                 let (el, u) = &jobs[i];
                 lanes.load(l, el, u);
                 (job[l], occupied[l], fresh[l]) = (i, true, true);
-                (w[0][l], w[1][l], w[2][l]) = (1.0, 0.0, 0.0);
+                (w[0][l], w[1][l], w[2][l]) = (w0.nu1, w0.nu2, w0.kappa);
                 (iteration[l], energy_known[l]) = (0, false);
             }
         }
