@@ -17,8 +17,10 @@ use std::time::Instant;
 fn main() {
     let s = std::f64::consts::FRAC_1_SQRT_2;
     let tilt = 30f64.to_radians();
-    // (what, centre m, axis, radius m); the first six are the optimiser's table's.
-    let placements: [(&str, [f64; 3], [f64; 3], f64); 11] = [
+    // (what, centre m, axis, radius m); the first six are the optimiser's table's. "above,
+    // tilted" cuts the arm at rest (where every plan starts); the next is the same cylinder
+    // clear of it.
+    let placements: [(&str, [f64; 3], [f64; 3], f64); 12] = [
         ("COOMM's", [0.06, -0.05, 0.02], [0.0, 0.0, 1.0], 0.02),
         ("mirror", [0.06, 0.05, 0.0], [0.0, 0.0, 1.0], 0.02),
         ("above, across", [0.08, 0.0, 0.05], [0.0, 1.0, 0.0], 0.02),
@@ -30,14 +32,15 @@ fn main() {
         ("near the base", [0.03, -0.04, 0.0], [0.0, 0.0, 1.0], 0.02),
         ("thick, beside", [0.08, 0.06, 0.0], [0.0, 0.0, 1.0], 0.03),
         ("above, tilted", [0.1, 0.03, 0.04], [0.0, s, s], 0.01),
+        ("above, tilted, 2 cm higher", [0.1, 0.03, 0.06], [0.0, s, s], 0.01),
     ];
     let energy = SpatialEnergy::preset(Preset::Coomm);
     let arm = energy.arm().clone();
     let nodes = arm.elements + 1;
     println!(
-        "| placement | centre (m), axis, radius (m) | iterations, optimiser s | contact static → simulated | deepest static / over the motion | max node error vs static | plan: stages, smallest static gap, clears | H in every hold | simulation s |"
+        "| placement | centre (m), axis, radius (m) | iterations, optimiser s | contact static → simulated | deepest static / over the motion | max node error vs static | gap at rest | plan: stages, smallest static gap, clears | H in every hold | simulation s |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for (what, center, axis, radius) in placements {
         let cylinder = Cylinder::new(center, axis, radius, 0.4).unwrap();
         let grasp = SpatialGrasp::new(cylinder).unwrap();
@@ -79,7 +82,7 @@ fn main() {
             rec.monotonicity().iter().map(|m| m.relative_rise).fold(f64::NEG_INFINITY, f64::max);
         let r = &sol.report;
         println!(
-            "| {what} | ({}, {}, {}), ({:.3}, {:.3}, {:.3}), {radius} | {}{}, {:.2} | {:.3} → {:.3} | {:.1} / {:.1} µm | {:.1} µm | {}, {:.1} µm, {} | {} | {:.2}{} |",
+            "| {what} | ({}, {}, {}), ({:.3}, {:.3}, {:.3}), {radius} | {}{}, {:.2} | {:.3} → {:.3} | {:.1} / {:.1} µm | {:.1} µm | {:.1} mm | {}, {:.1} µm, {} | {} | {:.2}{} |",
             center[0],
             center[1],
             center[2],
@@ -94,6 +97,7 @@ fn main() {
             statics.max_penetration * 1e6,
             deepest * 1e6,
             error * 1e6,
+            plan.rest_gap() * 1e3,
             plan.stages.len(),
             plan.min_gap() * 1e6,
             if plan.clears() { "clears" } else { "cuts" },

@@ -56,6 +56,9 @@ fn the_shipped_3d_grasp_holds_coomms_cylinder_in_the_simulation_and_writes_its_f
     let plan = &json["plan"];
     let stages = plan["stages"].as_array().unwrap();
     assert!(plan["clears_statically"].as_bool().unwrap());
+    // The straight arm at rest passes 21.2 mm from COOMM's cylinder (observed 21.24 mm).
+    let rest_gap = plan["rest_gap"].as_f64().unwrap();
+    assert!((rest_gap - 0.0212).abs() <= 1e-4, "{rest_gap} m");
     assert_eq!(stages[0]["kind"], "reach");
     assert_eq!(stages.last().unwrap()["kind"], "wrap");
     let switches: Vec<f64> =

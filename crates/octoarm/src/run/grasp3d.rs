@@ -128,6 +128,9 @@ pub struct SpatialPlanSummary {
     pub clears_statically: bool,
     /// Smallest gap over the sampled static equilibria of every ramp, m.
     pub min_static_gap: f64,
+    /// Smallest gap between the arm at rest (where the plan starts) and the object, m:
+    /// negative when the object cuts the straight arm, which then starts inside it.
+    pub rest_gap: f64,
     /// Wall time of building the plan (its static checks included), s.
     pub seconds: f64,
 }
@@ -411,6 +414,7 @@ fn summarise_plan(
         first_contact: touch,
         clears_statically: plan.clears(),
         min_static_gap: plan.min_gap(),
+        rest_gap: plan.rest_gap(),
         seconds,
     }
 }
