@@ -190,3 +190,85 @@ fn a_tilted_cylinder_is_grasped_as_physics_too() {
     assert!(out.penetration <= 1e-5, "{} m", out.penetration);
     assert!(out.worst_rise <= 1e-15, "{}", out.worst_rise);
 }
+
+/// A thin cylinder above the arm on a tilted axis: centre (0.1, 0.03, `height`) m, axis
+/// (0, 1, 1)/√2, radius 1 cm, optimised with the default weights.
+fn thin_tilted_above(height: f64) -> (SpatialEnergy, Cylinder, Activations) {
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    let energy = SpatialEnergy::preset(Preset::Coomm);
+    let cylinder = Cylinder::new([0.1, 0.03, height], [0.0, s, s], 0.01, 0.4).unwrap();
+    let problem =
+        SpatialProblem::new(energy.clone(), SpatialGrasp::new(cylinder).unwrap()).unwrap();
+    let sol = optimize_spatial(&problem, &SpatialGrasp::optimizer_options()).unwrap();
+    assert!(sol.report.converged);
+    (energy, cylinder, sol.activations)
+}
+
+/// At z = 6 cm the thin tilted cylinder is 4.6 mm clear of the arm at rest: the plan
+/// clears it statically, the moving arm stays within 1 mm of its surface over the motion
+/// and ends within 0.5 mm of the static grasp, and `H` never rises beyond round-off.
+#[test]
+fn a_thin_tilted_cylinder_above_the_arm_clear_of_it_at_rest_is_grasped_as_physics() {
+    let (energy, cylinder, u) = thin_tilted_above(0.06);
+    let out = plan_and_simulate(&energy, &u, cylinder);
+    println!(
+        "rest gap {:.3e} m, plan min gap {:.3e} m, clears {}; penetration {:.3e} m, settled within {:.3e} m, worst rise {:.3e}",
+        out.plan.rest_gap(),
+        out.plan.min_gap(),
+        out.plan.clears(),
+        out.penetration,
+        out.settled,
+        out.worst_rise
+    );
+    // Observed: rest gap 4.6 mm, plan −0.23 mm (clears), 38.8 µm deep over the motion,
+    // every node within 0.12 mm of the static grasp, largest rise of H 1.9e-14 of |H|.
+    assert!(out.plan.rest_gap() > 0.0);
+    assert!(out.plan.clears());
+    assert!(out.penetration <= 1e-4, "{} m", out.penetration);
+    assert!(out.settled <= 5e-4, "{} m", out.settled);
+    assert!(out.worst_rise <= 1e-13, "{}", out.worst_rise);
+}
+
+/// At z = 4 cm the same cylinder cuts the straight arm: the arm starts inside it, so the
+/// deepest point over the motion is the rest arm's own cut at t = 0, which the plan reports
+/// as its `rest_gap`; once the contact has thrown the arm out (after the first 0.2 s) no
+/// node goes more than 1 mm in.
+#[test]
+fn a_cylinder_cutting_the_arm_at_rest_is_entered_at_rest_not_by_the_plan() {
+    let (energy, cylinder, u) = thin_tilted_above(0.04);
+    let plan = SpatialGraspPlan::new(&energy, &cylinder, &u, &PlanOptions::default()).unwrap();
+    let schedule = Schedule::from_pieces(plan.pieces(7, energy.elements())).unwrap();
+    let params = SpatialParameters {
+        time_step: 1e-4,
+        obstacle: Some(SpatialObstacle::new(cylinder)),
+        ..Default::default()
+    };
+    let mut sim = SpatialSimulator::new(&energy, schedule, params).unwrap();
+    let mut rec = SpatialRecording::new(RecordOptions {
+        sampling: Sampling::EverySteps(10),
+        shape: true,
+        probe_times: vec![],
+    });
+    sim.run_until(plan.final_time, &mut rec).unwrap();
+    let depth = |k: usize| {
+        rec.shape(k)
+            .unwrap()
+            .iter()
+            .zip(&rec.radii)
+            .map(|(p, r)| -cylinder.surface_gap(&p.position, *r))
+            .fold(0.0, f64::max)
+    };
+    let at_rest = depth(0);
+    let later = (0..rec.samples.len())
+        .filter(|&k| rec.samples[k].time >= 0.2)
+        .map(depth)
+        .fold(0.0, f64::max);
+    println!(
+        "rest gap {:.3e} m; depth at t = 0 {at_rest:.3e} m, after 0.2 s {later:.3e} m",
+        plan.rest_gap()
+    );
+    // Observed: −9.53 mm at rest, 0.21 mm deepest after 0.2 s (in the reach).
+    assert!(plan.rest_gap() < -9e-3, "{} m", plan.rest_gap());
+    assert!((at_rest + plan.rest_gap()).abs() <= 1e-9, "{at_rest} m vs {} m", plan.rest_gap());
+    assert!(later <= 1e-3, "{later} m");
+}
