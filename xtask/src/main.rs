@@ -546,13 +546,14 @@ fn grasp3d(
         );
         if let Some(plan) = &s.plan {
             println!(
-                "plan: {} stages ({} reach), first contact at s = {:.3} m, {:.2} s; smallest static gap {:.2e} m ({}), built in {:.2} s",
+                "plan: {} stages ({} reach), first contact at s = {:.3} m, {:.2} s; smallest static gap {:.2e} m ({}), gap at rest {:.2e} m, built in {:.2} s",
                 plan.stages.len(),
                 plan.stages.iter().filter(|st| st.kind == "reach").count(),
                 plan.first_contact,
                 plan.final_time,
                 plan.min_static_gap,
                 if plan.clears_statically { "clears" } else { "cuts the object" },
+                plan.rest_gap,
                 plan.seconds
             );
         }

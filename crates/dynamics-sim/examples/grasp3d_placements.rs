@@ -31,6 +31,7 @@ fn main() {
         ("below, across", [0.1, 0.0, -0.04], [0.0, 1.0, 0.0], 0.015),
         ("near the base", [0.03, -0.04, 0.0], [0.0, 0.0, 1.0], 0.02),
         ("thick, beside", [0.08, 0.06, 0.0], [0.0, 0.0, 1.0], 0.03),
+        // Across the resting arm (`cargo xtask grasp` refuses it; here past that check).
         ("above, tilted", [0.1, 0.03, 0.04], [0.0, s, s], 0.01),
         ("above, tilted, 2 cm higher", [0.1, 0.03, 0.06], [0.0, s, s], 0.01),
     ];
