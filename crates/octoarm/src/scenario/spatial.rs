@@ -92,6 +92,31 @@ impl SpatialScenario {
     }
 }
 
+/// Reads `[arm]` of a 3D scenario: `dimension`, `preset` and the preset's arm with the
+/// section's overrides.
+fn read_arm_section(root: &mut Section<'_>, p: &mut Problems) -> (Preset, SpatialArm) {
+    let mut arm_section = root.section("arm", p);
+    arm_section.integer("dimension", 2, 2, 3, p);
+    let preset_name = arm_section.choice("preset", Preset::NAMES[0], &Preset::NAMES, p);
+    let preset = Preset::from_name(preset_name).expect("a name from Preset::NAMES");
+    let arm = read_arm(&mut arm_section, preset, p);
+    arm_section.finish(p);
+    (preset, arm)
+}
+
+/// Refuses each table of `tables` (name, why it does not belong) that `root` has.
+fn refuse_tables<const K: usize>(
+    root: &mut Section<'_>,
+    tables: [(&str, &str); K],
+    p: &mut Problems,
+) {
+    for (name, why) in tables {
+        if root.raw(name).is_some() {
+            p.push(name, "(a table)", why);
+        }
+    }
+}
+
 /// Reads a scenario whose `[arm] dimension` is 3.
 pub(super) fn from_table(
     table: &toml::Table,
@@ -101,12 +126,7 @@ pub(super) fn from_table(
     let p = &mut problems;
     let mut root = Section::root(table);
 
-    let mut arm_section = root.section("arm", p);
-    arm_section.integer("dimension", 2, 2, 3, p);
-    let preset_name = arm_section.choice("preset", Preset::NAMES[0], &Preset::NAMES, p);
-    let preset = Preset::from_name(preset_name).expect("a name from Preset::NAMES");
-    let arm = read_arm(&mut arm_section, preset, p);
-    arm_section.finish(p);
+    let (preset, arm) = read_arm_section(&mut root, p);
 
     let mut task = root.section("task", p);
     let kind = task.choice("kind", "statics", &["statics", "simulate"], p);
@@ -348,17 +368,14 @@ fn workspace_from_table(
     let mut problems = Problems::default();
     let p = &mut problems;
     let mut root = Section::root(table);
-    let mut arm_section = root.section("arm", p);
-    arm_section.integer("dimension", 2, 2, 3, p);
-    let preset_name = arm_section.choice("preset", Preset::NAMES[0], &Preset::NAMES, p);
-    let preset = Preset::from_name(preset_name).expect("a name from Preset::NAMES");
-    let arm = read_arm(&mut arm_section, preset, p);
-    arm_section.finish(p);
-    for name in ["muscles", "activations", "simulation", "damping", "environment", "switch"] {
-        if root.raw(name).is_some() {
-            p.push(name, "(a table)", "not in a 3D workspace map ([task] and [optimizer] only)");
-        }
-    }
+    let (preset, arm) = read_arm_section(&mut root, p);
+    let why = "not in a 3D workspace map ([task] and [optimizer] only)";
+    refuse_tables(
+        &mut root,
+        ["muscles", "activations", "simulation", "damping", "environment", "switch"]
+            .map(|n| (n, why)),
+        p,
+    );
     let mut task = root.section("task", p);
     task.raw("kind");
     task.choice("grid", "sphere-shell", &["sphere-shell"], p);
@@ -422,22 +439,20 @@ fn reach_from_table(
     let p = &mut problems;
     let mut root = Section::root(table);
 
-    let mut arm_section = root.section("arm", p);
-    arm_section.integer("dimension", 2, 2, 3, p);
-    let preset_name = arm_section.choice("preset", Preset::NAMES[0], &Preset::NAMES, p);
-    let preset = Preset::from_name(preset_name).expect("a name from Preset::NAMES");
-    let arm = read_arm(&mut arm_section, preset, p);
-    arm_section.finish(p);
+    let (preset, arm) = read_arm_section(&mut root, p);
 
-    for (name, why) in [
-        ("muscles", "only with [arm] dimension = 2 (the 3D arm's preset fixes the muscles)"),
-        ("activations", "only in a statics scenario (a reach optimises the activations)"),
-        ("switch", "only with [task] kind = \"simulate\" (a reach switches at task.switch_times)"),
-    ] {
-        if root.raw(name).is_some() {
-            p.push(name, "(a table)", why);
-        }
-    }
+    refuse_tables(
+        &mut root,
+        [
+            ("muscles", "only with [arm] dimension = 2 (the 3D arm's preset fixes the muscles)"),
+            ("activations", "only in a statics scenario (a reach optimises the activations)"),
+            (
+                "switch",
+                "only with [task] kind = \"simulate\" (a reach switches at task.switch_times)",
+            ),
+        ],
+        p,
+    );
     let dynamics = read_spatial_dynamics(&mut root, &arm, p);
     let sim = &dynamics.simulation;
 
@@ -613,22 +628,17 @@ fn grasp_from_table(
     let p = &mut problems;
     let mut root = Section::root(table);
 
-    let mut arm_section = root.section("arm", p);
-    arm_section.integer("dimension", 2, 2, 3, p);
-    let preset_name = arm_section.choice("preset", Preset::NAMES[0], &Preset::NAMES, p);
-    let preset = Preset::from_name(preset_name).expect("a name from Preset::NAMES");
-    let arm = read_arm(&mut arm_section, preset, p);
-    arm_section.finish(p);
+    let (preset, arm) = read_arm_section(&mut root, p);
 
-    for (name, why) in [
-        ("muscles", "only with [arm] dimension = 2 (the 3D arm's preset fixes the muscles)"),
-        ("activations", "only in a statics scenario (a grasp optimises the activations)"),
-        ("switch", "only with [task] kind = \"simulate\" (a grasp follows its plan)"),
-    ] {
-        if root.raw(name).is_some() {
-            p.push(name, "(a table)", why);
-        }
-    }
+    refuse_tables(
+        &mut root,
+        [
+            ("muscles", "only with [arm] dimension = 2 (the 3D arm's preset fixes the muscles)"),
+            ("activations", "only in a statics scenario (a grasp optimises the activations)"),
+            ("switch", "only with [task] kind = \"simulate\" (a grasp follows its plan)"),
+        ],
+        p,
+    );
     let final_time_given = table
         .get("simulation")
         .and_then(|s| s.as_table())
