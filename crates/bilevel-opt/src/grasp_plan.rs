@@ -303,14 +303,7 @@ impl GraspPlan {
             let mut shape = Vec::new();
             for c in 1..=options.checks_per_ramp {
                 let f = c as f64 / options.checks_per_ramp as f64;
-                let mixed: Vec<f64> = previous
-                    .as_slice()
-                    .iter()
-                    .zip(next.as_slice())
-                    .map(|(a, b)| a + f * (b - a))
-                    .collect();
-                let mixed = Activations::from_element_major(muscles, mixed)
-                    .expect("a mix of activations in [0, 1] lies in [0, 1]");
+                let mixed = previous.toward(&next, f);
                 shape = solve(energy, &mixed)?.poses;
                 let g = gap(object, energy, &shape);
                 min_gap = min_gap.min(g);

@@ -126,6 +126,19 @@ impl Activations {
         &self.values
     }
 
+    /// The activations a fraction `f ∈ [0, 1]` of the way from these to `to` (same shape),
+    /// `α + f (α_to − α)` value by value: a point of a linear ramp.
+    pub fn toward(&self, to: &Activations, f: f64) -> Self {
+        assert_eq!(
+            (self.muscles, self.values.len()),
+            (to.muscles, to.values.len()),
+            "activations of one shape"
+        );
+        assert!((0.0..=1.0).contains(&f), "a fraction in [0, 1], got {f}");
+        let values = self.values.iter().zip(&to.values).map(|(a, b)| a + f * (b - a)).collect();
+        Self { muscles: self.muscles, values }
+    }
+
     /// A copy with muscles `a` and `b` swapped (e.g. LM_t ↔ LM_b for mirror images).
     pub fn swapped(&self, a: usize, b: usize) -> Self {
         let mut out = self.clone();
@@ -139,6 +152,16 @@ impl Activations {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn toward_is_the_linear_ramp_between_its_ends() {
+        let a = Activations::from_profiles(&[vec![0.0, 1.0], vec![0.5, 0.2]]).unwrap();
+        let b = Activations::from_profiles(&[vec![1.0, 0.0], vec![0.5, 0.6]]).unwrap();
+        assert_eq!(a.toward(&b, 0.0), a);
+        assert_eq!(a.toward(&b, 1.0), b);
+        assert_eq!(a.toward(&b, 0.25).profile(0), vec![0.25, 0.75]);
+        assert!((a.toward(&b, 0.25).get(1, 1) - 0.3).abs() < 1e-15);
+    }
 
     #[test]
     fn out_of_range_and_nan_are_refused_with_their_place() {

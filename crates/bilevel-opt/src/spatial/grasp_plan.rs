@@ -180,14 +180,7 @@ impl SpatialGraspPlan {
             let mut shape = Vec::new();
             for c in 1..=options.checks_per_ramp {
                 let f = c as f64 / options.checks_per_ramp as f64;
-                let mixed: Vec<f64> = previous
-                    .as_slice()
-                    .iter()
-                    .zip(next.as_slice())
-                    .map(|(a, b)| a + f * (b - a))
-                    .collect();
-                let mixed = Activations::from_element_major(groups, mixed)
-                    .expect("a mix of activations in [0, 1] lies in [0, 1]");
+                let mixed = previous.toward(&next, f);
                 shape = solve_spatial(energy, &mixed)?.poses;
                 let g = min_gap(object, energy, &shape);
                 stage_gap = stage_gap.min(g);
