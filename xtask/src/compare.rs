@@ -182,7 +182,7 @@ fn run_pyelastica_spatial(
 
 /// The 1-minute load average from /proc/loadavg (NaN where unavailable): the machine is
 /// shared, and timings are only comparable at similar load.
-fn load_average() -> f64 {
+pub(crate) fn load_average() -> f64 {
     std::fs::read_to_string("/proc/loadavg")
         .ok()
         .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse().ok()))

@@ -2,6 +2,7 @@
 //! code, `benches/pyelastica/optimizers3d.py`) and ours on COOMM's journal reach, in one
 //! run, every answer evaluated in our model ([`octoarm::compare::optimizers3d`]).
 
+use crate::compare::load_average;
 use crate::paths::{default_out, workspace_root};
 use octoarm::Error;
 use octoarm::compare::optimizers3d::{
@@ -30,13 +31,6 @@ pub struct Args {
     /// which `cargo xtask bench-compare` creates).
     #[arg(long)]
     pub python: Option<PathBuf>,
-}
-
-fn load_average() -> f64 {
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse().ok()))
-        .unwrap_or(f64::NAN)
 }
 
 /// Runs both sides, prints the table and writes `report.md` and `report.json`.
