@@ -7,7 +7,7 @@
 //! (16) and (15): transversality and costate evolution) — `rod_kinematics::pull_back` — and
 //! `∂w_j/∂α_j = −Q_j⁻¹ ∂P_j/∂α_j` from the pointwise statics (eq. (13)). Both are O(N).
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use rod_kinematics::pull_back;
 use statics_solver::{Equilibrium, Sensitivity};
 
@@ -18,6 +18,34 @@ pub fn strain_gradient(
     node_gradients: &[Vector3<f64>],
 ) -> Vec<Vector3<f64>> {
     pull_back(element_length, &eq.strains, &eq.poses, node_gradients)
+}
+
+/// [`strain_gradient`] with the midpoint angles' sines and cosines `trig` of
+/// [`midpoint_trig`]: `rod_kinematics::pull_back`'s sweep, operation for operation (the same
+/// bits), without its sines.
+pub(crate) fn strain_gradient_with(
+    element_length: f64,
+    eq: &Equilibrium,
+    trig: &[(f64, f64)],
+    node_gradients: &[Vector3<f64>],
+) -> Vec<Vector3<f64>> {
+    let (l, poses) = (element_length, &eq.poses);
+    let n = eq.strains.len();
+    assert!(
+        poses.len() == n + 1 && node_gradients.len() == n + 1 && trig.len() == n,
+        "strain_gradient: N + 1 poses and node gradients, N angles"
+    );
+    let mut out = vec![Vector3::zeros(); n];
+    let mut lambda = node_gradients[n];
+    for j in (0..n).rev() {
+        let (s, c) = trig[j];
+        let (dx, dy) = (poses[j + 1].x - poses[j].x, poses[j + 1].y - poses[j].y);
+        let b = Matrix3::new(l * c, -l * s, -0.5 * l * dy, l * s, l * c, 0.5 * l * dx, 0.0, 0.0, l);
+        out[j] = b.transpose() * lambda;
+        lambda = Vector3::new(lambda.x, lambda.y, lambda.z - dy * lambda.x + dx * lambda.y)
+            + node_gradients[j];
+    }
+    out
 }
 
 /// `Σ_k (∂w_jk/∂α_mj) y_jk` (element-major): a strain gradient `y` carried to the

@@ -267,8 +267,8 @@ impl Problem {
 
     /// `∇²J` at `eval` as an operator.
     pub fn hessian_operator(&self, eval: &Evaluation) -> HessianOperator {
-        let trig = crate::adjoint::midpoint_trig(self.arm().element_length(), &eval.equilibrium);
-        let (rows, row_extents) = self.curvature_rows_with(eval, &trig);
+        let trig = &eval.midpoint_trig;
+        let (rows, row_extents) = self.curvature_rows(eval);
         let row_count = row_extents.len();
         let mm = self.muscles();
         let ne = self.energy().elements();

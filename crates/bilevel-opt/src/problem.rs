@@ -1,12 +1,13 @@
 //! The discrete upper-level problem: activations → statics → cost, gradient and
 //! Gauss–Newton model.
 
-use crate::adjoint::{midpoint_trig, node_rows_into, strain_gradient, to_activations};
+use crate::adjoint::{midpoint_trig, node_rows_into, strain_gradient_with, to_activations};
 use crate::task::{CurvatureRow, Task, TaskError};
 use muscle_energy::{Activations, StoredEnergy};
 use nalgebra::Vector3;
 use rod_kinematics::Arm;
 use statics_solver::{Equilibrium, Sensitivity, StaticsError, solve, solve_reusing};
+use std::sync::Arc;
 
 /// The cost `J(α)` and its parts, all in m (the unit of `½ ∫ α² ds`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -22,7 +23,9 @@ pub struct Cost {
 /// `min J(α)` over `0 ≤ α ≤ 1` for one arm and one task (eq. (14), discretised).
 #[derive(Debug)]
 pub struct Problem {
-    energy: StoredEnergy,
+    /// Shared with the problems of [`Problem::relaxations`] (tens of kB at N = 100, which
+    /// a copy per relaxation would allocate and write on every optimisation).
+    energy: Arc<StoredEnergy>,
     task: Box<dyn Task>,
 }
 
@@ -43,6 +46,9 @@ pub struct Evaluation {
     pub node_gradients: Vec<Vector3<f64>>,
     /// `∂T/∂w_j` for every element (N): the adjoint sweep's output.
     pub strain_gradient: Vec<Vector3<f64>>,
+    /// `(sin θ̄_j, cos θ̄_j)` of every element's midpoint angle `θ̄_j = θ_j + ℓ κ_j / 2`
+    /// at the equilibrium (the adjoint sweep, the Hessian and the curvature rows use them).
+    pub midpoint_trig: Vec<(f64, f64)>,
 }
 
 impl Problem {
@@ -57,12 +63,16 @@ impl Problem {
         self.task
             .relaxations()
             .into_iter()
-            .filter_map(|t| Problem::boxed(self.energy.clone(), t).ok())
+            .filter_map(|t| Problem::shared(self.energy.clone(), t).ok())
             .collect()
     }
 
     /// [`Problem::new`] with a boxed task.
     pub fn boxed(energy: StoredEnergy, task: Box<dyn Task>) -> Result<Self, TaskError> {
+        Self::shared(Arc::new(energy), task)
+    }
+
+    fn shared(energy: Arc<StoredEnergy>, task: Box<dyn Task>) -> Result<Self, TaskError> {
         task.validate(energy.arm())?;
         Ok(Self { energy, task })
     }
@@ -154,7 +164,9 @@ impl Problem {
         let mut node_gradients = vec![Vector3::zeros(); equilibrium.poses.len()];
         self.task.add_gradient(self.arm(), &equilibrium.poses, &mut node_gradients);
         let l = self.arm().element_length();
-        let strain_gradient = strain_gradient(l, &equilibrium, &node_gradients);
+        let midpoint_trig = midpoint_trig(l, &equilibrium);
+        let strain_gradient =
+            strain_gradient_with(l, &equilibrium, &midpoint_trig, &node_gradients);
         let mut gradient = to_activations(&sensitivity, &strain_gradient);
         for (g, a) in gradient.iter_mut().zip(activations.as_slice()) {
             *g += l * a;
@@ -167,6 +179,7 @@ impl Problem {
             sensitivity,
             node_gradients,
             strain_gradient,
+            midpoint_trig,
         }
     }
 
@@ -174,29 +187,15 @@ impl Problem {
     /// element-major) per [`CurvatureRow`] of the task, so that the model Hessian of `J`
     /// is `ℓ I + Gᵀ G`. Returned row-major with its row count.
     pub fn curvature_jacobian(&self, eval: &Evaluation) -> (usize, Vec<f64>) {
-        let trig = midpoint_trig(self.arm().element_length(), &eval.equilibrium);
-        self.curvature_jacobian_with(eval, &trig)
-    }
-
-    /// [`Problem::curvature_jacobian`] with the midpoint angles' sines and cosines `trig`
-    /// ([`crate::adjoint::midpoint_trig`]).
-    pub(crate) fn curvature_jacobian_with(
-        &self,
-        eval: &Evaluation,
-        trig: &[(f64, f64)],
-    ) -> (usize, Vec<f64>) {
-        let (rows, _) = self.curvature_rows_with(eval, trig);
+        let (rows, _) = self.curvature_rows(eval);
         (rows.len() / self.variables().max(1), rows)
     }
 
     /// The rows of [`Problem::curvature_jacobian`] (row-major) and, per row, the length
     /// of its leading part that can be non-zero: the row of node `i` depends on the
     /// strains of the elements before it only, so its entries from `M · i` on are zero.
-    pub(crate) fn curvature_rows_with(
-        &self,
-        eval: &Evaluation,
-        trig: &[(f64, f64)],
-    ) -> (Vec<f64>, Vec<usize>) {
+    pub(crate) fn curvature_rows(&self, eval: &Evaluation) -> (Vec<f64>, Vec<usize>) {
+        let trig = &eval.midpoint_trig;
         let mut rows: Vec<CurvatureRow> = Vec::new();
         self.task.add_curvature(self.arm(), &eval.equilibrium.poses, &mut rows);
         let l = self.arm().element_length();
