@@ -277,6 +277,33 @@ impl ForceLength {
         ddp
     }
 
+    /// `(f_l'(z), f_l''(z))` in one pass: bit for bit [`ForceLength::slope`] and
+    /// [`ForceLength::second_slope`] (the same Horner recurrences), unrolled for the degree.
+    #[inline]
+    pub fn slope_and_second_slope(&self, z: f64) -> (f64, f64) {
+        match self.degree {
+            0 => self.slopes_of_degree::<0>(z),
+            1 => self.slopes_of_degree::<1>(z),
+            2 => self.slopes_of_degree::<2>(z),
+            3 => self.slopes_of_degree::<3>(z),
+            4 => self.slopes_of_degree::<4>(z),
+            _ => self.slopes_of_degree::<MAX_DEGREE>(z),
+        }
+    }
+
+    /// [`ForceLength::slope_and_second_slope`] for a curve of degree `D`, branch-free.
+    #[inline(always)]
+    fn slopes_of_degree<const D: usize>(&self, z: f64) -> (f64, f64) {
+        let (mut p, mut dp, mut ddp) = (0.0, 0.0, 0.0);
+        for k in (0..=D.min(MAX_DEGREE)).rev() {
+            ddp = ddp * z + 2.0 * dp;
+            dp = dp * z + p;
+            p = p * z + self.coefficients[k];
+        }
+        let inside = z >= self.lower && z <= self.upper;
+        (if inside { dp } else { 0.0 }, if inside { ddp } else { 0.0 })
+    }
+
     /// `F_l(z) = ∫_0^z f_l`.
     #[inline]
     pub fn integral(&self, z: f64) -> f64 {
@@ -349,6 +376,29 @@ mod tests {
             assert_eq!(f.force_of_degree::<MAX_DEGREE>(z).to_bits(), f.force(z).to_bits());
         }
         assert_eq!(f.force_of_degree::<3>(f64::NAN), 0.0);
+    }
+
+    /// The fused slopes are `slope` and `second_slope` bit for bit, inside the active range
+    /// and out of it, for a curve of each degree.
+    #[test]
+    fn fused_slopes_equal_slope_and_second_slope_bit_for_bit() {
+        let curves = [
+            ForceLength::polynomial(&[0.5], 0.2, 1.8).unwrap(),
+            ForceLength::polynomial(&[0.2, 0.5], 0.2, 1.8).unwrap(),
+            ForceLength::polynomial(&[0.5, 1.0, -0.5], 0.2, 1.8).unwrap(),
+            ForceLength::hill_cubic(),
+            ForceLength::polynomial(&[0.1, 0.4, 0.3, -0.2, 0.05], 0.3, 1.9).unwrap(),
+            ForceLength::polynomial(&[0.1, 0.4, 0.3, -0.2, 0.05, -0.01], 0.3, 1.9).unwrap(),
+        ];
+        for (degree, f) in curves.iter().enumerate() {
+            assert_eq!(f.degree(), degree);
+            for i in 0..=2200 {
+                let z = i as f64 * 1e-3;
+                let (d1, d2) = f.slope_and_second_slope(z);
+                assert_eq!(d1.to_bits(), f.slope(z).to_bits(), "degree {degree}, z = {z}");
+                assert_eq!(d2.to_bits(), f.second_slope(z).to_bits(), "degree {degree}, z = {z}");
+            }
+        }
     }
 
     #[test]
