@@ -97,7 +97,7 @@ pub(crate) fn midpoint_trig(element_length: f64, eq: &Equilibrium) -> Vec<(f64, 
 /// [`node_row`] for each of `rows` (`(node, direction)`), written one after another into
 /// `out` (`rows.len() × M N`, row-major), with the midpoint angles' `trig` of
 /// [`midpoint_trig`]: the same numbers as [`node_row`] (the same costate sweep, operation
-/// for operation), without its allocations and sines.
+/// for operation), without its allocations and sines, all rows in one sweep.
 pub(crate) fn node_rows_into(
     element_length: f64,
     eq: &Equilibrium,
@@ -109,25 +109,32 @@ pub(crate) fn node_rows_into(
     let l = element_length;
     let n = eq.strains.len();
     let muscles = sensitivity.element(0).len();
-    for (node, direction) in rows {
-        let start = out.len();
-        out.resize(start + muscles * n, 0.0);
-        let row = &mut out[start..];
-        let mut lambda = direction;
-        for j in (0..node.min(n)).rev() {
-            let (from, to) = (&eq.poses[j], &eq.poses[j + 1]);
-            let (sn, cs) = trig[j];
-            let (dx, dy) = (to.x - from.x, to.y - from.y);
+    let mut rows: Vec<(usize, Vector3<f64>)> = rows.map(|(node, d)| (node.min(n), d)).collect();
+    let start = out.len();
+    out.resize(start + rows.len() * muscles * n, 0.0);
+    let out = &mut out[start..];
+    let top = rows.iter().map(|r| r.0).max().unwrap_or(0);
+    for j in (0..top).rev() {
+        let (from, to) = (&eq.poses[j], &eq.poses[j + 1]);
+        let (sn, cs) = trig[j];
+        let (dx, dy) = (to.x - from.x, to.y - from.y);
+        let columns = sensitivity.element(j);
+        for (r, (node, lambda)) in rows.iter_mut().enumerate() {
+            if j >= *node {
+                continue;
+            }
+            let lam = *lambda;
             // `B_jᵀ λ` with `B_j` of rod_kinematics::pull_back; its zero entries left out.
             let y = Vector3::new(
-                (l * cs) * lambda.x + (l * sn) * lambda.y,
-                (-l * sn) * lambda.x + (l * cs) * lambda.y,
-                (-0.5 * l * dy) * lambda.x + (0.5 * l * dx) * lambda.y + l * lambda.z,
+                (l * cs) * lam.x + (l * sn) * lam.y,
+                (-l * sn) * lam.x + (l * cs) * lam.y,
+                (-0.5 * l * dy) * lam.x + (0.5 * l * dx) * lam.y + l * lam.z,
             );
-            for (m, col) in sensitivity.element(j).iter().enumerate() {
-                row[j * muscles + m] = col.dot(&y);
+            let row = &mut out[r * muscles * n + j * muscles..][..muscles];
+            for (o, col) in row.iter_mut().zip(columns) {
+                *o = col.dot(&y);
             }
-            lambda = Vector3::new(lambda.x, lambda.y, lambda.z - dy * lambda.x + dx * lambda.y);
+            *lambda = Vector3::new(lam.x, lam.y, lam.z - dy * lam.x + dx * lam.y);
         }
     }
 }

@@ -299,20 +299,16 @@ impl Problem {
                 }
             }
         }
-        let mut lambda = vec![Vector2::zeros(); ne];
-        let mut acc = Vector2::zeros();
-        for j in (0..ne).rev() {
-            let g = eval.node_gradients[j + 1];
-            acc += Vector2::new(g.x, g.y);
-            lambda[j] = acc;
-        }
         let mut bend = vec![0.0; ne];
         let mut cross = vec![0.0; ne * mm];
         let mut curvature_rows = vec![0.0; ne * mm];
-        for j in 0..ne {
+        // `Λ_j = Σ_{i>j} ∂T/∂r_i`, summed from the tip.
+        let mut lam = Vector2::zeros();
+        for j in (0..ne).rev() {
+            let g = eval.node_gradients[j + 1];
+            lam += Vector2::new(g.x, g.y);
             let (sn, cs) = trig[j];
             let dr = eq.poses[j + 1].position() - eq.poses[j].position();
-            let lam = lambda[j];
             // ∂²(Λ·ℓR(θ̄)ν)/∂ν_k∂θ̄ = ℓ Λ·R'(θ̄)e_k.
             let f1 = l * (-lam.x * sn + lam.y * cs);
             let f2 = l * (-lam.x * cs - lam.y * sn);
@@ -364,9 +360,9 @@ fn element_block(
 ) {
     let mm = u.len();
     for (p, f) in el.fibers[..mm].iter().enumerate() {
-        let z = f.stretch(w);
-        t.slope[p] = f.capacity * f.curve.slope(z);
-        t.curvature[p] = u[p] * f.capacity * f.curve.second_slope(z);
+        let (slope, second_slope) = f.curve.slope_and_second_slope(f.stretch(w));
+        t.slope[p] = f.capacity * slope;
+        t.curvature[p] = u[p] * f.capacity * second_slope;
         t.lever[p] = f.gradient.dot(v);
         for k in 0..mm {
             t.gs[p * mm + k] = f.gradient.dot(&s[k]);
