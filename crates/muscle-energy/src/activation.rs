@@ -126,6 +126,23 @@ impl Activations {
         &self.values
     }
 
+    /// These activations, piecewise constant along the arm, on a mesh of `elements`
+    /// elements of the same arm: each element takes the values of the element of this mesh
+    /// that holds its midpoint (`s_j = (j + ½) L / elements`). Activations on no element prolong to zeros.
+    pub fn prolonged(&self, elements: usize) -> Self {
+        let (m, from) = (self.muscles, self.elements());
+        if from == 0 {
+            return Self::zeros(m, elements);
+        }
+        let mut values = Vec::with_capacity(m * elements);
+        for j in 0..elements {
+            // The element of this mesh over (j + ½) / elements of the length, exactly.
+            let c = ((2 * j + 1) * from) / (2 * elements);
+            values.extend_from_slice(self.element(c));
+        }
+        Self { muscles: m, values }
+    }
+
     /// The activations a fraction `f ∈ [0, 1]` of the way from these to `to` (same shape),
     /// `α + f (α_to − α)` value by value: a point of a linear ramp.
     pub fn toward(&self, to: &Activations, f: f64) -> Self {
@@ -152,6 +169,27 @@ impl Activations {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each element takes the coarse element over its midpoint: the identity on the same
+    /// mesh, five fine elements per coarse one from 20 to 100 (so `∫ α ds` is kept), and
+    /// on meshes that do not nest, the element over the midpoint (3 → 4: 0, 1, 1, 2).
+    #[test]
+    fn prolonged_activations_take_the_element_over_each_midpoint() {
+        let coarse = Activations::from_profiles(&[
+            (0..20).map(|c| c as f64 / 20.0).collect::<Vec<_>>(),
+            (0..20).map(|c| 1.0 - c as f64 / 40.0).collect(),
+        ])
+        .unwrap();
+        assert_eq!(coarse.prolonged(20), coarse);
+        let fine = coarse.prolonged(100);
+        assert_eq!(fine.elements(), 100);
+        for j in 0..100 {
+            assert_eq!(fine.element(j), coarse.element(j / 5), "element {j}");
+        }
+        let three = Activations::from_profiles(&[vec![0.1, 0.2, 0.3]]).unwrap();
+        assert_eq!(three.prolonged(4).profile(0), vec![0.1, 0.2, 0.2, 0.3]);
+        assert_eq!(Activations::zeros(3, 0).prolonged(2), Activations::zeros(3, 2));
+    }
 
     #[test]
     fn toward_is_the_linear_ramp_between_its_ends() {

@@ -34,8 +34,17 @@ pub struct ElementEnergy<'a> {
 impl StoredEnergy {
     /// The arm `arm` carrying `muscles`. Fails if `arm` is out of range.
     pub fn new(arm: Arm, muscles: Vec<Box<dyn Muscle>>) -> Result<Self, ArmError> {
+        Self::with_muscles(arm, muscles.into_iter().map(Arc::from).collect())
+    }
+
+    /// The same arm and muscles on a mesh of `elements` elements (e.g. a coarse one for a
+    /// starting point). Fails if `elements` is out of range for the arm.
+    pub fn remeshed(&self, elements: usize) -> Result<Self, ArmError> {
+        Self::with_muscles(Arm { elements, ..self.arm.clone() }, self.muscles.clone())
+    }
+
+    fn with_muscles(arm: Arm, muscles: Vec<Arc<dyn Muscle>>) -> Result<Self, ArmError> {
         arm.validate()?;
-        let muscles: Vec<Arc<dyn Muscle>> = muscles.into_iter().map(Arc::from).collect();
         let sections = arm.sections();
         let elastic = sections.iter().map(|s| ElasticStiffness::of(&arm, s)).collect();
         let fibers =
@@ -207,5 +216,29 @@ impl ElementEnergy<'_> {
             let z = f.stretch(w);
             f.curve.kinks().iter().any(|k| (z - k).abs() < margin)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The arm remeshed is the arm built on that mesh: the same sections, stiffnesses and
+    /// fibres element by element.
+    #[test]
+    fn remeshed_energy_is_the_energy_built_on_that_mesh() {
+        let muscles = MuscleParameters::default();
+        let fine = StoredEnergy::octopus(Arm::default(), &muscles).unwrap();
+        let coarse = fine.remeshed(20).unwrap();
+        let built =
+            StoredEnergy::octopus(Arm { elements: 20, ..Arm::default() }, &muscles).unwrap();
+        assert_eq!(coarse.elements(), 20);
+        assert_eq!(coarse.arm(), built.arm());
+        for j in 0..20 {
+            let (a, b) = (coarse.element(j), built.element(j));
+            assert_eq!((a.section, a.elastic), (b.section, b.elastic), "element {j}");
+            assert_eq!(a.fibers, b.fibers, "element {j}");
+        }
+        assert!(fine.remeshed(0).is_err());
     }
 }
