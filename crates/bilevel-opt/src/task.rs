@@ -104,6 +104,14 @@ pub trait Task: Send + Sync + Debug {
     fn relaxation_tolerance(&self) -> f64 {
         1e-3
     }
+
+    /// This task for the same arm on another mesh, when its cost is a function of the
+    /// centreline alone (not of the nodes): the default optimiser then takes its starting
+    /// point from the task solved on a coarse mesh ([`crate::optimize`]). Default: none
+    /// (start from `α = 0`).
+    fn remeshed(&self) -> Option<Box<dyn Task>> {
+        None
+    }
 }
 
 /// The sum of several tasks (e.g. a reach plus obstacles).
