@@ -67,6 +67,13 @@ impl Problem {
             .collect()
     }
 
+    /// This problem on the same arm meshed with `elements` elements, if its task has a
+    /// version for another mesh ([`Task::remeshed`]) and the mesh is valid.
+    pub fn remeshed(&self, elements: usize) -> Option<Problem> {
+        let task = self.task.remeshed()?;
+        Problem::boxed(self.energy.remeshed(elements).ok()?, task).ok()
+    }
+
     /// [`Problem::new`] with a boxed task.
     pub fn boxed(energy: StoredEnergy, task: Box<dyn Task>) -> Result<Self, TaskError> {
         Self::shared(Arc::new(energy), task)

@@ -93,6 +93,11 @@ impl Task for Reach {
         1e-2
     }
 
+    /// The tip's distance to the target does not depend on the mesh.
+    fn remeshed(&self) -> Option<Box<dyn Task>> {
+        Some(Box::new(*self))
+    }
+
     fn add_curvature(&self, _arm: &Arm, poses: &[Pose], rows: &mut Vec<CurvatureRow>) {
         // The tip cost is quadratic in r_N: its Hessian μ diag(1, 1, 0) exactly.
         let node = poses.len() - 1;

@@ -274,12 +274,70 @@ pub fn default_starts(muscles: usize, elements: usize, extra: usize) -> Vec<Acti
     starts
 }
 
+/// Elements of the coarse mesh on which [`optimize`] finds its first start.
+pub const COARSE_ELEMENTS: usize = 20;
+
 /// Minimises `J` from `α = 0` (and `options.extra_starts` more starts); the lowest `J`
 /// wins. Iterations, evaluations and time are summed over starts.
+///
+/// With the default method, an arm of at least `3 ·` [`COARSE_ELEMENTS`] elements and a
+/// task that does not depend on the mesh ([`crate::Task::remeshed`], e.g. [`crate::Reach`]),
+/// the start `α = 0` is taken on the coarse mesh first: the problem on
+/// [`COARSE_ELEMENTS`] elements is solved from `α = 0` to the task's
+/// [`crate::Task::relaxation_tolerance`], its optimum prolonged
+/// ([`Activations::prolonged`]) and refined on the given mesh by [`optimize_near`]. A
+/// coarse iteration costs a fifth of one at N = 100 and the refinement needs about half the
+/// iterations of a solve from `α = 0`; on the paper's targets and twenty random ones it
+/// ends at the same minimum (docs/performance.md). The coarse solve's iterations and
+/// evaluations are included in the report; if it fails, the start is `α = 0` itself.
 pub fn optimize(problem: &Problem, options: &OptimizerOptions) -> Result<Solution, OptimizeError> {
     let starts =
         default_starts(problem.muscles(), problem.energy().elements(), options.extra_starts);
-    optimize_from_starts(problem, options, &starts)
+    check(problem, options)?;
+    let clock = std::time::Instant::now();
+    let Some(coarse) = coarse_optimum(problem, options)? else {
+        return optimize_from_starts(problem, options, &starts);
+    };
+    let near = coarse.activations.prolonged(problem.energy().elements());
+    let mut best = optimize_near(problem, options, &near)?;
+    let mut spent = (
+        coarse.report.iterations + best.report.iterations,
+        coarse.report.evaluations + best.report.evaluations,
+    );
+    if starts.len() > 1 {
+        let other = optimize_from_starts(problem, options, &starts[1..])?;
+        spent = (spent.0 + other.report.iterations, spent.1 + other.report.evaluations);
+        if other.cost.total < best.cost.total {
+            best = other;
+        }
+    }
+    (best.report.iterations, best.report.evaluations) = spent;
+    best.report.starts = starts.len();
+    best.report.seconds = clock.elapsed().as_secs_f64();
+    Ok(best)
+}
+
+/// The optimum of `problem` on the coarse mesh from `α = 0`, when [`optimize`] uses one
+/// (see there); `None` when it does not, or when the coarse solve fails.
+fn coarse_optimum(
+    problem: &Problem,
+    options: &OptimizerOptions,
+) -> Result<Option<Solution>, OptimizeError> {
+    let fine = problem.energy().elements() >= 3 * COARSE_ELEMENTS;
+    if options.method != Method::ProjectedNewton || !fine {
+        return Ok(None);
+    }
+    let Some(coarse) = problem.remeshed(COARSE_ELEMENTS) else {
+        return Ok(None);
+    };
+    let tolerance = options.tolerance.max(problem.task().relaxation_tolerance());
+    let coarse_options = OptimizerOptions { tolerance, ..options.clone() };
+    let zero = Activations::zeros(problem.muscles(), COARSE_ELEMENTS);
+    match optimize_from(&coarse, &coarse_options, &zero) {
+        Ok(sol) => Ok(Some(sol)),
+        Err(OptimizeError::Cancelled) => Err(OptimizeError::Cancelled),
+        Err(_) => Ok(None),
+    }
 }
 
 /// Minimises `J` from each of `starts` (at least one); the lowest `J` wins, the first
