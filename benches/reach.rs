@@ -73,6 +73,53 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize]
 }
 
+/// Each of the 20 random targets' single-shot time over 5 calls (the least and the median:
+/// on a shared machine the least is the one no other job slowed), as a table, then the
+/// distribution of the least and of the medians over the targets.
+fn print_random_table(
+    energy: &StoredEnergy,
+    targets: &[[f64; 2]],
+    options: &OptimizerOptions,
+    flush: &mut CacheFlush,
+) {
+    println!("single shot, 20 random reachable targets (5 calls each):");
+    println!(
+        "| target (m) | iterations | statics solves | converged | J (m) | least (ms) | median (ms) |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    let (mut medians, mut least) = (Vec::new(), Vec::new());
+    for &t in targets {
+        let problem = Problem::new(energy.clone(), Reach::paper(t).unwrap()).unwrap();
+        let sol = optimize(&problem, options).unwrap();
+        let mut times: Vec<f64> = (0..5).map(|_| single_shot(energy, t, flush)).collect();
+        times.sort_by(f64::total_cmp);
+        medians.push(times[2]);
+        println!(
+            "| ({:.4}, {:.4}) | {} | {} | {} | {:.6e} | {:.3} | {:.3} |",
+            t[0],
+            t[1],
+            sol.report.iterations,
+            sol.report.evaluations,
+            sol.report.converged,
+            sol.cost.total,
+            times[0] * 1e3,
+            times[2] * 1e3
+        );
+        least.push(times[0]);
+    }
+    for (name, times) in [("least", &mut least), ("median", &mut medians)] {
+        times.sort_by(f64::total_cmp);
+        println!(
+            "{name} of 5 calls, over the 20 targets (ms): min {:.3}, quartile {:.3}, median {:.3}, quartile {:.3}, max {:.3}",
+            times[0] * 1e3,
+            quantile(times, 0.25) * 1e3,
+            quantile(times, 0.5) * 1e3,
+            quantile(times, 0.75) * 1e3,
+            times[19] * 1e3
+        );
+    }
+}
+
 fn reach(c: &mut Criterion) {
     let energy = StoredEnergy::octopus(Arm::default(), &MuscleParameters::default()).unwrap();
     let problem = Problem::new(energy.clone(), Reach::paper([0.12, 0.14]).unwrap()).unwrap();
@@ -103,47 +150,14 @@ fn reach(c: &mut Criterion) {
     }
     group.finish();
 
-    // The 20 random targets: each one's single-shot time over 5 calls (the least and the
-    // median: on a shared machine the least is the one no other job slowed); the table and
-    // the distribution of the medians over the targets are printed.
+    // The 20 random targets' table and distribution (`print_random_table`) are printed
+    // when this bench runs, not when criterion is filtered to another one.
     let targets = random_reachable_targets(&energy);
-    println!("single shot, 20 random reachable targets (5 calls each):");
-    println!(
-        "| target (m) | iterations | statics solves | converged | J (m) | least (ms) | median (ms) |"
-    );
-    println!("|---|---|---|---|---|---|---|");
-    let (mut medians, mut least) = (Vec::new(), Vec::new());
-    for &t in &targets {
-        let problem = Problem::new(energy.clone(), Reach::paper(t).unwrap()).unwrap();
-        let sol = optimize(&problem, &options).unwrap();
-        let mut times: Vec<f64> = (0..5).map(|_| single_shot(&energy, t, &mut flush)).collect();
-        times.sort_by(f64::total_cmp);
-        medians.push(times[2]);
-        println!(
-            "| ({:.4}, {:.4}) | {} | {} | {} | {:.6e} | {:.3} | {:.3} |",
-            t[0],
-            t[1],
-            sol.report.iterations,
-            sol.report.evaluations,
-            sol.report.converged,
-            sol.cost.total,
-            times[0] * 1e3,
-            times[2] * 1e3
-        );
-        least.push(times[0]);
-    }
-    for (name, times) in [("least", &mut least), ("median", &mut medians)] {
-        times.sort_by(f64::total_cmp);
-        println!(
-            "{name} of 5 calls, over the 20 targets (ms): min {:.3}, quartile {:.3}, median {:.3}, quartile {:.3}, max {:.3}",
-            times[0] * 1e3,
-            quantile(times, 0.25) * 1e3,
-            quantile(times, 0.5) * 1e3,
-            quantile(times, 0.75) * 1e3,
-            times[19] * 1e3
-        );
-    }
+    let mut table_pending = true;
     c.bench_function("reach_single_shot_n100_random20_all", |b| {
+        if std::mem::take(&mut table_pending) {
+            print_random_table(&energy, &targets, &options, &mut flush);
+        }
         b.iter_batched(
             || {
                 let p: Vec<Problem> = targets
