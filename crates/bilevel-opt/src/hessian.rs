@@ -101,13 +101,13 @@ pub struct HessianOperator {
     elements: usize,
     element_length: f64,
     /// `D_j`, element-major `M × M` blocks.
-    blocks: Vec<f64>,
+    pub(crate) blocks: Vec<f64>,
     /// `∂κ_j/∂α_mj`.
-    curvature_rows: Vec<f64>,
+    pub(crate) curvature_rows: Vec<f64>,
     /// `u_j = (∂ν_j/∂α_j)ᵀ ∂²(Λ_j·Δr_j)/∂ν∂θ̄`.
-    cross: Vec<f64>,
+    pub(crate) cross: Vec<f64>,
     /// `∂²(Λ_j·Δr_j)/∂θ̄² = −Λ_j·Δr_j`.
-    bend: Vec<f64>,
+    pub(crate) bend: Vec<f64>,
     /// The task's Gauss–Newton rows `G` (row-major, `K × M N`).
     rows: Vec<f64>,
     row_count: usize,
@@ -267,8 +267,23 @@ impl Problem {
 
     /// `∇²J` at `eval` as an operator.
     pub fn hessian_operator(&self, eval: &Evaluation) -> HessianOperator {
+        self.hessian_with(eval, true)
+    }
+
+    /// The element terms `ℓI + D + K` of `∇²J` at `eval`, without the task's `GᵀG` (no
+    /// rows): for a solver that carries `GᵀG` in pose space itself.
+    pub(crate) fn hessian_element_terms(&self, eval: &Evaluation) -> HessianOperator {
+        self.hessian_with(eval, false)
+    }
+
+    /// `∇²J` at `eval`, with the task's rows `G` only if `with_rows`.
+    fn hessian_with(&self, eval: &Evaluation, with_rows: bool) -> HessianOperator {
         let trig = crate::adjoint::midpoint_trig(self.arm().element_length(), &eval.equilibrium);
-        let (rows, row_extents) = self.curvature_rows_with(eval, &trig);
+        let (rows, row_extents) = if with_rows {
+            self.curvature_rows_with(eval, &trig)
+        } else {
+            (Vec::new(), Vec::new())
+        };
         let row_count = row_extents.len();
         let mm = self.muscles();
         let ne = self.energy().elements();
