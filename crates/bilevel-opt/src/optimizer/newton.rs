@@ -1,7 +1,7 @@
 //! Projected Newton with an active set and Levenberg–Marquardt damping (the default).
 //!
-//! The model at `α` is `m(s) = gᵀs + ½ sᵀ(H + νI)s`, `H = ∇²J` applied matrix-free
-//! ([`crate::HessianOperator`]). Each iteration tries two steps, in order:
+//! The model at `α` is `m(s) = gᵀs + ½ sᵀ(H + νI)s`, `H = ∇²J` of
+//! [`crate::HessianOperator`], applied along the arm in O(N M²) ([`super::riccati`]). Each iteration tries two steps, in order:
 //!
 //! 1. the active-set Newton step (Bertsekas' projected Newton): the binding variables — at
 //!    a bound, with the gradient pushing outward — stay there; the others take the Newton
@@ -11,11 +11,10 @@
 //!    sufficient decrease), then Newton on the variables it leaves free, searched along the
 //!    projection — always a descent step for the model, so the method cannot stall.
 //!
-//! Free blocks `H_FF + νI` are solved by conjugate gradients to the relative residual
-//! `η = clamp(r^{3/2}, 1e-6, 1e-2)` at KKT residual `r` (an inexact Newton step whose forcing
-//! term falls with the residual, so the convergence stays superlinear) preconditioned with `(ℓ + ν)I + G_Fᵀ G_F` (Woodbury); a direction of
-//! non-positive curvature means "indefinite" and raises `ν` past the curvature found. A
-//! step is accepted when `J` falls by at least 1e-4 of the model's predicted fall — if the
+//! Free blocks `H_FF + νI` are factorised exactly by a Riccati sweep along the arm
+//! ([`super::riccati`], O(N M³) whatever the task's number of curvature rows); a pivot
+//! that is not positive definite means "indefinite" and raises `ν` past the curvature of
+//! the direction it yields. A step is accepted when `J` falls by at least 1e-4 of the model's predicted fall — if the
 //! trial itself does not, up to two second-order corrections (Newton steps from the trial
 //! on the same free block) are tried first — and `ν` follows Nielsen's gain-ratio rule.
 //! Trials re-solve the statics only where the activations changed
@@ -25,13 +24,11 @@
 //! iteration budget; from a start near the optimum (`near`) only the last of them, as the
 //! easier ones would first pull the activations away from the start and then back.
 
+use super::riccati::{Chain, Factor, Indefinite};
 use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
-use crate::hessian::{HessianOperator, dot, dot_to, dot4_to};
+use crate::hessian::dot;
 use crate::problem::{Evaluation, Problem};
 use muscle_energy::Activations;
-use nalgebra::{DMatrix, DVector};
-use std::cell::RefCell;
-use std::rc::Rc;
 
 /// Largest damping relative to `ℓ` before the method declares it cannot make progress.
 const MAX_DAMPING: f64 = 1e16;
@@ -106,27 +103,24 @@ fn minimise(
     let mut nu = 1e-6 * l;
     let mut growth = 2.0;
     let mut residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
-    let scratch = RefCell::new(Scratch::default());
     'outer: while residual > tol && iterations < budget && !options.cancelled() {
-        let h = problem.hessian_operator(&eval);
-        scratch.borrow_mut().grams.clear();
-        let forcing = residual.powf(1.5).clamp(CG_TOLERANCE, CG_LOOSEST);
+        let chain = Chain::new(problem, &eval);
         loop {
             if nu > MAX_DAMPING * l {
                 break 'outer;
             }
-            // The most negative curvature `pᵀ(H_FF + νI)p / pᵀp` CG met, if any.
+            // The most negative curvature `pᵀ(H_FF + νI)p / pᵀp` found, if any.
             let mut indefinite: Option<f64> = None;
             for kind in [StepKind::ActiveSet, StepKind::Cauchy] {
-                let (step, factor) = match propose(kind, &h, &scratch, &eval, l, nu, forcing) {
+                let (step, factor) = match propose(kind, &chain, &eval, l, nu) {
                     Ok(proposal) => proposal,
                     Err(Indefinite { curvature }) => {
-                        // `min` keeps the number when CG's arithmetic broke down (NaN).
+                        // `min` keeps the number when the arithmetic broke down (NaN).
                         indefinite = Some(indefinite.unwrap_or(0.0).min(curvature));
                         continue;
                     }
                 };
-                let (result, used) = try_step(problem, &eval, &step, &factor, &h, nu, residual);
+                let (result, used) = try_step(problem, &eval, &step, &factor, &chain, nu, residual);
                 evaluations += used;
                 if let Some((te, rho)) = result {
                     if let Some(rho) = rho {
@@ -165,17 +159,15 @@ enum StepKind {
 }
 
 /// A step of kind `kind` for the damped model `gᵀs + ½ sᵀ(H + νI)s` at `eval`, with the
-/// factorisation of its free block (solved to the relative residual `forcing`); an error
-/// if that block is indefinite.
-fn propose<'h>(
+/// factorisation of its free block on `chain` (the Hessian's stages); an error if that
+/// block is indefinite.
+fn propose<'c>(
     kind: StepKind,
-    h: &'h HessianOperator,
-    scratch: &'h RefCell<Scratch>,
+    chain: &'c Chain,
     eval: &Evaluation,
     l: f64,
     nu: f64,
-    forcing: f64,
-) -> Result<(Vec<f64>, Factor<'h>), Indefinite> {
+) -> Result<(Vec<f64>, Factor<'c>), Indefinite> {
     let x = eval.activations.as_slice();
     let g = &eval.gradient;
     let n = x.len();
@@ -187,15 +179,14 @@ fn propose<'h>(
                 .filter(|&i| !((x[i] <= 0.0 && g[i] > 0.0) || (x[i] >= 1.0 && g[i] < 0.0)))
                 .collect();
             let mut round = 1;
-            let mut guess: Option<Vec<f64>> = None;
             loop {
-                let factor = Factor::new(h, scratch, &free, nu, forcing);
+                let factor = Factor::new(chain, &free, nu)?;
                 // The model's gradient at the fixed moves `base` (none in the first round).
-                let mut rhs = if round == 1 { vec![0.0; n] } else { h.apply(&base) };
+                let mut rhs = if round == 1 { vec![0.0; n] } else { chain.apply(&base) };
                 for i in 0..n {
                     rhs[i] += g[i];
                 }
-                let pf = factor.solve_from(&rhs, guess.as_deref())?;
+                let pf = factor.solve(&rhs);
                 let leaves = |(fi, &i): (usize, &usize)| !(0.0..=1.0).contains(&(x[i] + pf[fi]));
                 if round == FIXING_ROUNDS || !free.iter().enumerate().any(leaves) {
                     let mut step = base;
@@ -217,27 +208,22 @@ fn propose<'h>(
                         still.push(i);
                     }
                 }
-                let mut previous = vec![0.0; n];
-                for (fi, &i) in free.iter().enumerate() {
-                    previous[i] = pf[fi];
-                }
-                guess = Some(previous);
                 free = still;
                 round += 1;
             }
         }
         StepKind::Cauchy => {
-            let model = |s: &[f64]| dot(g, s) + 0.5 * (h.quadratic(s) + nu * dot(s, s));
-            let cauchy = cauchy_step(h, x, g, l, nu, &model);
+            let model = |s: &[f64]| dot(g, s) + 0.5 * (chain.quadratic(s) + nu * dot(s, s));
+            let cauchy = cauchy_step(chain, x, g, l, nu, &model);
             let at_cauchy: Vec<f64> = x.iter().zip(&cauchy).map(|(a, d)| a + d).collect();
             let free: Vec<usize> =
                 (0..n).filter(|&i| at_cauchy[i] > 0.0 && at_cauchy[i] < 1.0).collect();
-            let factor = Factor::new(h, scratch, &free, nu, forcing);
-            let mut model_gradient = h.apply(&cauchy);
+            let factor = Factor::new(chain, &free, nu)?;
+            let mut model_gradient = chain.apply(&cauchy);
             for i in 0..n {
                 model_gradient[i] += g[i] + nu * cauchy[i];
             }
-            let pf = factor.solve(&model_gradient)?;
+            let pf = factor.solve(&model_gradient);
             // Projected search from the Cauchy point: the longest t ∈ {1, ½, …} whose
             // step the model prefers to the Cauchy step.
             let m_cauchy = model(&cauchy);
@@ -265,14 +251,14 @@ fn try_step(
     eval: &Evaluation,
     step: &[f64],
     factor: &Factor<'_>,
-    h: &HessianOperator,
+    chain: &Chain,
     nu: f64,
     residual: f64,
 ) -> (Option<(Evaluation, Option<f64>)>, usize) {
     let l = problem.arm().element_length();
     let x = eval.activations.as_slice();
     let g = &eval.gradient;
-    let predicted = -(dot(g, step) + 0.5 * (h.quadratic(step) + nu * dot(step, step)));
+    let predicted = -(dot(g, step) + 0.5 * (chain.quadratic(step) + nu * dot(step, step)));
     if predicted <= 0.0 {
         return (None, 0);
     }
@@ -307,9 +293,7 @@ fn try_step(
             break; // no trial left to take a further correction
         }
         let xt = te.activations.as_slice();
-        let Ok(corr) = factor.solve(&te.gradient) else {
-            break;
-        };
+        let corr = factor.solve(&te.gradient);
         let mut next = xt.to_vec();
         for (fi, &i) in factor.free.iter().enumerate() {
             next[i] = (xt[i] + corr[fi]).clamp(0.0, 1.0);
@@ -323,7 +307,7 @@ fn try_step(
 /// starts at the minimiser along `−g` and is halved (or doubled) until the Moré–Toraldo
 /// sufficient decrease `model(s) ≤ 0.01 gᵀs` just holds.
 fn cauchy_step(
-    h: &HessianOperator,
+    chain: &Chain,
     x: &[f64],
     g: &[f64],
     l: f64,
@@ -331,7 +315,7 @@ fn cauchy_step(
     model: &dyn Fn(&[f64]) -> f64,
 ) -> Vec<f64> {
     let d: Vec<f64> = g.iter().map(|gi| -gi / l).collect();
-    let curvature = h.quadratic(&d) + nu * dot(&d, &d);
+    let curvature = chain.quadratic(&d) + nu * dot(&d, &d);
     let slope = dot(g, &d);
     let mut tau = if curvature > 0.0 { -slope / curvature } else { 1.0 };
     let path = |tau: f64| -> Vec<f64> {
@@ -368,241 +352,4 @@ fn finish(
     tol: f64,
 ) -> Solution {
     Solution::from_evaluation(eval, Method::ProjectedNewton, iterations, evaluations, residual, tol)
-}
-
-/// `(H_FF + ν I)⁻¹` on the free variables by preconditioned conjugate gradients. The
-/// preconditioner `(ℓ + ν) I + G_Fᵀ G_F` (Woodbury, one `K × K` Cholesky) takes out the
-/// task's stiff directions (μ_tip = 1e5 puts eigenvalues ~1e6 ℓ next to ~ℓ), so the
-/// preconditioned spectrum is clustered near 1 and CG needs few iterations.
-struct Factor<'a> {
-    op: &'a HessianOperator,
-    scratch: &'a RefCell<Scratch>,
-    free: Vec<usize>,
-    nu: f64,
-    /// The relative residual at which CG stops.
-    tolerance: f64,
-    /// `G_F` with its Gram matrix, and the Cholesky factor of `(ℓ + ν) I + G_F G_Fᵀ`.
-    gram: Rc<Gram>,
-    schur: Option<nalgebra::Cholesky<f64, nalgebra::Dyn>>,
-}
-
-/// CG met the direction `p` with `pᵀ(H_FF + νI)p ≤ 0`.
-#[derive(Clone, Copy, Debug)]
-struct Indefinite {
-    /// `pᵀ(H_FF + νI)p / pᵀp` (≤ 0; NaN when the arithmetic broke down).
-    curvature: f64,
-}
-
-/// The tightest relative residual at which CG stops (near the optimum).
-const CG_TOLERANCE: f64 = 1e-6;
-/// The loosest (far from it).
-const CG_LOOSEST: f64 = 1e-2;
-
-/// Work vectors of the CG solves, reused by every solve of one [`minimise`] (sized on
-/// each use).
-#[derive(Default)]
-struct Scratch {
-    /// A vector over all variables, zero off the free ones, and its image under `H`.
-    full: Vec<f64>,
-    image: Vec<f64>,
-    /// `G_F r`, one entry per curvature row.
-    small: DVector<f64>,
-    /// CG's residual, preconditioned residual, direction and its image, on the free
-    /// variables.
-    r: Vec<f64>,
-    z: Vec<f64>,
-    p: Vec<f64>,
-    ap: Vec<f64>,
-    /// Gram matrices of the current Hessian's task rows ([`gram`]).
-    grams: Vec<Rc<Gram>>,
-}
-
-/// The task rows restricted to a free set and their Gram matrix.
-#[derive(Clone)]
-struct Gram {
-    free: Vec<usize>,
-    /// `G_F`, row-major `K × n_F`.
-    rows: Vec<f64>,
-    /// Per row of `G_F`, the length of its leading part that can be non-zero (the free
-    /// variables before the row's [`HessianOperator::row_extents`]).
-    extents: Vec<usize>,
-    /// `G_F G_Fᵀ`, row-major `K × K`.
-    gram: Vec<f64>,
-}
-
-/// Gram matrices kept per Hessian: the active-set step's first free set is the same for
-/// every damping tried at one iterate.
-const GRAMS_KEPT: usize = 4;
-
-/// `G_F` and `G_F G_Fᵀ` for the free set `free` (ascending) of `op`, from the scratch's
-/// cache of the current Hessian when it holds that free set. Each entry is [`dot`] of two
-/// rows (one triangle computed, four rows at a time), over the leading part where both
-/// can be non-zero ([`dot_to`], the same bits).
-fn gram(op: &HessianOperator, scratch: &RefCell<Scratch>, free: &[usize]) -> Rc<Gram> {
-    if let Some(hit) = scratch.borrow().grams.iter().find(|g| g.free == free) {
-        return hit.clone();
-    }
-    let (k, rows) = op.rows();
-    let n = op.dimension();
-    let nf = free.len();
-    let mut g = Vec::with_capacity(k * nf);
-    for r in 0..k {
-        g.extend(free.iter().map(|&i| rows[r * n + i]));
-    }
-    let extents: Vec<usize> =
-        op.row_extents().iter().map(|&e| free.partition_point(|&i| i < e)).collect();
-    let row = |a: usize| &g[a * nf..(a + 1) * nf];
-    let mut gram = vec![0.0; k * k];
-    for a in 0..k {
-        let mut b = a;
-        while b + 4 <= k {
-            let reach = extents[b..b + 4].iter().copied().max().unwrap_or(0);
-            let d = dot4_to(
-                row(a),
-                [row(b), row(b + 1), row(b + 2), row(b + 3)],
-                extents[a].min(reach),
-            );
-            for (i, d) in d.into_iter().enumerate() {
-                (gram[a * k + b + i], gram[(b + i) * k + a]) = (d, d);
-            }
-            b += 4;
-        }
-        for b in b..k {
-            let d = dot_to(row(a), row(b), extents[a].min(extents[b]));
-            (gram[a * k + b], gram[b * k + a]) = (d, d);
-        }
-    }
-    let entry = Rc::new(Gram { free: free.to_vec(), rows: g, extents, gram });
-    let grams = &mut scratch.borrow_mut().grams;
-    if grams.len() == GRAMS_KEPT {
-        grams.remove(0);
-    }
-    grams.push(entry.clone());
-    entry
-}
-
-/// `v` cleared and resized to `n` zeros (no allocation once it has held `n`).
-fn zeroed(v: &mut Vec<f64>, n: usize) -> &mut [f64] {
-    v.clear();
-    v.resize(n, 0.0);
-    v
-}
-
-impl<'a> Factor<'a> {
-    fn new(
-        op: &'a HessianOperator,
-        scratch: &'a RefCell<Scratch>,
-        free: &[usize],
-        nu: f64,
-        tolerance: f64,
-    ) -> Self {
-        let k = op.rows().0;
-        let gram = gram(op, scratch, free);
-        let c = op.element_length() + nu;
-        let s = DMatrix::from_fn(k, k, |a, b| gram.gram[a * k + b] + if a == b { c } else { 0.0 });
-        // Positive definite for finite rows; NaN rows surface in CG instead.
-        let schur = if k > 0 { s.cholesky() } else { None };
-        Self { op, scratch, free: free.to_vec(), nu, tolerance, gram, schur }
-    }
-
-    /// `out = ((ℓ + ν) I + G_Fᵀ G_F)⁻¹ r` by Woodbury.
-    fn precondition(&self, r: &[f64], out: &mut [f64], small: &mut DVector<f64>) {
-        let c = self.op.element_length() + self.nu;
-        let nf = self.free.len();
-        out.iter_mut().zip(r).for_each(|(o, x)| *o = x / c);
-        let Some(schur) = &self.schur else { return };
-        for (k, y) in small.iter_mut().enumerate() {
-            *y = dot_to(&self.gram.rows[k * nf..(k + 1) * nf], r, self.gram.extents[k]);
-        }
-        schur.solve_mut(small);
-        for (k, y) in small.iter().enumerate() {
-            let row = &self.gram.rows[k * nf..k * nf + self.gram.extents[k]];
-            out.iter_mut().zip(row).for_each(|(o, a)| *o -= a * y / c);
-        }
-    }
-
-    /// `out = (H_FF + ν I) p`.
-    /// `full` must be zero off the free variables.
-    fn apply(&self, p: &[f64], out: &mut [f64], full: &mut [f64], image: &mut [f64]) {
-        for (f, &i) in self.free.iter().enumerate() {
-            full[i] = p[f];
-        }
-        self.op.apply_into(full, image);
-        for (f, &i) in self.free.iter().enumerate() {
-            out[f] = image[i] + self.nu * p[f];
-        }
-    }
-
-    /// `p_F = −(H_FF + ν I)⁻¹ g_F`; an error when CG meets non-positive curvature (the
-    /// damped free block is not positive definite).
-    fn solve(&self, g: &[f64]) -> Result<Vec<f64>, Indefinite> {
-        self.solve_from(g, None)
-    }
-
-    /// [`Self::solve`] with CG started from `guess` (indexed by variable, like `g`) where
-    /// that is closer than zero.
-    fn solve_from(&self, g: &[f64], guess: Option<&[f64]>) -> Result<Vec<f64>, Indefinite> {
-        let nf = self.free.len();
-        let n = self.op.dimension();
-        let w = &mut *self.scratch.borrow_mut();
-        let Scratch { full, image, small, r, z, p, ap, .. } = w;
-        let r = zeroed(r, nf);
-        for (r, &i) in r.iter_mut().zip(&self.free) {
-            *r = -g[i];
-        }
-        let b_norm = dot(r, r).sqrt();
-        let mut x = vec![0.0; nf];
-        if b_norm == 0.0 {
-            return Ok(x);
-        }
-        let (full, image) = (zeroed(full, n), zeroed(image, n));
-        if small.len() != self.op.rows().0 {
-            *small = DVector::zeros(self.op.rows().0);
-        }
-        let (z, p, ap) = (zeroed(z, nf), zeroed(p, nf), zeroed(ap, nf));
-        if let Some(guess) = guess {
-            // `p` holds the guess and `ap` its image; `z` the residual `b − A x0`.
-            for (p, &i) in p.iter_mut().zip(&self.free) {
-                *p = guess[i];
-            }
-            self.apply(p, ap, full, image);
-            for f in 0..nf {
-                z[f] = r[f] - ap[f];
-            }
-            if dot(z, z).sqrt() < b_norm {
-                x.copy_from_slice(p);
-                r.copy_from_slice(z);
-            }
-        }
-        self.precondition(r, z, small);
-        p.copy_from_slice(z);
-        let mut rz = dot(r, z);
-        for _ in 0..(nf + 20).min(1000) {
-            self.apply(p, ap, full, image);
-            let pap = dot(p, ap);
-            if pap.is_nan() || pap <= 0.0 {
-                return Err(Indefinite { curvature: pap / dot(p, p) });
-            }
-            let step = rz / pap;
-            for f in 0..nf {
-                x[f] += step * p[f];
-                r[f] -= step * ap[f];
-            }
-            if dot(r, r).sqrt() <= self.tolerance * b_norm {
-                break;
-            }
-            self.precondition(r, z, small);
-            let rz_new = dot(r, z);
-            let beta = rz_new / rz;
-            rz = rz_new;
-            for f in 0..nf {
-                p[f] = z[f] + beta * p[f];
-            }
-        }
-        if x.iter().all(|v| v.is_finite()) {
-            Ok(x)
-        } else {
-            Err(Indefinite { curvature: f64::NAN })
-        }
-    }
 }
