@@ -19,7 +19,7 @@
 
 use crate::optimizer::OptimizerOptions;
 use crate::task::{CurvatureRow, Task, TaskError, finite, non_negative};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector2, Vector3};
 pub use rod_kinematics::Disc;
 use rod_kinematics::{Arm, Pose};
 
@@ -102,6 +102,28 @@ impl Task for Obstacle {
             }
         }
     }
+
+    /// `ξℓ (n nᵀ − (p/d) t tᵀ)` at a node penetrating by `p` at distance `d` from the
+    /// centre (`t ⊥ n`): the rows' normal part and the concave tangential one they leave out.
+    fn add_pose_hessian(&self, arm: &Arm, poses: &[Pose], hessians: &mut [Matrix3<f64>]) {
+        let l = arm.element_length();
+        let radii = arm.node_radii();
+        for i in 1..poses.len() {
+            let p = -self.disc.surface_gap(&poses[i], radii[i]);
+            let d = (poses[i].position() - self.disc.center).norm();
+            if p > 0.0 && d > 0.0 {
+                let n = self.disc.outward(&poses[i]);
+                hessians[i] += planar_block(&n, self.xi * l, -self.xi * l * p / d);
+            }
+        }
+    }
+}
+
+/// `a n nᵀ + b t tᵀ` in the `(x, y)` block of a pose-space 3 × 3, `t = (−n_y, n_x)`.
+fn planar_block(n: &Vector2<f64>, a: f64, b: f64) -> Matrix3<f64> {
+    let t = Vector2::new(-n.y, n.x);
+    let xy = n * n.transpose() * a + t * t.transpose() * b;
+    Matrix3::new(xy[(0, 0)], xy[(0, 1)], 0.0, xy[(1, 0)], xy[(1, 1)], 0.0, 0.0, 0.0, 0.0)
 }
 
 /// Grasp a disc with the distal arm (Sec. V-B.2): pull plus obstacle penalty.
@@ -283,6 +305,23 @@ impl Task for Grasp {
             }
         }
         self.obstacle.add_curvature(arm, poses, rows);
+    }
+
+    /// `∇²Φ_ε(g(r)) = Φ_ε'' n nᵀ + Φ_ε' (I − n nᵀ)/|r − c|` at every grasping node, the
+    /// tangential part also where it is concave (`Φ_ε' < 0`, inside the surface).
+    fn add_pose_hessian(&self, arm: &Arm, poses: &[Pose], hessians: &mut [Matrix3<f64>]) {
+        let w = self.mu_grasp * arm.element_length();
+        let radii = arm.node_radii();
+        let disc = self.disc();
+        for i in self.grasping_nodes(arm) {
+            let (_, slope, curvature) = self.pull(&poses[i], radii[i]);
+            let d = (poses[i].position() - disc.center).norm();
+            if d > 0.0 {
+                let n = disc.outward(&poses[i]);
+                hessians[i] += planar_block(&n, w * curvature, w * slope / d);
+            }
+        }
+        self.obstacle.add_pose_hessian(arm, poses, hessians);
     }
 }
 

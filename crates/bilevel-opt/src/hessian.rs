@@ -62,6 +62,37 @@ pub(crate) fn dot_to(a: &[f64], b: &[f64], extent: usize) -> f64 {
     sum
 }
 
+/// `[a · b_0, …, a · b_3]` when every product is zero from index `extent` on, each bit for
+/// bit [`dot`]`(a, b_i)` (the same partial sums in the same order, see [`dot_to`]), with `a`
+/// loaded once for the four.
+pub(crate) fn dot4_to(a: &[f64], b: [&[f64]; 4], extent: usize) -> [f64; 4] {
+    assert!(b.iter().all(|b| b.len() == a.len()), "dot4: lengths differ");
+    let (ac, _) = a.as_chunks::<8>();
+    let bc = b.map(|b| b.as_chunks::<8>().0);
+    let chunks = extent.div_ceil(8).min(ac.len());
+    let mut acc = [[0.0; 8]; 4];
+    for (c, x) in ac[..chunks].iter().enumerate() {
+        for (i, acc) in acc.iter_mut().enumerate() {
+            let y = &bc[i][c];
+            for k in 0..8 {
+                acc[k] += x[k] * y[k];
+            }
+        }
+    }
+    let rest = ac.len() * 8;
+    let tail = &a[rest..extent.max(rest).min(a.len())];
+    let mut out = [0.0; 4];
+    for (i, acc) in acc.iter().enumerate() {
+        let mut sum =
+            ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+        for (x, y) in tail.iter().zip(&b[i][rest..]) {
+            sum += x * y;
+        }
+        out[i] = sum;
+    }
+    out
+}
+
 /// `∇²J` at one point as an operator: `v ↦ ∇²J v` in O(N M² + K M N) without forming
 /// the matrix (`K` curvature rows).
 #[derive(Clone, Debug)]
@@ -376,19 +407,28 @@ mod tests {
     proptest! {
         #![proptest_config(test_support::config(128))]
 
-        /// `dot_to` is `dot`, bit for bit, for any length (the chunks of eight and the
-        /// remainder), over a leading part beyond which one factor is zero.
+        /// Each of `dot4_to`'s four products is `dot`'s, bit for bit, for any length (the
+        /// chunks of eight and the remainder), over the whole length or over a leading part
+        /// beyond which `a` is zero; so is `dot_to`.
         #[test]
-        fn leading_part_dots_are_dots_bit_for_bit(
+        fn dot4_and_leading_part_dots_are_dots_bit_for_bit(
             (v, extent) in (0usize..40).prop_flat_map(|n| {
-                (prop::collection::vec(-1e3..1e3f64, 2 * n), 0..=n)
+                (prop::collection::vec(-1e3..1e3f64, 5 * n), 0..=n)
             })
         ) {
-            let (a, b) = v.split_at(v.len() / 2);
+            let n = v.len() / 5;
+            let (a, b) = v.split_at(n);
+            let b: [&[f64]; 4] = std::array::from_fn(|i| &b[i * n..(i + 1) * n]);
+            let four = dot4_to(a, b, n);
             let mut cut = a.to_vec();
             cut[extent..].fill(0.0);
-            prop_assert_eq!(dot_to(&cut, b, extent).to_bits(), dot(&cut, b).to_bits());
-            prop_assert_eq!(dot_to(b, &cut, extent).to_bits(), dot(b, &cut).to_bits());
+            let four_cut = dot4_to(&cut, b, extent);
+            for i in 0..4 {
+                prop_assert_eq!(four[i].to_bits(), dot(a, b[i]).to_bits());
+                prop_assert_eq!(four_cut[i].to_bits(), dot(&cut, b[i]).to_bits());
+                prop_assert_eq!(dot_to(&cut, b[i], extent).to_bits(), dot(&cut, b[i]).to_bits());
+                prop_assert_eq!(dot_to(b[i], &cut, extent).to_bits(), dot(b[i], &cut).to_bits());
+            }
         }
     }
 }

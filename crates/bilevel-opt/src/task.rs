@@ -6,7 +6,7 @@
 //! space. Several tasks add up with [`TaskSum`], so a second obstacle or a via point is
 //! a new type, not an edit.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use rod_kinematics::{Arm, Pose};
 use std::fmt::Debug;
 
@@ -91,6 +91,18 @@ pub trait Task: Send + Sync + Debug {
     /// on the activation term's curvature alone).
     fn add_curvature(&self, arm: &Arm, poses: &[Pose], rows: &mut Vec<CurvatureRow>);
 
+    /// Adds the task's pose-space Hessian `∂²T/∂q_i²` (3 × 3 in `(x, y, θ)`) to
+    /// `hessians[i]` for every node (N + 1 entries; tasks are sums of node terms). It may
+    /// be indefinite; the optimiser's Riccati solves use it where the task has many
+    /// curvature rows. Default: the model of [`Task::add_curvature`], `Σ c cᵀ`.
+    fn add_pose_hessian(&self, arm: &Arm, poses: &[Pose], hessians: &mut [Matrix3<f64>]) {
+        let mut rows = Vec::new();
+        self.add_curvature(arm, poses, &mut rows);
+        for r in rows {
+            hessians[r.node] += r.direction * r.direction.transpose();
+        }
+    }
+
     /// Easier versions of this task, easiest first, that the default optimiser solves in
     /// turn before the task itself, each warm-starting the next (continuation): e.g. a
     /// smaller tip weight, a softer obstacle. Default: none.
@@ -135,6 +147,12 @@ impl Task for TaskSum {
     fn add_curvature(&self, arm: &Arm, poses: &[Pose], rows: &mut Vec<CurvatureRow>) {
         for t in &self.terms {
             t.add_curvature(arm, poses, rows);
+        }
+    }
+
+    fn add_pose_hessian(&self, arm: &Arm, poses: &[Pose], hessians: &mut [Matrix3<f64>]) {
+        for t in &self.terms {
+            t.add_pose_hessian(arm, poses, hessians);
         }
     }
 }

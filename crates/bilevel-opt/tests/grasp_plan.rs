@@ -125,10 +125,6 @@ const PLACEMENTS: [([f64; 2], f64); 14] = [
     ([0.04, -0.05], 0.012),
 ];
 
-/// The placement where the optimiser converges only linearly to the end and stalls above
-/// [`Grasp::TOLERANCE`] (see its docs).
-const LINEAR_TO_THE_END: ([f64; 2], f64) = ([0.10, 0.03], 0.01);
-
 /// The grasp optimiser ends at a first-order point on every placement: the KKT residual,
 /// recomputed from a fresh evaluation, is at most [`Grasp::TOLERANCE`], and no feasible
 /// perturbation lowers `J`.
@@ -143,13 +139,8 @@ fn check_first_order(placements: &[([f64; 2], f64)]) {
             "{center:?} r {radius}: {} iterations, KKT {residual:.2e}, {:.3} s",
             sol.report.iterations, sol.report.seconds
         );
-        if (center, radius) == LINEAR_TO_THE_END {
-            // Observed: 9.6e-6, where J's fall per step sinks below its round-off.
-            assert!(residual <= 2e-5, "{center:?}: KKT residual {residual}");
-        } else {
-            assert!(sol.report.converged, "{center:?}: {:?}", sol.report);
-            assert!(residual <= Grasp::TOLERANCE, "{center:?}: KKT residual {residual}");
-        }
+        assert!(sol.report.converged, "{center:?}: {:?}", sol.report);
+        assert!(residual <= Grasp::TOLERANCE, "{center:?}: KKT residual {residual}");
         let x = sol.activations.as_slice();
         let mut seed = 0x2545_f491_4f6c_dd1du64;
         for _ in 0..16 {

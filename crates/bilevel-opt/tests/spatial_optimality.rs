@@ -111,11 +111,9 @@ fn cdc2021_with_lm2_lm4_tm_free_reproduces_the_planar_optimum() {
         eprintln!("{target:?}: relative ΔJ {dj:e}, largest Δα {worst:e}");
         // Two optimisers, each to KKT 1e-8, on two statics solvers that start their
         // element solves differently (their tip curvatures differ by up to ≈ 2e-10 1/m,
-        // within their tolerances). An iterate at KKT r lies up to about r from the optimum
-        // along the soft directions (curvature ≈ ℓ, where ∇_L J changes by ≈ 1 per unit
-        // of α): observed ΔJ ≤ 4.7e-13, Δα ≤ 7.2e-9 (the planar one stopping at 3.7e-9).
+        // within their tolerances): observed ΔJ ≤ 4.7e-13, Δα ≤ 1.2e-11.
         assert!(dj <= 2e-12, "{target:?}: J {} vs planar {}", s.cost.total, planar.cost.total);
-        assert!(worst <= 2e-8, "{target:?}: activations differ by {worst:e}");
+        assert!(worst <= 1e-10, "{target:?}: activations differ by {worst:e}");
     }
 }
 

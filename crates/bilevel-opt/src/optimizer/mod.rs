@@ -9,6 +9,7 @@
 
 mod forward_backward;
 mod newton;
+mod pcg;
 mod riccati;
 
 use crate::problem::{Cost, Evaluation, Problem};

@@ -1,7 +1,8 @@
 //! Projected Newton with an active set and Levenberg–Marquardt damping (the default).
 //!
-//! The model at `α` is `m(s) = gᵀs + ½ sᵀ(H + νI)s`, `H = ∇²J` of
-//! [`crate::HessianOperator`], applied along the arm in O(N M²) ([`super::riccati`]). Each iteration tries two steps, in order:
+//! The model at `α` is `m(s) = gᵀs + ½ sᵀ(H + νI)s`, `H = ∇²J` in one of two forms
+//! ([`Curvature`], chosen by the task's number of curvature rows `K`). Each iteration tries
+//! two steps, in order:
 //!
 //! 1. the active-set Newton step (Bertsekas' projected Newton): the binding variables — at
 //!    a bound, with the gradient pushing outward — stay there; the others take the Newton
@@ -11,12 +12,17 @@
 //!    sufficient decrease), then Newton on the variables it leaves free, searched along the
 //!    projection — always a descent step for the model, so the method cannot stall.
 //!
-//! Free blocks `H_FF + νI` are factorised exactly by a Riccati sweep along the arm
-//! ([`super::riccati`], O(N M³) whatever the task's number of curvature rows); a pivot
-//! that is not positive definite means "indefinite" and raises `ν` past the curvature of
-//! the direction it yields. A step is accepted when `J` falls by at least 1e-4 of the model's predicted fall — if the
-//! trial itself does not, up to two second-order corrections (Newton steps from the trial
-//! on the same free block) are tried first — and `ν` follows Nielsen's gain-ratio rule.
+//! Free blocks `H_FF + νI` are solved, for few rows (a reach), by conjugate gradients on
+//! [`crate::HessianOperator`] ([`super::pcg`]) to the relative residual
+//! `η = clamp(r^{3/2}, 1e-6, 1e-2)` at KKT residual `r` (an inexact Newton step whose
+//! forcing term falls with the residual), preconditioned with `(ℓ + ν)I + G_Fᵀ G_F`
+//! (Woodbury); for many (a grasp), exactly by a Riccati sweep along the arm
+//! ([`super::riccati`], O(N M³) whatever `K`, on the task's exact pose-space Hessian). A
+//! direction of non-positive curvature means "indefinite" and raises `ν` past the
+//! curvature found. A step is accepted when `J` falls by at least 1e-4 of the model's
+//! predicted fall — if the trial itself does not, up to two second-order corrections
+//! (Newton steps from the trial on the same free block) are tried first — and `ν` follows
+//! Nielsen's gain-ratio rule.
 //! Trials re-solve the statics only where the activations changed
 //! ([`Problem::evaluate_near`]). A trial whose statics fail is rejected like any other. The
 //! task's [`crate::Task::relaxations`] are solved first (continuation), each to the KKT
@@ -24,11 +30,13 @@
 //! iteration budget; from a start near the optimum (`near`) only the last of them, as the
 //! easier ones would first pull the activations away from the start and then back.
 
-use super::riccati::{Chain, Factor, Indefinite};
+use super::pcg;
+use super::riccati::{self, Chain, Indefinite};
 use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
-use crate::hessian::dot;
+use crate::hessian::{HessianOperator, dot};
 use crate::problem::{Evaluation, Problem};
 use muscle_energy::Activations;
+use std::cell::RefCell;
 
 /// Largest damping relative to `ℓ` before the method declares it cannot make progress.
 const MAX_DAMPING: f64 = 1e16;
@@ -103,8 +111,9 @@ fn minimise(
     let mut nu = 1e-6 * l;
     let mut growth = 2.0;
     let mut residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
+    let scratch = RefCell::new(pcg::Scratch::default());
     'outer: while residual > tol && iterations < budget && !options.cancelled() {
-        let chain = Chain::new(problem, &eval);
+        let h = Curvature::new(problem, &eval, &scratch, residual);
         loop {
             if nu > MAX_DAMPING * l {
                 break 'outer;
@@ -112,7 +121,7 @@ fn minimise(
             // The most negative curvature `pᵀ(H_FF + νI)p / pᵀp` found, if any.
             let mut indefinite: Option<f64> = None;
             for kind in [StepKind::ActiveSet, StepKind::Cauchy] {
-                let (step, factor) = match propose(kind, &chain, &eval, l, nu) {
+                let (step, factor) = match propose(kind, &h, &eval, l, nu) {
                     Ok(proposal) => proposal,
                     Err(Indefinite { curvature }) => {
                         // `min` keeps the number when the arithmetic broke down (NaN).
@@ -120,7 +129,7 @@ fn minimise(
                         continue;
                     }
                 };
-                let (result, used) = try_step(problem, &eval, &step, &factor, &chain, nu, residual);
+                let (result, used) = try_step(problem, &eval, &step, &factor, &h, nu, residual);
                 evaluations += used;
                 if let Some((te, rho)) = result {
                     if let Some(rho) = rho {
@@ -159,15 +168,14 @@ enum StepKind {
 }
 
 /// A step of kind `kind` for the damped model `gᵀs + ½ sᵀ(H + νI)s` at `eval`, with the
-/// factorisation of its free block on `chain` (the Hessian's stages); an error if that
-/// block is indefinite.
+/// factorisation of its free block; an error if that block is indefinite.
 fn propose<'c>(
     kind: StepKind,
-    chain: &'c Chain,
+    h: &'c Curvature<'c>,
     eval: &Evaluation,
     l: f64,
     nu: f64,
-) -> Result<(Vec<f64>, Factor<'c>), Indefinite> {
+) -> Result<(Vec<f64>, FreeBlock<'c>), Indefinite> {
     let x = eval.activations.as_slice();
     let g = &eval.gradient;
     let n = x.len();
@@ -179,14 +187,15 @@ fn propose<'c>(
                 .filter(|&i| !((x[i] <= 0.0 && g[i] > 0.0) || (x[i] >= 1.0 && g[i] < 0.0)))
                 .collect();
             let mut round = 1;
+            let mut guess: Option<Vec<f64>> = None;
             loop {
-                let factor = Factor::new(chain, &free, nu)?;
+                let factor = h.factor(&free, nu)?;
                 // The model's gradient at the fixed moves `base` (none in the first round).
-                let mut rhs = if round == 1 { vec![0.0; n] } else { chain.apply(&base) };
+                let mut rhs = if round == 1 { vec![0.0; n] } else { h.apply(&base) };
                 for i in 0..n {
                     rhs[i] += g[i];
                 }
-                let pf = factor.solve(&rhs);
+                let pf = factor.solve(&rhs, guess.as_deref())?;
                 let leaves = |(fi, &i): (usize, &usize)| !(0.0..=1.0).contains(&(x[i] + pf[fi]));
                 if round == FIXING_ROUNDS || !free.iter().enumerate().any(leaves) {
                     let mut step = base;
@@ -208,22 +217,27 @@ fn propose<'c>(
                         still.push(i);
                     }
                 }
+                let mut previous = vec![0.0; n];
+                for (fi, &i) in free.iter().enumerate() {
+                    previous[i] = pf[fi];
+                }
+                guess = Some(previous);
                 free = still;
                 round += 1;
             }
         }
         StepKind::Cauchy => {
-            let model = |s: &[f64]| dot(g, s) + 0.5 * (chain.quadratic(s) + nu * dot(s, s));
-            let cauchy = cauchy_step(chain, x, g, l, nu, &model);
+            let model = |s: &[f64]| dot(g, s) + 0.5 * (h.quadratic(s) + nu * dot(s, s));
+            let cauchy = cauchy_step(h, x, g, l, nu, &model);
             let at_cauchy: Vec<f64> = x.iter().zip(&cauchy).map(|(a, d)| a + d).collect();
             let free: Vec<usize> =
                 (0..n).filter(|&i| at_cauchy[i] > 0.0 && at_cauchy[i] < 1.0).collect();
-            let factor = Factor::new(chain, &free, nu)?;
-            let mut model_gradient = chain.apply(&cauchy);
+            let factor = h.factor(&free, nu)?;
+            let mut model_gradient = h.apply(&cauchy);
             for i in 0..n {
                 model_gradient[i] += g[i] + nu * cauchy[i];
             }
-            let pf = factor.solve(&model_gradient);
+            let pf = factor.solve(&model_gradient, None)?;
             // Projected search from the Cauchy point: the longest t ∈ {1, ½, …} whose
             // step the model prefers to the Cauchy step.
             let m_cauchy = model(&cauchy);
@@ -250,15 +264,15 @@ fn try_step(
     problem: &Problem,
     eval: &Evaluation,
     step: &[f64],
-    factor: &Factor<'_>,
-    chain: &Chain,
+    factor: &FreeBlock<'_>,
+    h: &Curvature<'_>,
     nu: f64,
     residual: f64,
 ) -> (Option<(Evaluation, Option<f64>)>, usize) {
     let l = problem.arm().element_length();
     let x = eval.activations.as_slice();
     let g = &eval.gradient;
-    let predicted = -(dot(g, step) + 0.5 * (chain.quadratic(step) + nu * dot(step, step)));
+    let predicted = -(dot(g, step) + 0.5 * (h.quadratic(step) + nu * dot(step, step)));
     if predicted <= 0.0 {
         return (None, 0);
     }
@@ -293,9 +307,11 @@ fn try_step(
             break; // no trial left to take a further correction
         }
         let xt = te.activations.as_slice();
-        let corr = factor.solve(&te.gradient);
+        let Ok(corr) = factor.solve(&te.gradient, None) else {
+            break;
+        };
         let mut next = xt.to_vec();
-        for (fi, &i) in factor.free.iter().enumerate() {
+        for (fi, &i) in factor.free().iter().enumerate() {
             next[i] = (xt[i] + corr[fi]).clamp(0.0, 1.0);
         }
         cand = next;
@@ -307,7 +323,7 @@ fn try_step(
 /// starts at the minimiser along `−g` and is halved (or doubled) until the Moré–Toraldo
 /// sufficient decrease `model(s) ≤ 0.01 gᵀs` just holds.
 fn cauchy_step(
-    chain: &Chain,
+    h: &Curvature<'_>,
     x: &[f64],
     g: &[f64],
     l: f64,
@@ -315,7 +331,7 @@ fn cauchy_step(
     model: &dyn Fn(&[f64]) -> f64,
 ) -> Vec<f64> {
     let d: Vec<f64> = g.iter().map(|gi| -gi / l).collect();
-    let curvature = chain.quadratic(&d) + nu * dot(&d, &d);
+    let curvature = h.quadratic(&d) + nu * dot(&d, &d);
     let slope = dot(g, &d);
     let mut tau = if curvature > 0.0 { -slope / curvature } else { 1.0 };
     let path = |tau: f64| -> Vec<f64> {
@@ -352,4 +368,91 @@ fn finish(
     tol: f64,
 ) -> Solution {
     Solution::from_evaluation(eval, Method::ProjectedNewton, iterations, evaluations, residual, tol)
+}
+
+/// Task curvature rows above which the free blocks are factorised by the Riccati sweep
+/// ([`riccati`], O(N M³) per factorisation whatever the rows); up to it, PCG with the rows'
+/// Woodbury preconditioner ([`pcg`]: its `K × K` Gram and Cholesky cost O(K² N M + K³),
+/// and it needs few iterations). Measured at N = 100: a reach (K = 2) is 1.2–1.7× faster
+/// by PCG, a grasp (K = 122) 10–30× faster by Riccati.
+const RICCATI_ROWS: usize = 16;
+
+/// `∇²J` at one iterate, in the form whose free-block solves cost less for its task.
+enum Curvature<'s> {
+    /// The operator with the task's dense rows, for PCG (solved to the relative residual
+    /// `forcing`), with its work vectors.
+    Rows { op: HessianOperator, scratch: &'s RefCell<pcg::Scratch>, forcing: f64 },
+    /// The Riccati chain (exact solves).
+    Chain(Chain),
+}
+
+impl<'s> Curvature<'s> {
+    /// `∇²J` of `problem` at `eval`, whose KKT residual is `residual`.
+    fn new(
+        problem: &Problem,
+        eval: &Evaluation,
+        scratch: &'s RefCell<pcg::Scratch>,
+        residual: f64,
+    ) -> Self {
+        let mut rows = Vec::new();
+        problem.task().add_curvature(problem.arm(), &eval.equilibrium.poses, &mut rows);
+        if rows.len() > RICCATI_ROWS {
+            return Curvature::Chain(Chain::new(problem, eval));
+        }
+        scratch.borrow_mut().new_hessian();
+        let forcing = residual.powf(1.5).clamp(pcg::CG_TOLERANCE, pcg::CG_LOOSEST);
+        Curvature::Rows { op: problem.hessian_operator(eval), scratch, forcing }
+    }
+
+    /// `∇²J v`.
+    fn apply(&self, v: &[f64]) -> Vec<f64> {
+        match self {
+            Curvature::Rows { op, .. } => op.apply(v),
+            Curvature::Chain(chain) => chain.apply(v),
+        }
+    }
+
+    /// `vᵀ ∇²J v`.
+    fn quadratic(&self, v: &[f64]) -> f64 {
+        dot(&self.apply(v), v)
+    }
+
+    /// `H_FF + νI` on the free set `free` (ascending), ready to solve; an error if the
+    /// factorisation finds it indefinite (PCG finds out only when solving).
+    fn factor(&self, free: &[usize], nu: f64) -> Result<FreeBlock<'_>, Indefinite> {
+        match self {
+            Curvature::Rows { op, scratch, forcing } => {
+                Ok(FreeBlock::Pcg(pcg::Factor::new(op, scratch, free, nu, *forcing)))
+            }
+            Curvature::Chain(chain) => {
+                riccati::Factor::new(chain, free, nu).map(FreeBlock::Riccati)
+            }
+        }
+    }
+}
+
+/// A free block `H_FF + νI` of [`Curvature::factor`].
+enum FreeBlock<'a> {
+    Pcg(pcg::Factor<'a>),
+    Riccati(riccati::Factor<'a>),
+}
+
+impl FreeBlock<'_> {
+    /// The free variables, ascending.
+    fn free(&self) -> &[usize] {
+        match self {
+            FreeBlock::Pcg(f) => &f.free,
+            FreeBlock::Riccati(f) => &f.free,
+        }
+    }
+
+    /// `p_F = −(H_FF + νI)⁻¹ g_F` (indexed like [`Self::free`]), PCG started from `guess`
+    /// (indexed by variable, like `g`) where that is closer than zero; an error when PCG
+    /// meets non-positive curvature.
+    fn solve(&self, g: &[f64], guess: Option<&[f64]>) -> Result<Vec<f64>, Indefinite> {
+        match self {
+            FreeBlock::Pcg(f) => f.solve_from(g, guess),
+            FreeBlock::Riccati(f) => Ok(f.solve(g)),
+        }
+    }
 }

@@ -1,7 +1,7 @@
 //! `(H_FF + νI)⁻¹` by a Riccati sweep along the arm: the exact Newton step in O(N M³).
 //!
-//! Every term of `∇²J = ℓI + D + K + GᵀG` ([`crate::hessian`]) is a sum, over elements and
-//! nodes, of quadratics in one element's activation change `v_j` and the linearised pose
+//! Every term of `∇²J = ℓI + D + K + (task)` ([`crate::hessian`]) is a sum, over elements
+//! and nodes, of quadratics in one element's activation change `v_j` and the linearised pose
 //! change `δq_j = (δx, δy, δθ)` of its proximal node, and the kinematics (eq. (1)) carry
 //! `δq` from node to node: `δq_{j+1} = A_j δq_j + B_j v_j`, `δq_0 = 0` (the clamped base),
 //! `A_j = [[1, 0, −Δy_j], [0, 1, Δx_j], [0, 0, 1]]` (`Δr_j` the element's chord, m),
@@ -11,7 +11,9 @@
 //! - `ℓI + D + νI`: `½ v_jᵀ ((ℓ + ν)I + D_j) v_j`;
 //! - `K`: `½ b_j φ_j² + φ_j u_jᵀ v_j`, with `φ_j = δθ_j + ½ ℓ δκ_j` the change of the
 //!   midpoint angle `θ̄_j`, `b_j = −Λ_j·Δr_j` and `u_j` the cross terms;
-//! - `GᵀG`: `½ δq_iᵀ W_i δq_i`, `W_i = Σ c cᵀ` over the task's curvature rows at node `i`.
+//! - the task: `½ δq_iᵀ W_i δq_i`, `W_i = ∂²T/∂q_i²` of [`crate::Task::add_pose_hessian`]
+//!   (for a grasp exact, its concave parts at penetrating nodes included; the operator's
+//!   `GᵀG` keeps only the positive semidefinite model `Σ c cᵀ` of the curvature rows).
 //!
 //! So minimising `½ vᵀ(H_FF + νI)v + gᵀv` is a discrete linear–quadratic regulator problem,
 //! which the backward Riccati recursion solves exactly (dynamic programming: block
@@ -22,7 +24,6 @@
 
 use crate::hessian::HessianOperator;
 use crate::problem::{Evaluation, Problem};
-use crate::task::CurvatureRow;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// The stage data of `∇²J` at one evaluation, for any free set and damping.
@@ -41,13 +42,13 @@ pub(super) struct Chain {
     cross: Vec<f64>,
     /// `ℓI + D_j`, element-major `M × M` blocks.
     blocks: Vec<f64>,
-    /// `W_i` per node (N + 1).
-    weights: Vec<Matrix3<f64>>,
+    /// `W_i` per node (N + 1), `None` where the task has no curvature row.
+    weights: Vec<Option<Matrix3<f64>>>,
 }
 
 impl Chain {
     /// The chain of `∇²J` of `problem` at `eval` (the element terms of
-    /// [`Problem::hessian_operator`], the task's curvature rows as node weights).
+    /// [`Problem::hessian_operator`], the task's pose-space Hessian as node weights).
     pub(super) fn new(problem: &Problem, eval: &Evaluation) -> Self {
         let l = problem.arm().element_length();
         let eq = &eval.equilibrium;
@@ -69,12 +70,9 @@ impl Chain {
                 ));
             }
         }
-        let mut rows: Vec<CurvatureRow> = Vec::new();
-        problem.task().add_curvature(problem.arm(), &eq.poses, &mut rows);
-        let mut weights = vec![Matrix3::zeros(); elements + 1];
-        for r in rows.iter().filter(|r| r.node <= elements) {
-            weights[r.node] += r.direction * r.direction.transpose();
-        }
+        let mut hessians = vec![Matrix3::zeros(); elements + 1];
+        problem.task().add_pose_hessian(problem.arm(), &eq.poses, &mut hessians);
+        let weights = hessians.into_iter().map(|w| (w != Matrix3::zeros()).then_some(w)).collect();
         let half = op.curvature_rows.iter().map(|k| 0.5 * l * k).collect();
         let mut blocks = op.blocks;
         for (i, d) in blocks.iter_mut().enumerate() {
@@ -87,8 +85,8 @@ impl Chain {
     }
 
     /// `∇²J v` in O(N M²): the linearised poses forward from the base, the node weights,
-    /// then their pull-back to the activations (the operator of
-    /// [`HessianOperator::apply`], whose `GᵀG` costs O(K M N) for `K` curvature rows).
+    /// then their pull-back to the activations (where [`HessianOperator::apply`]'s `GᵀG`
+    /// costs O(K M N) for `K` curvature rows).
     pub(super) fn apply(&self, v: &[f64]) -> Vec<f64> {
         let (mm, ne) = (self.muscles, self.elements);
         // Forward: δq_j and the midpoint angle's change φ_j.
@@ -111,7 +109,7 @@ impl Chain {
         }
         // Backward: the costate λ_j of the quadratic form's pose part.
         let mut out = vec![0.0; v.len()];
-        let mut lambda = self.weights[ne] * states[ne];
+        let mut lambda = self.weighted(ne, &states[ne]);
         for j in (0..ne).rev() {
             let (dx, dy) = self.chords[j];
             let at = j * mm..(j + 1) * mm;
@@ -125,15 +123,15 @@ impl Chain {
                 let dv: f64 = block.iter().zip(vj).map(|(d, v)| d * v).sum();
                 *o = dv + z * half[m] + phi[j] * cross[m] + b.dot(&lambda);
             }
-            lambda = self.weights[j] * states[j]
+            lambda = self.weighted(j, &states[j])
                 + Vector3::new(lambda.x, lambda.y, -dy * lambda.x + dx * lambda.y + lambda.z + z);
         }
         out
     }
 
-    /// `vᵀ ∇²J v`.
-    pub(super) fn quadratic(&self, v: &[f64]) -> f64 {
-        crate::hessian::dot(&self.apply(v), v)
+    /// `W_i x`.
+    fn weighted(&self, i: usize, x: &Vector3<f64>) -> Vector3<f64> {
+        self.weights[i].map_or_else(Vector3::zeros, |w| w * x)
     }
 
     /// The pivot `Q_vv` of element `j` given the cost-to-go `p` of the next node:
@@ -207,14 +205,14 @@ impl<'c> Factor<'c> {
         }
         let mut pivots = vec![0.0; ne * mm * mm];
         let mut gains = vec![Vector3::zeros(); ne * mm];
-        let (mut pb, mut k) = (vec![Vector3::zeros(); mm], vec![0.0; mm]);
+        let mut pb = vec![Vector3::zeros(); mm];
         let mut muscles = Vec::with_capacity(mm);
-        let mut p = chain.weights[ne];
+        let mut p = chain.weights[ne].unwrap_or_else(Matrix3::zeros);
         for j in (0..ne).rev() {
             let (dx, dy) = chain.chords[j];
             // Q_xx = W_j + b e3 e3ᵀ + Aᵀ P A, with A = I + c e3ᵀ, c = (−Δy, Δx, 0).
             let pc = p.column(0) * -dy + p.column(1) * dx;
-            let mut qxx = p + chain.weights[j];
+            let mut qxx = chain.weights[j].map_or(p, |w| p + w);
             for r in 0..3 {
                 qxx[(2, r)] += pc[r];
                 qxx[(r, 2)] += pc[r];
@@ -239,17 +237,12 @@ impl<'c> Factor<'c> {
                 let curvature = negative_curvature(chain, &spans, &gains, free, j, &p, nu);
                 return Err(Indefinite { curvature });
             }
-            // K_j's column s solves Q_vv k = −(row s of Q_xv).
+            // K_j solves Q_vv K = −Q_xvᵀ (its rows are the free muscles').
             let gain = &mut gains[j * mm..j * mm + m];
-            for s in 0..3 {
-                for c in 0..m {
-                    k[c] = -pb[c][s];
-                }
-                cholesky_solve(pivot, m, mm, &mut k[..m]);
-                for c in 0..m {
-                    gain[c][s] = k[c];
-                }
+            for c in 0..m {
+                gain[c] = -pb[c];
             }
+            cholesky_solve(pivot, m, mm, gain);
             // P_j = Q_xx + Q_xv K_j, kept symmetric.
             let mut next = qxx;
             for c in 0..m {
@@ -372,19 +365,22 @@ fn cholesky(a: &mut [f64], m: usize, stride: usize) -> bool {
     true
 }
 
-/// `y ← (L Lᵀ)⁻¹ y` with the factor of [`cholesky`].
-fn cholesky_solve(l: &[f64], m: usize, stride: usize, y: &mut [f64]) {
+/// `y ← (L Lᵀ)⁻¹ y` with the factor of [`cholesky`], for `y` of numbers or of rows.
+fn cholesky_solve<T>(l: &[f64], m: usize, stride: usize, y: &mut [T])
+where
+    T: Copy + std::ops::SubAssign + std::ops::Mul<f64, Output = T> + std::ops::Div<f64, Output = T>,
+{
     for c in 0..m {
         let mut s = y[c];
         for k in 0..c {
-            s -= l[c * stride + k] * y[k];
+            s -= y[k] * l[c * stride + k];
         }
         y[c] = s / l[c * stride + c];
     }
     for c in (0..m).rev() {
         let mut s = y[c];
         for k in c + 1..m {
-            s -= l[k * stride + c] * y[k];
+            s -= y[k] * l[k * stride + c];
         }
         y[c] = s / l[c * stride + c];
     }
@@ -398,21 +394,49 @@ mod tests {
     use nalgebra::DVector;
     use proptest::prelude::*;
 
-    /// A problem on a 20-element arm: the grasp of a sphere the arm presses into at the
-    /// activations drawn (penalty rows), or a reach.
-    fn problem(grasp: bool) -> Problem {
-        let energy = test_support::energy(20);
-        if grasp {
-            Problem::new(energy, Grasp::paper([0.1, 0.0], 0.03).unwrap()).unwrap()
-        } else {
-            Problem::new(energy, Reach::paper([0.12, 0.1]).unwrap()).unwrap()
-        }
+    /// Activations of an `n`-element arm away from the bounds.
+    fn interior(n: usize) -> impl Strategy<Value = Vec<f64>> {
+        prop::collection::vec(0.05..0.55f64, 3 * n)
     }
 
-    /// `H_FF` as a dense matrix, from the Hessian operator (the reference).
-    fn dense_free(op: &HessianOperator, free: &[usize]) -> DMatrix<f64> {
-        let dense = op.to_dense();
-        DMatrix::from_fn(free.len(), free.len(), |a, b| dense[(free[a], free[b])])
+    /// The reach of (0.12, 0.1) m on an `n`-element arm, or a grasp (ξ = 1e7 1/m², ε =
+    /// 1e-2 m: the optimiser's softest relaxation, whose derivatives central differences
+    /// resolve) of a 2 cm disc that node `node` of the arm at `alpha` penetrates by
+    /// `depth` (m) from the direction `angle` (rad); `None` if that disc overlaps the base.
+    fn problem(
+        n: usize,
+        alpha: &Activations,
+        touch: Option<(usize, f64, f64)>,
+    ) -> Option<(Problem, Evaluation, Option<crate::Disc>)> {
+        let energy = test_support::energy(n);
+        let (problem, disc) = match touch {
+            None => (Problem::new(energy, Reach::paper([0.12, 0.1]).unwrap()).unwrap(), None),
+            Some((node, angle, depth)) => {
+                let eq = statics_solver::solve(&energy, alpha).unwrap();
+                let reach = energy.arm().radius_at(energy.arm().node_s(node)) + 0.02 - depth;
+                let q = eq.poses[node];
+                let center = [q.x + reach * angle.cos(), q.y + reach * angle.sin()];
+                let mut grasp = Grasp::paper(center, 0.02).unwrap();
+                grasp.obstacle.xi = 1e7;
+                grasp.smoothing = 1e-2;
+                (Problem::new(energy, grasp).ok()?, Some(*grasp.disc()))
+            }
+        };
+        let eval = problem.evaluate(alpha).ok()?;
+        Some((problem, eval, disc))
+    }
+
+    /// `H_FF` as a dense matrix, column by column of the chain's `∇²J v`.
+    fn dense_free(chain: &Chain, n: usize, free: &[usize]) -> DMatrix<f64> {
+        let columns: Vec<Vec<f64>> = free
+            .iter()
+            .map(|&i| {
+                let mut e = vec![0.0; n];
+                e[i] = 1.0;
+                chain.apply(&e)
+            })
+            .collect();
+        DMatrix::from_fn(free.len(), free.len(), |a, b| columns[b][free[a]])
     }
 
     fn max_abs(v: impl IntoIterator<Item = f64>) -> f64 {
@@ -422,23 +446,42 @@ mod tests {
     proptest! {
         #![proptest_config(test_support::config(64))]
 
-        /// The chain's `∇²J v` is the Hessian operator's, for random activations, vectors
-        /// and tasks (grasp with penetration, reach).
+        /// The chain's `∇²J v` is the central difference of the adjoint gradient along `v`
+        /// (fresh evaluations at `α ± h v`), for a reach and for a grasp with a penetrating
+        /// node: the pose-space Hessian's concave parts included.
         #[test]
-        fn chain_applies_the_same_hessian_as_the_operator(
-            alpha in prop::collection::vec(0.0..0.6f64, 60),
-            v in prop::collection::vec(-1.0..1.0f64, 60),
+        fn chain_applies_central_differences_of_the_gradient(
+            alpha in interior(8),
+            v in prop::collection::vec(-1.0..1.0f64, 24),
+            node in 4usize..=8, angle in 0.0..std::f64::consts::TAU, depth in 2e-4..2e-3f64,
             grasp in any::<bool>(),
         ) {
-            let problem = problem(grasp);
-            let eval = problem.evaluate(&Activations::from_element_major(3, alpha).unwrap()).unwrap();
-            let op = problem.hessian_operator(&eval);
-            let chain = Chain::new(&problem, &eval);
-            let (ours, theirs) = (chain.apply(&v), op.apply(&v));
-            let scale = max_abs(theirs.iter().copied());
-            let error = max_abs(ours.iter().zip(&theirs).map(|(a, b)| a - b));
-            // Observed ≤ 1e-15 of the scale.
-            prop_assert!(error <= 5e-15 * scale, "error {error:e}, scale {scale:e}");
+            let alpha = Activations::from_element_major(3, alpha).unwrap();
+            let touch = grasp.then_some((node, angle, depth));
+            let Some((problem, eval, disc)) = problem(8, &alpha, touch) else {
+                return Err(TestCaseError::reject("the disc overlaps the base"));
+            };
+            let h = 1e-5;
+            let at = |sign: f64| {
+                let a: Vec<f64> = alpha.as_slice().iter().zip(&v).map(|(a, v)| a + sign * h * v).collect();
+                problem.evaluate(&Activations::from_element_major(3, a).unwrap()).unwrap()
+            };
+            let (plus, minus) = (at(1.0), at(-1.0));
+            // No node may cross the surface between α − hv and α + hv (the penalty's
+            // curvature jumps there).
+            let radii = problem.arm().node_radii();
+            let inside = |e: &Evaluation| -> Vec<bool> {
+                let poses = e.equilibrium.poses.iter().zip(&radii);
+                disc.map(|d| poses.map(|(q, &r)| d.surface_gap(q, r) < 0.0).collect()).unwrap_or_default()
+            };
+            prop_assume!(inside(&plus) == inside(&eval) && inside(&minus) == inside(&eval));
+            prop_assert!(!grasp || inside(&eval).contains(&true), "no node penetrates");
+            let fd: Vec<f64> = plus.gradient.iter().zip(&minus.gradient).map(|(p, m)| (p - m) / (2.0 * h)).collect();
+            let ours = Chain::new(&problem, &eval).apply(&v);
+            let scale = max_abs(fd.iter().copied());
+            let error = max_abs(ours.iter().zip(&fd).map(|(a, b)| a - b));
+            println!("observed: {} relative error {:.1e}", if grasp { "grasp" } else { "reach" }, error / scale);
+            prop_assert!(error <= 1e-6 * scale, "error {error:e}, scale {scale:e}");
         }
 
         /// On a random free set and damping, the factorisation exists exactly when the
@@ -446,19 +489,22 @@ mod tests {
         /// solve; else the curvature it reports is ≤ 0 and at least the lowest eigenvalue.
         #[test]
         fn riccati_factor_inverts_the_free_block_or_finds_its_negative_curvature(
-            alpha in prop::collection::vec(0.0..0.6f64, 60),
+            alpha in interior(20),
             g in prop::collection::vec(-1.0..1.0f64, 60),
             keep in prop::collection::vec(0.0..1.0f64, 60),
+            node in 10usize..=20, angle in 0.0..std::f64::consts::TAU,
             shift in 0.05..1.0f64,
             definite in any::<bool>(),
             grasp in any::<bool>(),
         ) {
-            let problem = problem(grasp);
-            let eval = problem.evaluate(&Activations::from_element_major(3, alpha).unwrap()).unwrap();
-            let op = problem.hessian_operator(&eval);
+            let alpha = Activations::from_element_major(3, alpha).unwrap();
+            let touch = grasp.then_some((node, angle, 1e-4));
+            let Some((problem, eval, _)) = problem(20, &alpha, touch) else {
+                return Err(TestCaseError::reject("the disc overlaps the base"));
+            };
             let chain = Chain::new(&problem, &eval);
             let free: Vec<usize> = (0..60).filter(|&i| keep[i] < 0.8).collect();
-            let h = dense_free(&op, &free);
+            let h = dense_free(&chain, 60, &free);
             let lowest = h.clone().symmetric_eigen().eigenvalues.min();
             // A damping that puts the lowest eigenvalue of H_FF + νI at ±(0.5 % to 10 %)
             // of the block's norm.
