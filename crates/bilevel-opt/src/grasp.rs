@@ -150,16 +150,15 @@ impl Grasp {
     /// KKT tolerance the grasp is solved to (dimensionless, a change of activation).
     /// At the optimum the pull's gradient per unit length is about 3e3 (the pull and the
     /// obstacle cancel it), so round-off in the statics and the adjoint leaves a residual
-    /// of 1e-8 to 5e-8 that no step lowers (the optimiser's default 1e-8 is out of reach
-    /// on most placements); 1e-6 is 20 to 100 times above that floor, and the static shape
-    /// it leaves is within 1e-11 m of the floor's. (Where the optimiser converges only
-    /// linearly to the end, as for a 1 cm sphere at (0.10, 0.03) m, the floor is higher:
-    /// it stalls at 9.6e-6, reported as not converged.)
+    /// of order 1e-8 that no step lowers (the optimiser's default 1e-8 is out of reach on
+    /// most placements); 1e-6 is well above that floor, and the static shape it leaves is
+    /// within 1e-11 m of the floor's. The last Newton steps, exact on the exact Hessian,
+    /// end between 6e-9 and 9e-7 on the placements tested (tests/grasp_plan.rs).
     pub const TOLERANCE: f64 = 1e-6;
 
     /// Projected-Newton iterations allowed per continuation stage of a grasp: the
-    /// hardest placement tried (a 3 cm sphere at (0.13, 0.09) m) needs 214 in its last
-    /// stage.
+    /// hardest placement tried (a 3 cm sphere at (0.13, 0.09) m) needs 300 in its third
+    /// stage (`ξ/10`).
     pub const MAX_ITERATIONS: usize = 400;
 
     /// The default optimiser with [`Grasp::TOLERANCE`] and [`Grasp::MAX_ITERATIONS`].
