@@ -19,7 +19,7 @@
 
 use crate::optimizer::OptimizerOptions;
 use crate::task::{CurvatureRow, Task, TaskError, finite, non_negative};
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector2, Vector3};
 pub use rod_kinematics::Disc;
 use rod_kinematics::{Arm, Pose};
 
@@ -102,6 +102,28 @@ impl Task for Obstacle {
             }
         }
     }
+
+    /// `ξℓ (n nᵀ − (p/d) t tᵀ)` at a node penetrating by `p` at distance `d` from the
+    /// centre (`t ⊥ n`): the rows' normal part and the concave tangential one they leave out.
+    fn add_pose_hessian(&self, arm: &Arm, poses: &[Pose], hessians: &mut [Matrix3<f64>]) {
+        let l = arm.element_length();
+        let radii = arm.node_radii();
+        for i in 1..poses.len() {
+            let p = -self.disc.surface_gap(&poses[i], radii[i]);
+            let d = (poses[i].position() - self.disc.center).norm();
+            if p > 0.0 && d > 0.0 {
+                let n = self.disc.outward(&poses[i]);
+                hessians[i] += planar_block(&n, self.xi * l, -self.xi * l * p / d);
+            }
+        }
+    }
+}
+
+/// `a n nᵀ + b t tᵀ` in the `(x, y)` block of a pose-space 3 × 3, `t = (−n_y, n_x)`.
+fn planar_block(n: &Vector2<f64>, a: f64, b: f64) -> Matrix3<f64> {
+    let t = Vector2::new(-n.y, n.x);
+    let xy = n * n.transpose() * a + t * t.transpose() * b;
+    Matrix3::new(xy[(0, 0)], xy[(0, 1)], 0.0, xy[(1, 0)], xy[(1, 1)], 0.0, 0.0, 0.0, 0.0)
 }
 
 /// Grasp a disc with the distal arm (Sec. V-B.2): pull plus obstacle penalty.
@@ -128,16 +150,15 @@ impl Grasp {
     /// KKT tolerance the grasp is solved to (dimensionless, a change of activation).
     /// At the optimum the pull's gradient per unit length is about 3e3 (the pull and the
     /// obstacle cancel it), so round-off in the statics and the adjoint leaves a residual
-    /// of 1e-8 to 5e-8 that no step lowers (the optimiser's default 1e-8 is out of reach
-    /// on most placements); 1e-6 is 20 to 100 times above that floor, and the static shape
-    /// it leaves is within 1e-11 m of the floor's. (Where the optimiser converges only
-    /// linearly to the end, as for a 1 cm sphere at (0.10, 0.03) m, the floor is higher:
-    /// it stalls at 9.6e-6, reported as not converged.)
+    /// of order 1e-8 that no step lowers (the optimiser's default 1e-8 is out of reach on
+    /// most placements); 1e-6 is well above that floor, and the static shape it leaves is
+    /// within 1e-11 m of the floor's. The last Newton steps, exact on the exact Hessian,
+    /// end between 6e-9 and 9e-7 on the placements tested (tests/grasp_plan.rs).
     pub const TOLERANCE: f64 = 1e-6;
 
     /// Projected-Newton iterations allowed per continuation stage of a grasp: the
-    /// hardest placement tried (a 3 cm sphere at (0.13, 0.09) m) needs 214 in its last
-    /// stage.
+    /// hardest placement tried (a 3 cm sphere at (0.13, 0.09) m) needs 300 in its third
+    /// stage (`ξ/10`).
     pub const MAX_ITERATIONS: usize = 400;
 
     /// The default optimiser with [`Grasp::TOLERANCE`] and [`Grasp::MAX_ITERATIONS`].
@@ -283,6 +304,23 @@ impl Task for Grasp {
             }
         }
         self.obstacle.add_curvature(arm, poses, rows);
+    }
+
+    /// `∇²Φ_ε(g(r)) = Φ_ε'' n nᵀ + Φ_ε' (I − n nᵀ)/|r − c|` at every grasping node, the
+    /// tangential part also where it is concave (`Φ_ε' < 0`, inside the surface).
+    fn add_pose_hessian(&self, arm: &Arm, poses: &[Pose], hessians: &mut [Matrix3<f64>]) {
+        let w = self.mu_grasp * arm.element_length();
+        let radii = arm.node_radii();
+        let disc = self.disc();
+        for i in self.grasping_nodes(arm) {
+            let (_, slope, curvature) = self.pull(&poses[i], radii[i]);
+            let d = (poses[i].position() - disc.center).norm();
+            if d > 0.0 {
+                let n = disc.outward(&poses[i]);
+                hessians[i] += planar_block(&n, w * curvature, w * slope / d);
+            }
+        }
+        self.obstacle.add_pose_hessian(arm, poses, hessians);
     }
 }
 

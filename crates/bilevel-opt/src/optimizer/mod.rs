@@ -9,6 +9,8 @@
 
 mod forward_backward;
 mod newton;
+mod pcg;
+mod riccati;
 
 use crate::problem::{Cost, Evaluation, Problem};
 use muscle_energy::Activations;
