@@ -27,7 +27,8 @@
 //! ([`Problem::evaluate_near`]). A trial whose statics fail is rejected like any other. The
 //! task's [`crate::Task::relaxations`] are solved first (continuation), each to the KKT
 //! residual of its [`crate::Task::relaxation_tolerance`], each stage with the full
-//! iteration budget; from a start near the optimum (`near`) only the last of them, as the
+//! iteration budget, starting (for a grasp) from 3× the damping the last one ended with
+//! ([`CARRIED_DAMPING`]); from a start near the optimum (`near`) only the last of them, as the
 //! easier ones would first pull the activations away from the start and then back.
 
 use super::pcg;
@@ -38,6 +39,19 @@ use crate::problem::{Evaluation, Problem};
 use muscle_energy::Activations;
 use std::cell::RefCell;
 
+/// The damping of the first stage, relative to `ℓ`.
+const FIRST_DAMPING: f64 = 1e-6;
+/// Factor on the damping a stage ended with that the next stage starts from, where the
+/// stage's free blocks are factorised exactly (Riccati, many curvature rows: the grasp);
+/// with PCG (few rows: the reach) each stage restarts at [`FIRST_DAMPING`]. Restarting
+/// had the grasp's first solves of each stage meet an indefinite block several times in a
+/// row before `ν` grew back. Measured on the grasp's 12 placements: statics solves
+/// 6260 → 5268, iterations 3992 → 3760, the same `J` to ten digits, KKT ≤ 1e-6 on all;
+/// ×1 did about as well (5336 solves), ×10 left one placement at KKT 0.65. On the reach,
+/// whose stages run on the coarse mesh, carrying (×1, ×3, ×10) changed neither the time
+/// (within noise) nor the iterations (570 against 579 over 23 targets) measurably, and
+/// moved the optima within KKT 1e-8 (up to 7e-10 in `α`), so the reach restarts.
+const CARRIED_DAMPING: f64 = 3.0;
 /// Largest damping relative to `ℓ` before the method declares it cannot make progress.
 const MAX_DAMPING: f64 = 1e16;
 /// Gain ratio below which a step is rejected.
@@ -60,6 +74,7 @@ pub(super) fn run(
     // Each stage starts where the last one stopped: the same activations, so the same
     // equilibrium and sensitivity; only the task's part of the evaluation is new.
     let mut reached: Option<Evaluation> = None;
+    let mut nu = FIRST_DAMPING * l;
     let relaxations = problem.relaxations();
     let skipped = if near { relaxations.len().saturating_sub(1) } else { 0 };
     for relaxed in relaxations.into_iter().skip(skipped) {
@@ -71,16 +86,17 @@ pub(super) fn run(
                 Err(_) => break,
             },
         };
-        let stage = minimise(&relaxed, eval, tol, options);
+        let stage = minimise(&relaxed, eval, tol, options, nu);
         iterations += stage.iterations;
         evaluations += stage.evaluations;
+        nu = stage.next_nu;
         reached = Some(stage.eval);
     }
     let eval = match reached {
         Some(e) => problem.reevaluate(e),
         None => problem.evaluate(start)?,
     };
-    let stage = minimise(problem, eval, options.tolerance, options);
+    let stage = minimise(problem, eval, options.tolerance, options, nu);
     if options.cancelled() {
         return Err(OptimizeError::Cancelled);
     }
@@ -94,6 +110,8 @@ struct Stage {
     eval: Evaluation,
     iterations: usize,
     evaluations: usize,
+    /// The damping `ν` the next stage starts with ([`CARRIED_DAMPING`]).
+    next_nu: f64,
 }
 
 /// Newton iterations on the `J` of `problem` from `eval`, until the KKT residual is at
@@ -103,17 +121,20 @@ fn minimise(
     mut eval: Evaluation,
     tol: f64,
     options: &OptimizerOptions,
+    mut nu: f64,
 ) -> Stage {
     let budget = options.max_iterations;
     let l = problem.arm().element_length();
     let mut evaluations = 0;
     let mut iterations = 0;
-    let mut nu = 1e-6 * l;
     let mut growth = 2.0;
     let mut residual = kkt_residual(eval.activations.as_slice(), &eval.gradient, l);
     let scratch = RefCell::new(pcg::Scratch::default());
+    // Whether the last Hessian's free blocks were factorised exactly (Riccati), if any.
+    let mut exact = None;
     'outer: while residual > tol && iterations < budget && !options.cancelled() {
         let h = Curvature::new(problem, &eval, &scratch, residual);
+        exact = Some(matches!(h, Curvature::Chain(_)));
         loop {
             if nu > MAX_DAMPING * l {
                 break 'outer;
@@ -152,7 +173,13 @@ fn minimise(
             }
         }
     }
-    Stage { eval, iterations, evaluations }
+    let next_nu = match exact {
+        // A stage that stopped at the damping limit hands on no damping.
+        Some(true) if nu <= MAX_DAMPING * l => (CARRIED_DAMPING * nu).max(FIRST_DAMPING * l),
+        Some(_) => FIRST_DAMPING * l,
+        None => nu,
+    };
+    Stage { eval, iterations, evaluations, next_nu }
 }
 
 /// How a step is proposed.
