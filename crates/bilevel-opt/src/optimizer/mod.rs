@@ -287,11 +287,12 @@ pub const COARSE_ELEMENTS: usize = 20;
 /// the start `α = 0` is taken on the coarse mesh first: the problem on
 /// [`COARSE_ELEMENTS`] elements is solved from `α = 0` to the task's
 /// [`crate::Task::relaxation_tolerance`], its optimum prolonged
-/// ([`Activations::prolonged`]) and refined on the given mesh by [`optimize_near`]. A
-/// coarse iteration costs a fifth of one at N = 100 and the refinement needs about half the
-/// iterations of a solve from `α = 0`; on the paper's targets and twenty random ones it
-/// ends at the same minimum (docs/performance.md). The coarse solve's iterations and
-/// evaluations are included in the report; if it fails, the start is `α = 0` itself.
+/// ([`Activations::prolonged`]) and refined on the given mesh as by [`optimize_near`]
+/// (first damped more). A coarse iteration costs a fifth of one at N = 100 and the
+/// refinement needs about half the iterations of a solve from `α = 0`; on the paper's
+/// targets and twenty random ones it ends at the same minimum (docs/performance.md). The
+/// coarse solve's iterations and evaluations are included in the report; if it fails, the
+/// start is `α = 0` itself.
 pub fn optimize(problem: &Problem, options: &OptimizerOptions) -> Result<Solution, OptimizeError> {
     let starts =
         default_starts(problem.muscles(), problem.energy().elements(), options.extra_starts);
@@ -301,7 +302,7 @@ pub fn optimize(problem: &Problem, options: &OptimizerOptions) -> Result<Solutio
         return optimize_from_starts(problem, options, &starts);
     };
     let near = coarse.activations.prolonged(problem.energy().elements());
-    let mut best = optimize_near(problem, options, &near)?;
+    let mut best = optimize_start(problem, options, &near, newton::Origin::Prolonged)?;
     let mut spent = (
         coarse.report.iterations + best.report.iterations,
         coarse.report.evaluations + best.report.evaluations,
@@ -380,7 +381,7 @@ pub fn optimize_from(
     options: &OptimizerOptions,
     start: &Activations,
 ) -> Result<Solution, OptimizeError> {
-    optimize_start(problem, options, start, false)
+    optimize_start(problem, options, start, newton::Origin::Far)
 }
 
 /// [`optimize_from`] for a start known to lie near the optimum, such as a neighbouring
@@ -392,14 +393,14 @@ pub fn optimize_near(
     options: &OptimizerOptions,
     start: &Activations,
 ) -> Result<Solution, OptimizeError> {
-    optimize_start(problem, options, start, true)
+    optimize_start(problem, options, start, newton::Origin::Near)
 }
 
 fn optimize_start(
     problem: &Problem,
     options: &OptimizerOptions,
     start: &Activations,
-    near: bool,
+    origin: newton::Origin,
 ) -> Result<Solution, OptimizeError> {
     check(problem, options)?;
     if start.as_slice().len() != problem.variables() || start.muscles() != problem.muscles() {
@@ -410,7 +411,7 @@ fn optimize_start(
     }
     let clock = std::time::Instant::now();
     let mut sol = match options.method {
-        Method::ProjectedNewton => newton::run(problem, options, start, near)?,
+        Method::ProjectedNewton => newton::run(problem, options, start, origin)?,
         Method::ForwardBackward => forward_backward::run(problem, options, start)?,
     };
     sol.report.seconds = clock.elapsed().as_secs_f64();

@@ -28,8 +28,10 @@
 //! task's [`crate::Task::relaxations`] are solved first (continuation), each to the KKT
 //! residual of its [`crate::Task::relaxation_tolerance`], each stage with the full
 //! iteration budget, starting (for a grasp) from 3× the damping the last one ended with
-//! ([`CARRIED_DAMPING`]); from a start near the optimum (`near`) only the last of them, as the
-//! easier ones would first pull the activations away from the start and then back.
+//! ([`CARRIED_DAMPING`]); from a start near the optimum ([`Origin`]) only the last of
+//! them, as the easier ones would first pull the activations away from the start and then
+//! back (from a prolonged coarse-mesh optimum with a larger first damping,
+//! [`PROLONGED_DAMPING`]).
 
 use super::pcg;
 use super::riccati::{self, Chain, Indefinite};
@@ -41,6 +43,28 @@ use std::cell::RefCell;
 
 /// The damping of the first stage, relative to `ℓ`.
 const FIRST_DAMPING: f64 = 1e-6;
+/// The damping, relative to `ℓ`, of the first stage from a coarse-mesh optimum prolonged
+/// ([`Origin::Prolonged`], the reach's start in [`super::optimize`]). There, the last
+/// relaxation's free block is indefinite by a few `ℓ`: from [`FIRST_DAMPING`], the first
+/// iteration met negative curvature four times in a row (ν 1e-6 → 0.09 → 0.37 → 1.5 → 6 ℓ
+/// on the target (0.12, 0.14)), each time after CG iterations wasted on the block. Tried on
+/// the 23 reach targets, Hessian products (N = 100 equivalents, coarse included) against
+/// statics solves: 1e-6 ℓ 3062 / 713, 0.3 ℓ 3017 / 712, ℓ 2902 / 714, 4 ℓ 2857 / 718,
+/// 6 ℓ 2773 / 714, 10 ℓ 2714 / 720 (more solves, each ≈ 20 Hessian products); on
+/// (0.12, 0.14) 212 → 150 products at 6 ℓ, the same 31 solves.
+const PROLONGED_DAMPING: f64 = 6.0;
+
+/// Where [`run`] starts from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Origin {
+    /// Anywhere: every continuation stage is solved.
+    Far,
+    /// Near the optimum, e.g. a neighbouring target's optimum in a sweep.
+    Near,
+    /// Near the optimum, at the optimum on a coarser mesh prolonged: as `Near`, first
+    /// damped by [`PROLONGED_DAMPING`].
+    Prolonged,
+}
 /// Factor on the damping a stage ended with that the next stage starts from, where the
 /// stage's free blocks are factorised exactly (Riccati, many curvature rows: the grasp);
 /// with PCG (few rows: the reach) each stage restarts at [`FIRST_DAMPING`]. Restarting
@@ -66,15 +90,16 @@ pub(super) fn run(
     problem: &Problem,
     options: &OptimizerOptions,
     start: &Activations,
-    near: bool,
+    origin: Origin,
 ) -> Result<Solution, OptimizeError> {
+    let near = origin != Origin::Far;
     let l = problem.arm().element_length();
     let mut evaluations = 1;
     let mut iterations = 0;
     // Each stage starts where the last one stopped: the same activations, so the same
     // equilibrium and sensitivity; only the task's part of the evaluation is new.
     let mut reached: Option<Evaluation> = None;
-    let mut nu = FIRST_DAMPING * l;
+    let mut nu = if origin == Origin::Prolonged { PROLONGED_DAMPING } else { FIRST_DAMPING } * l;
     let relaxations = problem.relaxations();
     let skipped = if near { relaxations.len().saturating_sub(1) } else { 0 };
     for relaxed in relaxations.into_iter().skip(skipped) {
