@@ -42,7 +42,7 @@ pub(super) struct Chain {
     cross: Vec<f64>,
     /// `ℓI + D_j`, element-major `M × M` blocks.
     blocks: Vec<f64>,
-    /// `W_i` per node (N + 1), `None` where the task has no curvature row.
+    /// `W_i` per node (N + 1), `None` where it is zero.
     weights: Vec<Option<Matrix3<f64>>>,
 }
 
