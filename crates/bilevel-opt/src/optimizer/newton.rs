@@ -36,7 +36,7 @@ use super::{Method, OptimizeError, OptimizerOptions, Solution, kkt_residual};
 use crate::hessian::{HessianOperator, dot};
 use crate::problem::{Evaluation, Problem};
 use muscle_energy::Activations;
-use std::cell::RefCell;
+use std::cell::{OnceCell, RefCell};
 
 /// Largest damping relative to `ℓ` before the method declares it cannot make progress.
 const MAX_DAMPING: f64 = 1e16;
@@ -121,7 +121,7 @@ fn minimise(
             // The most negative curvature `pᵀ(H_FF + νI)p / pᵀp` found, if any.
             let mut indefinite: Option<f64> = None;
             for kind in [StepKind::ActiveSet, StepKind::Cauchy] {
-                let (step, factor) = match propose(kind, &h, &eval, l, nu) {
+                let (step, factor) = match propose(kind, &h, &eval, nu) {
                     Ok(proposal) => proposal,
                     Err(Indefinite { curvature }) => {
                         // `min` keeps the number when the arithmetic broke down (NaN).
@@ -167,15 +167,20 @@ enum StepKind {
     Cauchy,
 }
 
+/// A proposed step `s`, with `m(s)` where the proposal has already evaluated it.
+struct Step {
+    s: Vec<f64>,
+    model: Option<f64>,
+}
+
 /// A step of kind `kind` for the damped model `gᵀs + ½ sᵀ(H + νI)s` at `eval`, with the
 /// factorisation of its free block; an error if that block is indefinite.
 fn propose<'c>(
     kind: StepKind,
     h: &'c Curvature<'c>,
     eval: &Evaluation,
-    l: f64,
     nu: f64,
-) -> Result<(Vec<f64>, FreeBlock<'c>), Indefinite> {
+) -> Result<(Step, FreeBlock<'c>), Indefinite> {
     let x = eval.activations.as_slice();
     let g = &eval.gradient;
     let n = x.len();
@@ -202,7 +207,7 @@ fn propose<'c>(
                     for (fi, &i) in free.iter().enumerate() {
                         step[i] = (x[i] + pf[fi]).clamp(0.0, 1.0) - x[i];
                     }
-                    return Ok((step, factor));
+                    return Ok((Step { s: step, model: None }, factor));
                 }
                 // Fix the variables the step carries out of [0, 1] at the bound they
                 // cross, and let the others compensate.
@@ -227,34 +232,45 @@ fn propose<'c>(
             }
         }
         StepKind::Cauchy => {
-            let model = |s: &[f64]| dot(g, s) + 0.5 * (h.quadratic(s) + nu * dot(s, s));
-            let cauchy = cauchy_step(h, x, g, l, nu, &model);
-            let at_cauchy: Vec<f64> = x.iter().zip(&cauchy).map(|(a, d)| a + d).collect();
+            let cauchy = cauchy_step(h, x, g, nu);
+            let at_cauchy: Vec<f64> = x.iter().zip(&cauchy.s).map(|(a, d)| a + d).collect();
             let free: Vec<usize> =
                 (0..n).filter(|&i| at_cauchy[i] > 0.0 && at_cauchy[i] < 1.0).collect();
             let factor = h.factor(&free, nu)?;
-            let mut model_gradient = h.apply(&cauchy);
+            let mut model_gradient = cauchy.hs;
             for i in 0..n {
-                model_gradient[i] += g[i] + nu * cauchy[i];
+                model_gradient[i] += g[i] + nu * cauchy.s[i];
             }
             let pf = factor.solve(&model_gradient, None)?;
             // Projected search from the Cauchy point: the longest t ∈ {1, ½, …} whose
-            // step the model prefers to the Cauchy step.
-            let m_cauchy = model(&cauchy);
+            // step the model prefers to the Cauchy step. A step equal to the Cauchy step
+            // (every free variable clamped back) or to the last one rejected needs no model
+            // value: it is known.
             let mut t = 1.0;
+            let mut rejected: Option<Vec<f64>> = None;
             for _ in 0..12 {
-                let mut s = cauchy.clone();
+                let mut s = cauchy.s.clone();
                 for (fi, &i) in free.iter().enumerate() {
                     s[i] = (at_cauchy[i] + t * pf[fi]).clamp(0.0, 1.0) - x[i];
                 }
-                if model(&s) <= m_cauchy {
-                    return Ok((s, factor));
+                if rejected.as_ref() != Some(&s) {
+                    let value =
+                        if s == cauchy.s { cauchy.model } else { model(g, nu, &s, &h.apply(&s)) };
+                    if value <= cauchy.model {
+                        return Ok((Step { s, model: Some(value) }, factor));
+                    }
+                    rejected = Some(s);
                 }
                 t *= 0.5;
             }
-            Ok((cauchy, factor))
+            Ok((Step { s: cauchy.s, model: Some(cauchy.model) }, factor))
         }
     }
+}
+
+/// The damped model `m(s) = gᵀs + ½ (sᵀ hs + ν sᵀs)`, `hs = H s`.
+fn model(g: &[f64], nu: f64, s: &[f64], hs: &[f64]) -> f64 {
+    dot(g, s) + 0.5 * (dot(hs, s) + nu * dot(s, s))
 }
 
 /// Evaluates the step `step` from `eval` (with up to [`CORRECTIONS`] second-order
@@ -263,7 +279,7 @@ fn propose<'c>(
 fn try_step(
     problem: &Problem,
     eval: &Evaluation,
-    step: &[f64],
+    step: &Step,
     factor: &FreeBlock<'_>,
     h: &Curvature<'_>,
     nu: f64,
@@ -272,7 +288,8 @@ fn try_step(
     let l = problem.arm().element_length();
     let x = eval.activations.as_slice();
     let g = &eval.gradient;
-    let predicted = -(dot(g, step) + 0.5 * (h.quadratic(step) + nu * dot(step, step)));
+    let Step { s: step, model: known } = step;
+    let predicted = -known.unwrap_or_else(|| model(g, nu, step, &h.apply(step)));
     if predicted <= 0.0 {
         return (None, 0);
     }
@@ -319,30 +336,38 @@ fn try_step(
     (None, used)
 }
 
-/// The generalised Cauchy step `Π(x − τ g/ℓ) − x` of the damped model `model`: `τ`
-/// starts at the minimiser along `−g` and is halved (or doubled) until the Moré–Toraldo
-/// sufficient decrease `model(s) ≤ 0.01 gᵀs` just holds.
-fn cauchy_step(
-    h: &Curvature<'_>,
-    x: &[f64],
-    g: &[f64],
-    l: f64,
-    nu: f64,
-    model: &dyn Fn(&[f64]) -> f64,
-) -> Vec<f64> {
-    let d: Vec<f64> = g.iter().map(|gi| -gi / l).collect();
-    let curvature = h.quadratic(&d) + nu * dot(&d, &d);
-    let slope = dot(g, &d);
+/// A step `s` with `H s` and the damped model's value `m(s)`.
+struct Evaluated {
+    s: Vec<f64>,
+    hs: Vec<f64>,
+    model: f64,
+}
+
+/// The generalised Cauchy step `Π(x − τ g/ℓ) − x` of the damped model: `τ` starts at the
+/// minimiser along `−g` and is halved (or doubled) until the Moré–Toraldo sufficient
+/// decrease `m(s) ≤ 0.01 gᵀs` just holds.
+fn cauchy_step(h: &Curvature<'_>, x: &[f64], g: &[f64], nu: f64) -> Evaluated {
+    let (d, dhd) = h.steepest();
+    let curvature = dhd + nu * dot(d, d);
+    let slope = dot(g, d);
     let mut tau = if curvature > 0.0 { -slope / curvature } else { 1.0 };
     let path = |tau: f64| -> Vec<f64> {
-        x.iter().zip(&d).map(|(a, di)| (a + tau * di).clamp(0.0, 1.0) - a).collect()
+        x.iter().zip(d).map(|(a, di)| (a + tau * di).clamp(0.0, 1.0) - a).collect()
     };
-    let ok = |s: &[f64]| model(s) <= 0.01 * dot(g, s);
-    let mut s = path(tau);
+    let evaluated = |s: Vec<f64>| -> Evaluated {
+        let hs = h.apply(&s);
+        Evaluated { model: model(g, nu, &s, &hs), s, hs }
+    };
+    let ok = |e: &Evaluated| e.model <= 0.01 * dot(g, &e.s);
+    let mut s = evaluated(path(tau));
     if ok(&s) {
         for _ in 0..20 {
             let longer = path(2.0 * tau);
-            if !ok(&longer) || longer == s {
+            if longer == s.s {
+                break;
+            }
+            let longer = evaluated(longer);
+            if !ok(&longer) {
                 break;
             }
             tau *= 2.0;
@@ -351,7 +376,7 @@ fn cauchy_step(
     } else {
         for _ in 0..80 {
             tau *= 0.5;
-            s = path(tau);
+            s = evaluated(path(tau));
             if ok(&s) {
                 break;
             }
@@ -377,8 +402,17 @@ fn finish(
 /// by PCG, a grasp (K = 122) 10–30× faster by Riccati.
 const RICCATI_ROWS: usize = 16;
 
-/// `∇²J` at one iterate, in the form whose free-block solves cost less for its task.
-enum Curvature<'s> {
+/// `∇²J` at one iterate, in the form whose free-block solves cost less for its task, and
+/// its steepest-descent direction (the same for every damping tried at the iterate).
+struct Curvature<'s> {
+    form: Form<'s>,
+    /// `d = −g/ℓ`.
+    steepest: Vec<f64>,
+    /// `dᵀ ∇²J d`, once asked for.
+    steepest_curvature: OnceCell<f64>,
+}
+
+enum Form<'s> {
     /// The operator with the task's dense rows, for PCG (solved to the relative residual
     /// `forcing`), with its work vectors.
     Rows { op: HessianOperator, scratch: &'s RefCell<pcg::Scratch>, forcing: f64 },
@@ -394,39 +428,42 @@ impl<'s> Curvature<'s> {
         scratch: &'s RefCell<pcg::Scratch>,
         residual: f64,
     ) -> Self {
+        let l = problem.arm().element_length();
+        let steepest = eval.gradient.iter().map(|gi| -gi / l).collect();
         let mut rows = Vec::new();
         problem.task().add_curvature(problem.arm(), &eval.equilibrium.poses, &mut rows);
-        if rows.len() > RICCATI_ROWS {
-            return Curvature::Chain(Chain::new(problem, eval));
-        }
-        scratch.borrow_mut().new_hessian();
-        let forcing = residual.powf(1.5).clamp(pcg::CG_TOLERANCE, pcg::CG_LOOSEST);
-        Curvature::Rows { op: problem.hessian_operator(eval), scratch, forcing }
+        let form = if rows.len() > RICCATI_ROWS {
+            Form::Chain(Chain::new(problem, eval))
+        } else {
+            scratch.borrow_mut().new_hessian();
+            let forcing = residual.powf(1.5).clamp(pcg::CG_TOLERANCE, pcg::CG_LOOSEST);
+            Form::Rows { op: problem.hessian_operator(eval), scratch, forcing }
+        };
+        Self { form, steepest, steepest_curvature: OnceCell::new() }
     }
 
     /// `∇²J v`.
     fn apply(&self, v: &[f64]) -> Vec<f64> {
-        match self {
-            Curvature::Rows { op, .. } => op.apply(v),
-            Curvature::Chain(chain) => chain.apply(v),
+        match &self.form {
+            Form::Rows { op, .. } => op.apply(v),
+            Form::Chain(chain) => chain.apply(v),
         }
     }
 
-    /// `vᵀ ∇²J v`.
-    fn quadratic(&self, v: &[f64]) -> f64 {
-        dot(&self.apply(v), v)
+    /// The steepest-descent direction `d = −g/ℓ` and `dᵀ ∇²J d`.
+    fn steepest(&self) -> (&[f64], f64) {
+        let d = &self.steepest;
+        (d, *self.steepest_curvature.get_or_init(|| dot(&self.apply(d), d)))
     }
 
     /// `H_FF + νI` on the free set `free` (ascending), ready to solve; an error if the
     /// factorisation finds it indefinite (PCG finds out only when solving).
     fn factor(&self, free: &[usize], nu: f64) -> Result<FreeBlock<'_>, Indefinite> {
-        match self {
-            Curvature::Rows { op, scratch, forcing } => {
+        match &self.form {
+            Form::Rows { op, scratch, forcing } => {
                 Ok(FreeBlock::Pcg(pcg::Factor::new(op, scratch, free, nu, *forcing)))
             }
-            Curvature::Chain(chain) => {
-                riccati::Factor::new(chain, free, nu).map(FreeBlock::Riccati)
-            }
+            Form::Chain(chain) => riccati::Factor::new(chain, free, nu).map(FreeBlock::Riccati),
         }
     }
 }
