@@ -37,6 +37,7 @@ use crate::hessian::{HessianOperator, dot};
 use crate::problem::{Evaluation, Problem};
 use muscle_energy::Activations;
 use std::cell::{OnceCell, RefCell};
+use std::rc::Rc;
 
 /// Largest damping relative to `ℓ` before the method declares it cannot make progress.
 const MAX_DAMPING: f64 = 1e16;
@@ -120,8 +121,9 @@ fn minimise(
             }
             // The most negative curvature `pᵀ(H_FF + νI)p / pᵀp` found, if any.
             let mut indefinite: Option<f64> = None;
+            let factors = Factors::new(&h, nu);
             for kind in [StepKind::ActiveSet, StepKind::Cauchy] {
-                let (step, factor) = match propose(kind, &h, &eval, nu) {
+                let (step, factor) = match propose(kind, &factors, &eval) {
                     Ok(proposal) => proposal,
                     Err(Indefinite { curvature }) => {
                         // `min` keeps the number when the arithmetic broke down (NaN).
@@ -173,14 +175,38 @@ struct Step {
     model: Option<f64>,
 }
 
+/// The factorisations of the free blocks of one damped `H + νI`, each computed once: the
+/// active-set step's rounds and the Cauchy step often ask for the same free set.
+struct Factors<'c> {
+    h: &'c Curvature<'c>,
+    nu: f64,
+    known: RefCell<Vec<(Vec<usize>, Result<Rc<FreeBlock<'c>>, Indefinite>)>>,
+}
+
+impl<'c> Factors<'c> {
+    fn new(h: &'c Curvature<'c>, nu: f64) -> Self {
+        Self { h, nu, known: RefCell::new(Vec::new()) }
+    }
+
+    /// [`Curvature::factor`] of `free` at this damping.
+    fn get(&self, free: &[usize]) -> Result<Rc<FreeBlock<'c>>, Indefinite> {
+        if let Some((_, known)) = self.known.borrow().iter().find(|(f, _)| f == free) {
+            return known.clone();
+        }
+        let factor = self.h.factor(free, self.nu).map(Rc::new);
+        self.known.borrow_mut().push((free.to_vec(), factor.clone()));
+        factor
+    }
+}
+
 /// A step of kind `kind` for the damped model `gᵀs + ½ sᵀ(H + νI)s` at `eval`, with the
 /// factorisation of its free block; an error if that block is indefinite.
 fn propose<'c>(
     kind: StepKind,
-    h: &'c Curvature<'c>,
+    factors: &Factors<'c>,
     eval: &Evaluation,
-    nu: f64,
-) -> Result<(Step, FreeBlock<'c>), Indefinite> {
+) -> Result<(Step, Rc<FreeBlock<'c>>), Indefinite> {
+    let (h, nu) = (factors.h, factors.nu);
     let x = eval.activations.as_slice();
     let g = &eval.gradient;
     let n = x.len();
@@ -194,7 +220,7 @@ fn propose<'c>(
             let mut round = 1;
             let mut guess: Option<Vec<f64>> = None;
             loop {
-                let factor = h.factor(&free, nu)?;
+                let factor = factors.get(&free)?;
                 // The model's gradient at the fixed moves `base` (none in the first round).
                 let mut rhs = if round == 1 { vec![0.0; n] } else { h.apply(&base) };
                 for i in 0..n {
@@ -236,7 +262,7 @@ fn propose<'c>(
             let at_cauchy: Vec<f64> = x.iter().zip(&cauchy.s).map(|(a, d)| a + d).collect();
             let free: Vec<usize> =
                 (0..n).filter(|&i| at_cauchy[i] > 0.0 && at_cauchy[i] < 1.0).collect();
-            let factor = h.factor(&free, nu)?;
+            let factor = factors.get(&free)?;
             let mut model_gradient = cauchy.hs;
             for i in 0..n {
                 model_gradient[i] += g[i] + nu * cauchy.s[i];
