@@ -25,6 +25,7 @@
 use crate::hessian::HessianOperator;
 use crate::problem::{Evaluation, Problem};
 use nalgebra::{DMatrix, Matrix3, Vector3};
+use std::cell::RefCell;
 
 /// The stage data of `∇²J` at one evaluation, for any free set and damping.
 pub(super) struct Chain {
@@ -44,6 +45,8 @@ pub(super) struct Chain {
     blocks: Vec<f64>,
     /// `W_i` per node (N + 1), `None` where it is zero.
     weights: Vec<Option<Matrix3<f64>>>,
+    /// [`Self::apply`]'s work: the linearised poses and midpoint-angle changes.
+    work: RefCell<(Vec<Vector3<f64>>, Vec<f64>)>,
 }
 
 impl Chain {
@@ -81,7 +84,8 @@ impl Chain {
             }
         }
         let (bend, cross) = (op.bend, op.cross);
-        Self { muscles, elements, chords, bend, inputs, half, cross, blocks, weights }
+        let work = RefCell::new((Vec::with_capacity(elements + 1), Vec::with_capacity(elements)));
+        Self { muscles, elements, chords, bend, inputs, half, cross, blocks, weights, work }
     }
 
     /// `∇²J v` in O(N M²): the linearised poses forward from the base, the node weights,
@@ -90,8 +94,9 @@ impl Chain {
     pub(super) fn apply(&self, v: &[f64]) -> Vec<f64> {
         let (mm, ne) = (self.muscles, self.elements);
         // Forward: δq_j and the midpoint angle's change φ_j.
-        let mut states = Vec::with_capacity(ne + 1);
-        let mut phi = Vec::with_capacity(ne);
+        let (states, phi) = &mut *self.work.borrow_mut();
+        states.clear();
+        phi.clear();
         let mut x = Vector3::zeros();
         states.push(x);
         for j in 0..ne {
