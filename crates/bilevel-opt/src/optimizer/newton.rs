@@ -160,7 +160,7 @@ fn minimise(
     let mut exact = None;
     'outer: while residual > tol && iterations < budget && !options.cancelled() {
         let h = Curvature::new(problem, &eval, &scratch, residual);
-        exact = Some(matches!(h, Curvature::Chain(_)));
+        exact = Some(matches!(h.form, Form::Chain(_)));
         loop {
             if nu > MAX_DAMPING * l {
                 break 'outer;
