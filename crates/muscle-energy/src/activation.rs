@@ -126,9 +126,13 @@ impl Activations {
         &self.values
     }
 
-    /// These activations, piecewise constant along the arm, on a mesh of `elements`
-    /// elements of the same arm: each element takes the values of the element of this mesh
-    /// that holds its midpoint (`s_j = (j + ½) L / elements`). Activations on no element prolong to zeros.
+    /// These activations on a mesh of `elements` elements of the same arm, interpolated
+    /// linearly along the arm between this mesh's element midpoints and constant beyond the
+    /// first and last of them: element `j` takes the value at its midpoint
+    /// `s_j = (j + ½) L / elements`. Second-order accurate for a smooth profile (the
+    /// element-midpoint values of a smooth optimum are), where taking the value of the
+    /// element over `s_j` is first-order. Each value lies between two values of this mesh,
+    /// so within `[0, 1]`. Activations on no element prolong to zeros.
     pub fn prolonged(&self, elements: usize) -> Self {
         let (m, from) = (self.muscles, self.elements());
         if from == 0 {
@@ -136,9 +140,21 @@ impl Activations {
         }
         let mut values = Vec::with_capacity(m * elements);
         for j in 0..elements {
-            // The element of this mesh over (j + ½) / elements of the length, exactly.
-            let c = ((2 * j + 1) * from) / (2 * elements);
-            values.extend_from_slice(self.element(c));
+            // `s_j` in units of this mesh's elements, from its first midpoint.
+            let t = (j as f64 + 0.5) * from as f64 / elements as f64 - 0.5;
+            if t <= 0.0 {
+                values.extend_from_slice(self.element(0));
+            } else if t >= (from - 1) as f64 {
+                values.extend_from_slice(self.element(from - 1));
+            } else {
+                let c = t.floor() as usize;
+                let w = t - c as f64;
+                let (a, b) = (self.element(c), self.element(c + 1));
+                // The clamp only keeps round-off from stepping past the two ends.
+                values.extend(
+                    a.iter().zip(b).map(|(&a, &b)| (a + w * (b - a)).clamp(a.min(b), a.max(b))),
+                );
+            }
         }
         Self { muscles: m, values }
     }
@@ -170,11 +186,12 @@ impl Activations {
 mod tests {
     use super::*;
 
-    /// Each element takes the coarse element over its midpoint: the identity on the same
-    /// mesh, five fine elements per coarse one from 20 to 100 (so `∫ α ds` is kept), and
-    /// on meshes that do not nest, the element over the midpoint (3 → 4: 0, 1, 1, 2).
+    /// The identity on the same mesh; a profile linear along the arm is reproduced exactly
+    /// wherever the fine midpoint lies between two coarse midpoints (20 → 100 elements) and
+    /// is constant beyond them; on meshes that do not nest (3 → 6) the values at the fine
+    /// midpoints are those of the broken line through the coarse midpoints.
     #[test]
-    fn prolonged_activations_take_the_element_over_each_midpoint() {
+    fn prolonged_activations_interpolate_linearly_between_element_midpoints() {
         let coarse = Activations::from_profiles(&[
             (0..20).map(|c| c as f64 / 20.0).collect::<Vec<_>>(),
             (0..20).map(|c| 1.0 - c as f64 / 40.0).collect(),
@@ -184,10 +201,18 @@ mod tests {
         let fine = coarse.prolonged(100);
         assert_eq!(fine.elements(), 100);
         for j in 0..100 {
-            assert_eq!(fine.element(j), coarse.element(j / 5), "element {j}");
+            // Midpoint of fine element j in coarse-midpoint units, within the coarse range.
+            let t = ((j as f64 + 0.5) / 5.0 - 0.5).clamp(0.0, 19.0);
+            let expected = [t / 20.0, 1.0 - t / 40.0];
+            for (m, e) in expected.iter().enumerate() {
+                assert!((fine.get(m, j) - e).abs() < 1e-15, "element {j}, muscle {m}");
+            }
         }
-        let three = Activations::from_profiles(&[vec![0.1, 0.2, 0.3]]).unwrap();
-        assert_eq!(three.prolonged(4).profile(0), vec![0.1, 0.2, 0.2, 0.3]);
+        let three = Activations::from_profiles(&[vec![0.1, 0.2, 0.4]]).unwrap();
+        let six = three.prolonged(6).profile(0);
+        for (v, e) in six.iter().zip([0.1, 0.125, 0.175, 0.25, 0.35, 0.4]) {
+            assert!((v - e).abs() < 1e-15, "{six:?}");
+        }
         assert_eq!(Activations::zeros(3, 0).prolonged(2), Activations::zeros(3, 2));
     }
 
