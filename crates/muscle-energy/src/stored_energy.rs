@@ -141,12 +141,7 @@ impl ElementEnergy<'_> {
             let g = &f.gradient;
             p += g * (scale * force);
             let s = scale * slope;
-            q[0] += g.x * g.x * s;
-            q[1] += g.x * g.y * s;
-            q[2] += g.x * g.z * s;
-            q[3] += g.y * g.y * s;
-            q[4] += g.y * g.z * s;
-            q[5] += g.z * g.z * s;
+            add_outer(&mut q, g, s);
         }
         let q = Matrix3::new(q[0], q[1], q[2], q[1], q[3], q[4], q[2], q[4], q[5]);
         (p, q)
@@ -172,12 +167,7 @@ impl ElementEnergy<'_> {
             p[1] += g.y * t;
             p[2] += g.z * t;
             let s = scale * f.curve.force_and_slope(rest - shortening).1.max(0.0);
-            q[0] += g.x * g.x * s;
-            q[1] += g.x * g.y * s;
-            q[2] += g.x * g.z * s;
-            q[3] += g.y * g.y * s;
-            q[4] += g.y * g.z * s;
-            q[5] += g.z * g.z * s;
+            add_outer(&mut q, g, s);
         }
         (q, p)
     }
@@ -217,6 +207,17 @@ impl ElementEnergy<'_> {
             f.curve.kinks().iter().any(|k| (z - k).abs() < margin)
         })
     }
+}
+
+/// `q += s g gᵀ` on the upper triangle `q = [q00, q01, q02, q11, q12, q22]`.
+#[inline]
+fn add_outer(q: &mut [f64; 6], g: &Vector3<f64>, s: f64) {
+    q[0] += g.x * g.x * s;
+    q[1] += g.x * g.y * s;
+    q[2] += g.x * g.z * s;
+    q[3] += g.y * g.y * s;
+    q[4] += g.y * g.z * s;
+    q[5] += g.z * g.z * s;
 }
 
 #[cfg(test)]
