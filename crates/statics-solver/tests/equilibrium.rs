@@ -301,21 +301,16 @@ proptest! {
 /// The element solves start where a fibre shortened by a tenth would put them, not at
 /// rest (where the Hill curve is flat and a Newton step overshoots the muscles' pull):
 /// over 1000 elements with activations uniform in [0, 1], ≤ 3.6 Newton iterations each
-/// on average and never more than 5 (observed 3.39 and 4; from rest 5.16 and 7).
+/// on average and never more than 5 (observed 3.41 and 4; with the slope taken at rest
+/// 4.15 and 6).
 #[test]
 fn the_start_point_brings_random_elements_to_equilibrium_in_few_newton_iterations() {
     let e = energy(100);
-    let mut x: u64 = 42;
-    let mut next = move || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = test_support::Lcg(42);
     let (mut total, mut most) = (0, 0);
     for _ in 0..10 {
         for j in 0..100 {
-            let u = [next(), next(), next()];
+            let u = [rng.next_unit(), rng.next_unit(), rng.next_unit()];
             let s = solve_element(&e.element(j), &u, &NewtonOptions::default()).unwrap();
             (total, most) = (total + s.iterations, most.max(s.iterations));
         }
