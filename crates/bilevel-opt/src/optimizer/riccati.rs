@@ -57,7 +57,7 @@ impl Chain {
         let eq = &eval.equilibrium;
         let (muscles, elements) = (problem.muscles(), problem.energy().elements());
         let op: HessianOperator = problem.hessian_element_terms(eval);
-        let trig = crate::adjoint::midpoint_trig(l, eq);
+        let trig = &eval.midpoint_trig;
         let mut chords = Vec::with_capacity(elements);
         let mut inputs = Vec::with_capacity(elements * muscles);
         for j in 0..elements {
